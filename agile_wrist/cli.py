@@ -1,0 +1,155 @@
+"""Command line: `agile-wrist torques CONFIG --out DIR` (SPEC.md section 6).
+
+Only wiring: read the config, run the model, write the files, choose the exit code
+(0 success, 1 the robot cannot do it, 2 bad input).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .config import LEG_NAMES, load_config
+from .errors import AgileWristError, ConfigError, MotionError
+from .model import Model
+from .motion import sample_motion
+from .results import atomic_write_text, default_mode, rms, trajectory_csv
+
+EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
+log = logging.getLogger("agile_wrist")
+
+
+def _prepare_out(out: Path) -> Path:
+    """A fresh temporary folder beside `out`; its files move into `out` at the end."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", "a folder", str(out), message=f"{out} exists and is not a "
+                                                                 "folder")
+    parent = out.absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+        tmp.chmod(default_mode(directory=True))
+        return tmp
+    except OSError as exc:
+        raise ConfigError("--out", "a folder that can be created", str(out),
+                          message=f"cannot create {out} ({exc.strerror})") from None
+
+
+def _publish(tmp: Path, out: Path) -> list[Path]:
+    """Move every file of `tmp` into `out` (renames: each file appears whole or not at all)."""
+    names = sorted(p.name for p in tmp.iterdir())
+    if not out.exists():
+        os.rename(tmp, out)
+    else:
+        for name in names:
+            os.replace(tmp / name, out / name)
+        tmp.rmdir()
+    return [out / n for n in names]
+
+
+def _with_output(out: Path, work: Callable[[Path], None]) -> list[Path]:
+    tmp = _prepare_out(out)
+    try:
+        work(tmp)
+        return _publish(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _summary(traj, source: str, elapsed: float) -> str:
+    t = traj.t
+    peak_i = np.argmax(np.abs(traj.tau), axis=0)
+    tau_rms = rms(t, traj.tau)
+    speed = np.abs(traj.motor_speed)
+    lines = [f"agile-wrist torques: {source}: {t.size} samples, t = {t[0]:g} .. {t[-1]:g} s "
+             f"(model evaluated in {elapsed * 1e3:.1f} ms)",
+             "",
+             f"{'motor':<6}{'peak |m10| [N m]':>18}{'at t [s]':>10}{'RMS m10 [N m]':>15}"
+             f"{'peak |w10| [rad/s]':>20}"]
+    for i, leg in enumerate(LEG_NAMES):
+        lines.append(f"{leg:<6}{abs(traj.tau[peak_i[i], i]):>18.6g}{t[peak_i[i]]:>10.4g}"
+                     f"{tau_rms[i]:>15.6g}{speed[:, i].max():>20.6g}")
+    j = int(np.argmin(traj.conditioning))
+    lines += ["",
+              f"closure residual (eq. 5): max {traj.closure.max():.2g}; "
+              f"wrist conditioning: min {traj.conditioning[j]:.3g} at t = {t[j]:.4g} s"]
+    return "\n".join(lines)
+
+
+def cmd_torques(args) -> int:
+    config = load_config(args.config, require_motion=True)
+    motion = sample_motion(config.motion)
+    model = Model(config.robot)
+    start = time.perf_counter()
+    traj = model.evaluate(motion.t, motion.alpha, motion.dalpha, motion.ddalpha,
+                          min_conditioning=config.motion.min_conditioning)
+    elapsed = time.perf_counter() - start
+    if not np.all(np.isfinite(traj.table())):
+        raise MotionError("the model returned non-finite values; nothing was written")
+
+    def write(folder: Path) -> None:
+        atomic_write_text(folder / "torques.csv", trajectory_csv(traj))
+        if not args.no_plots:
+            from . import plotting
+
+            title = Path(args.config).name
+            plotting.plot_torques(traj, folder / "torques.png", f"Motor torques - {title}",
+                                  config.limits.torque)
+            plotting.plot_speeds(traj, folder / "speeds.png", f"Motor speeds - {title}")
+            plotting.plot_joints(traj, folder / "joints.png", f"Joint angles - {title}")
+
+    written = _with_output(Path(args.out), write)
+    print(_summary(traj, args.config, elapsed))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="agile-wrist",
+        description="Inverse dynamics of spherical parallel wrists (Agile Wrist / Agile Eye), "
+                    "after S. Staicu's recursive matrix method.")
+    parser.add_argument("--version", action="version", version=f"agile-wrist {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = sub.add_parser("torques", help="motor torques for the config's prescribed motion",
+                       description="Evaluate the config's `motion` with the inverse dynamic "
+                                   "model and write DIR/torques.csv and plots.")
+    p.add_argument("config", help="YAML config with `robot` and `motion` sections")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--no-plots", action="store_true", help="write the CSV only")
+    p.set_defaults(run=cmd_torques)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(name)s: %(message)s")
+    try:
+        return args.run(args)
+    except ConfigError as exc:
+        print(f"agile-wrist: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MotionError as exc:
+        print(f"agile-wrist: cannot follow the motion: {exc}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    except AgileWristError as exc:
+        print(f"agile-wrist: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,75 @@
+"""Figures of a trajectory (the only module that imports matplotlib)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .config import LEG_NAMES  # noqa: E402
+from .results import Trajectory  # noqa: E402
+
+_COLOURS = {"A": "tab:blue", "B": "tab:orange", "C": "tab:green"}
+
+
+def _save(fig, path: Path) -> None:
+    """Save through a temporary file and a rename (no half-written image)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def plot_torques(traj: Trajectory, path: Path, title: str = "", limits=None) -> None:
+    """The paper's Figs. 3-5 in one figure: m10_A, m10_B, m10_C against time."""
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 7), constrained_layout=True)
+    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES)):
+        ax.plot(traj.t, traj.tau[:, i], color=_COLOURS[leg])
+        if limits is not None:
+            for sign in (1, -1):
+                ax.axhline(sign * limits[i], color="tab:red", ls="--", lw=1)
+        ax.axhline(0, color="0.6", lw=0.6)
+        ax.set_ylabel(f"$m_{{10}}^{leg}$ [N m]")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title or "Motor torques")
+    _save(fig, path)
+
+
+def plot_speeds(traj: Trajectory, path: Path, title: str = "") -> None:
+    """Motor speeds w10 of the three legs against time."""
+    fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
+    for i, leg in enumerate(LEG_NAMES):
+        ax.plot(traj.t, traj.motor_speed[:, i], color=_COLOURS[leg], label=f"$\\omega_{{10}}^{leg}$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("motor speed [rad/s]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(title or "Motor speeds")
+    _save(fig, path)
+
+
+def plot_joints(traj: Trajectory, path: Path, title: str = "") -> None:
+    """Platform Euler angles and the nine joint angles (degrees) against time."""
+    import numpy as np
+
+    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 9), constrained_layout=True)
+    for l in range(3):
+        axes[0].plot(traj.t, np.degrees(traj.alpha[:, l]), label=f"$\\alpha_{l + 1}$")
+    axes[0].set_ylabel("platform [deg]")
+    axes[0].legend(ncol=3)
+    names = ("10", "21", "32")
+    for k, ax in enumerate(axes[1:]):
+        for i, leg in enumerate(LEG_NAMES):
+            ax.plot(traj.t, np.degrees(traj.phi[:, 3 * i + k]), color=_COLOURS[leg], label=leg)
+        ax.set_ylabel(f"$\\varphi_{{{names[k]}}}$ [deg]")
+        ax.legend(ncol=3)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title or "Platform orientation and joint angles")
+    _save(fig, path)
