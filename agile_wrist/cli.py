@@ -26,6 +26,9 @@ from .motion import sample_motion
 from .results import atomic_write_text, default_mode, rms, trajectory_csv
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
+# Below this inverse condition number the torques are amplified tenfold or more against a
+# well-conditioned pose (the paper's wrist is 0.43 at home): worth a warning.
+NEAR_SINGULAR = 0.05
 log = logging.getLogger("agile_wrist")
 
 
@@ -111,6 +114,11 @@ def cmd_torques(args) -> int:
 
     written = _with_output(Path(args.out), write)
     print(_summary(traj, args.config, elapsed))
+    j = int(np.argmin(traj.conditioning))
+    if traj.conditioning[j] < NEAR_SINGULAR:
+        print(f"agile-wrist: warning: the motion comes near a singularity (inverse condition "
+              f"number {traj.conditioning[j]:.3g} < {NEAR_SINGULAR} at t = {traj.t[j]:.4g} s); "
+              "the torques there are sensitive to the pose", file=sys.stderr)
     print("wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
 

@@ -107,14 +107,12 @@ def _read_body(sec: Section, *, default_body, need_all: bool = False) -> Body:
     has_com, has_inertia = sec.has("com"), sec.has("inertia")
     if need_all and not (has_com and has_inertia):
         missing = "com" if not has_com else "inertia"
-        sec.finish()
         raise ConfigError(sec.key_path(missing), "mass, com and inertia together", None,
                           sec.line, source=sec.source,
                           message=f"required key is missing: a payload needs mass, com and "
                                   f"inertia (no {missing} given)")
     if has_com != has_inertia:
         given, other = ("com", "inertia") if has_com else ("inertia", "com")
-        sec.finish()
         raise ConfigError(sec.key_path(other), f"{other} together with {given}", None,
                           sec.line_of(given), source=sec.source,
                           message=f"{given} is given without {other}: give both, or neither "

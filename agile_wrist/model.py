@@ -172,7 +172,8 @@ class Model:
         val = {k: np.asarray(v, float) for k, v in zip(names, out)}
         reach = val["reach"].T
         leg_det = val["leg_det"].T
-        jac = val["jacobian"].reshape(3, n, 3, order="F").transpose(1, 0, 2)
+        # map() concatenates the 3x3 outputs horizontally: [K_0 | K_1 | ...], shape (3, 3n).
+        jac = val["jacobian"].reshape(3, n, 3).transpose(1, 0, 2)
         with np.errstate(invalid="ignore", divide="ignore"):
             sv = np.linalg.svd(np.where(np.isfinite(jac), jac, 0.0), compute_uv=False)
             conditioning = np.where(np.isfinite(jac).all(axis=(1, 2)), sv[:, 2] / sv[:, 0], 0.0)

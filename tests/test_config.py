@@ -1,0 +1,97 @@
+"""Config validation (SPEC.md section 6): defaults, units, and every kind of bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agile_wrist import ConfigError, load
+from agile_wrist.config import load_config
+
+
+def write(tmp_path, text, name="c.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_defaults_are_the_paper_values(tmp_path):
+    cfg = load_config(write(tmp_path, "robot: {}\n"))
+    r = cfg.robot
+    assert r.radius == 0.074
+    assert math.isclose(math.sin(r.theta), 1 / math.sqrt(3), rel_tol=1e-15)
+    assert math.isclose(r.delta, math.pi / 6) and r.beta == r.gamma == math.pi / 2
+    assert [leg.azimuth for leg in r.legs] == [0.0, 2 * math.pi / 3, -2 * math.pi / 3]
+    assert [leg.proximal.mass for leg in r.legs] == [0.14] * 3
+    assert r.platform.mass == 0.7 and list(r.gravity) == [0, 0, -9.81]
+    assert [leg.elbow for leg in r.legs] == [1, 1, 1]
+    assert cfg.motion is None
+
+
+def test_example_config_spells_out_the_defaults():
+    a = load_config("configs/staicu_example.yaml")
+    b = load_config  # noqa: F841
+    d = a.robot
+    assert math.isclose(d.theta, math.asin(1 / math.sqrt(3)), rel_tol=1e-15)
+    assert np.allclose(a.motion.amplitude, [math.pi / 36, math.pi / 18, math.pi / 12],
+                       rtol=1e-15, atol=0)
+    assert a.motion.samples == 301 and a.motion.duration == 3.0
+
+
+def test_degrees_and_radians_agree(tmp_path):
+    a = load_config(write(tmp_path, "robot: {delta_deg: 20, leg_azimuths_deg: [0, 90, 180]}\n"))
+    b = load_config(write(tmp_path, f"robot: {{delta: {math.radians(20)!r}, "
+                                    f"leg_azimuths: [0, {math.pi / 2!r}, {math.pi!r}]}}\n", "d.yaml"))
+    assert a.robot.delta == pytest.approx(b.robot.delta, abs=1e-16)
+    assert [x.azimuth for x in a.robot.legs] == pytest.approx([x.azimuth for x in b.robot.legs])
+
+
+def test_python_entry_point():
+    model = load("configs/staicu_example.yaml")
+    f = model.inverse_dynamics_function()
+    assert f.name() == "inverse_dynamics"
+    assert f.name_in() == ["alpha", "dalpha", "ddalpha"] and f.name_out() == ["tau"]
+    assert f.size_in(0) == (3, 1) and f.size_out(0) == (3, 1)
+    assert model.inverse_dynamics_function() is f  # built once
+
+
+@pytest.mark.parametrize("text, fragments", [
+    ("robot: {delta: 0.5, delta_deg: 30}\n", ["robot.delta_deg", "line 1", "not both"]),
+    ("robot:\n  radius: 0.07\n  radias: 0.07\n", ["robot.radias", "line 3", "unknown key"]),
+    ("robot:\n  radius: fast\n", ["robot.radius", "line 2", "number", "'fast'"]),
+    ("robot:\n  radius: -0.07\n", ["robot.radius", "> 0", "-0.07"]),
+    ("robot:\n  gravity: [0, -9.81]\n", ["robot.gravity", "list of 3 numbers", "[0, -9.81]"]),
+    ("robot:\n  proximal: {mass: -0.1}\n", ["robot.proximal.mass", ">= 0", "-0.1"]),
+    ("robot:\n  proximal: {mass: 0.1, com: [0, 0, 0]}\n", ["robot.proximal.inertia", "both"]),
+    ("robot:\n  platform: {mass: 1, com: [0, 0, 0], inertia: [[1, 2, 0], [0, 1, 0], [0, 0, 1]]}\n",
+     ["robot.platform.inertia", "symmetric"]),
+    ("robot:\n  platform: {mass: 1, com: [0, 0, 0], inertia: [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]}\n",
+     ["robot.platform.inertia", "positive semi-definite"]),
+    ("robot:\n  platform: {mass: 1, com: [0, 0, 0], inertia: [[1, 0], [0, 1]]}\n",
+     ["robot.platform.inertia", "3x3"]),
+    ("robot:\n  payload: {mass: 0.1}\n", ["robot.payload.com", "payload needs"]),
+    ("robot:\n  legs: {D: {elbow: 1}}\n", ["robot.legs.D", "unknown key"]),
+    ("robot:\n  legs: {A: {elbow: 2}}\n", ["robot.legs.A.elbow", "1 or -1"]),
+    ("robot:\n  beta_deg: 180\n", ["robot.beta_deg", "< 180"]),
+    ("robot: {}\nmotion: {law: spiral, amplitude_deg: [1, 1, 1]}\n",
+     ["motion.law", "cosine | table", "'spiral'"]),
+    ("robot: {}\nmotion: {amplitude_deg: [1, 1, 1], samples: 1}\n", ["motion.samples", ">= 2"]),
+    ("robot: {}\nmotion: {amplitude_deg: [1, 1, 1], period: 0}\n", ["motion.period", "> 0"]),
+    ("robot: {}\nmotion: {period: 2}\n", ["motion.amplitude_deg", "missing"]),
+    ("robot: {}\nmotion: {law: table, file: nowhere.csv}\n", ["motion.file", "existing CSV"]),
+    ("robot: {}\nlimits: {torque: [1, 1, -1]}\n", ["limits.torque", "positive"]),
+    ("robot: {}\nrobot: {}\n", ["robot", "line 2", "twice"]),
+    ("motion: {amplitude_deg: [1, 1, 1]}\n", ["robot", "missing"]),
+    ("robot: {}\ntask: {objective: min_time}\n", ["task", "agile-wrist optimize"]),
+    ("robot:\n  radius: [0.07\n", ["line", "malformed YAML"]),
+    ("robot:\n\tradius: 1\n", ["line 2", "malformed YAML"]),
+    ("- 1\n- 2\n", ["top level", "mapping"]),
+])
+def test_bad_config_names_key_line_expected_and_got(tmp_path, text, fragments):
+    with pytest.raises(ConfigError) as info:
+        load_config(write(tmp_path, text))
+    message = str(info.value)
+    for fragment in fragments:
+        assert fragment in message, message
