@@ -11,8 +11,16 @@ from .config import Config, RobotConfig, load_config  # noqa: E402
 from .errors import AgileWristError, ConfigError, MotionError  # noqa: E402
 from .model import Model  # noqa: E402
 
-__all__ = ["AgileWristError", "Config", "ConfigError", "Model", "MotionError", "RobotConfig",
-           "load", "load_config"]
+__all__ = [
+    "AgileWristError",
+    "Config",
+    "ConfigError",
+    "Model",
+    "MotionError",
+    "RobotConfig",
+    "load",
+    "load_config",
+]
 
 
 def load(path: str | Path) -> Model:

@@ -35,8 +35,9 @@ log = logging.getLogger("agile_wrist")
 def _prepare_out(out: Path) -> Path:
     """A fresh temporary folder beside `out`; its files move into `out` at the end."""
     if out.exists() and not out.is_dir():
-        raise ConfigError("--out", "a folder", str(out), message=f"{out} exists and is not a "
-                                                                 "folder")
+        raise ConfigError(
+            "--out", "a folder", str(out), message=f"{out} exists and is not a folder"
+        )
     parent = out.absolute().parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -44,8 +45,12 @@ def _prepare_out(out: Path) -> Path:
         tmp.chmod(default_mode(directory=True))
         return tmp
     except OSError as exc:
-        raise ConfigError("--out", "a folder that can be created", str(out),
-                          message=f"cannot create {out} ({exc.strerror})") from None
+        raise ConfigError(
+            "--out",
+            "a folder that can be created",
+            str(out),
+            message=f"cannot create {out} ({exc.strerror})",
+        ) from None
 
 
 def _publish(tmp: Path, out: Path) -> list[Path]:
@@ -75,18 +80,24 @@ def _summary(traj, source: str, elapsed: float) -> str:
     peak_i = np.argmax(np.abs(traj.tau), axis=0)
     tau_rms = rms(t, traj.tau)
     speed = np.abs(traj.motor_speed)
-    lines = [f"agile-wrist torques: {source}: {t.size} samples, t = {t[0]:g} .. {t[-1]:g} s "
-             f"(model evaluated in {elapsed * 1e3:.1f} ms)",
-             "",
-             f"{'motor':<6}{'peak |m10| [N m]':>18}{'at t [s]':>10}{'RMS m10 [N m]':>15}"
-             f"{'peak |w10| [rad/s]':>20}"]
+    lines = [
+        f"agile-wrist torques: {source}: {t.size} samples, t = {t[0]:g} .. {t[-1]:g} s "
+        f"(model evaluated in {elapsed * 1e3:.1f} ms)",
+        "",
+        f"{'motor':<6}{'peak |m10| [N m]':>18}{'at t [s]':>10}{'RMS m10 [N m]':>15}"
+        f"{'peak |w10| [rad/s]':>20}",
+    ]
     for i, leg in enumerate(LEG_NAMES):
-        lines.append(f"{leg:<6}{abs(traj.tau[peak_i[i], i]):>18.6g}{t[peak_i[i]]:>10.4g}"
-                     f"{tau_rms[i]:>15.6g}{speed[:, i].max():>20.6g}")
+        lines.append(
+            f"{leg:<6}{abs(traj.tau[peak_i[i], i]):>18.6g}{t[peak_i[i]]:>10.4g}"
+            f"{tau_rms[i]:>15.6g}{speed[:, i].max():>20.6g}"
+        )
     j = int(np.argmin(traj.conditioning))
-    lines += ["",
-              f"closure residual (eq. 5): max {traj.closure.max():.2g}; "
-              f"wrist conditioning: min {traj.conditioning[j]:.3g} at t = {t[j]:.4g} s"]
+    lines += [
+        "",
+        f"closure residual (eq. 5): max {traj.closure.max():.2g}; "
+        f"wrist conditioning: min {traj.conditioning[j]:.3g} at t = {t[j]:.4g} s",
+    ]
     return "\n".join(lines)
 
 
@@ -95,8 +106,13 @@ def cmd_torques(args) -> int:
     motion = sample_motion(config.motion)
     model = Model(config.robot)
     start = time.perf_counter()
-    traj = model.evaluate(motion.t, motion.alpha, motion.dalpha, motion.ddalpha,
-                          min_conditioning=config.motion.min_conditioning)
+    traj = model.evaluate(
+        motion.t,
+        motion.alpha,
+        motion.dalpha,
+        motion.ddalpha,
+        min_conditioning=config.motion.min_conditioning,
+    )
     elapsed = time.perf_counter() - start
     if not np.all(np.isfinite(traj.table())):
         raise MotionError("the model returned non-finite values; nothing was written")
@@ -107,8 +123,9 @@ def cmd_torques(args) -> int:
             from . import plotting
 
             title = Path(args.config).name
-            plotting.plot_torques(traj, folder / "torques.png", f"Motor torques - {title}",
-                                  config.limits.torque)
+            plotting.plot_torques(
+                traj, folder / "torques.png", f"Motor torques - {title}", config.limits.torque
+            )
             plotting.plot_speeds(traj, folder / "speeds.png", f"Motor speeds - {title}")
             plotting.plot_joints(traj, folder / "joints.png", f"Joint angles - {title}")
 
@@ -116,9 +133,12 @@ def cmd_torques(args) -> int:
     print(_summary(traj, args.config, elapsed))
     j = int(np.argmin(traj.conditioning))
     if traj.conditioning[j] < NEAR_SINGULAR:
-        print(f"agile-wrist: warning: the motion comes near a singularity (inverse condition "
-              f"number {traj.conditioning[j]:.3g} < {NEAR_SINGULAR} at t = {traj.t[j]:.4g} s); "
-              "the torques there are sensitive to the pose", file=sys.stderr)
+        print(
+            f"agile-wrist: warning: the motion comes near a singularity (inverse condition "
+            f"number {traj.conditioning[j]:.3g} < {NEAR_SINGULAR} at t = {traj.t[j]:.4g} s); "
+            "the torques there are sensitive to the pose",
+            file=sys.stderr,
+        )
     print("wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
 
@@ -127,13 +147,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="agile-wrist",
         description="Inverse dynamics of spherical parallel wrists (Agile Wrist / Agile Eye), "
-                    "after S. Staicu's recursive matrix method.")
+        "after S. Staicu's recursive matrix method.",
+    )
     parser.add_argument("--version", action="version", version=f"agile-wrist {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    p = sub.add_parser("torques", help="motor torques for the config's prescribed motion",
-                       description="Evaluate the config's `motion` with the inverse dynamic "
-                                   "model and write DIR/torques.csv and plots.")
+    p = sub.add_parser(
+        "torques",
+        help="motor torques for the config's prescribed motion",
+        description="Evaluate the config's `motion` with the inverse dynamic "
+        "model and write DIR/torques.csv and plots.",
+    )
     p.add_argument("config", help="YAML config with `robot` and `motion` sections")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-plots", action="store_true", help="write the CSV only")
@@ -144,8 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s"
+    )
     try:
         return args.run(args)
     except ConfigError as exc:

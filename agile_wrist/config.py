@@ -1,6 +1,6 @@
 """Config files: validated, frozen, SI-unit objects (SPEC.md section 6).
 
-    raw YAML (yamlio) -> Section readers (schema) -> RobotConfig / MotionConfig / LimitsConfig
+raw YAML (yamlio) -> Section readers (schema) -> RobotConfig / MotionConfig / LimitsConfig
 """
 
 from __future__ import annotations
@@ -107,23 +107,34 @@ def _read_body(sec: Section, *, default_body, need_all: bool = False) -> Body:
     has_com, has_inertia = sec.has("com"), sec.has("inertia")
     if need_all and not (has_com and has_inertia):
         missing = "com" if not has_com else "inertia"
-        raise ConfigError(sec.key_path(missing), "mass, com and inertia together", None,
-                          sec.line, source=sec.source,
-                          message=f"required key is missing: a payload needs mass, com and "
-                                  f"inertia (no {missing} given)")
+        raise ConfigError(
+            sec.key_path(missing),
+            "mass, com and inertia together",
+            None,
+            sec.line,
+            source=sec.source,
+            message=f"required key is missing: a payload needs mass, com and "
+            f"inertia (no {missing} given)",
+        )
     if has_com != has_inertia:
         given, other = ("com", "inertia") if has_com else ("inertia", "com")
-        raise ConfigError(sec.key_path(other), f"{other} together with {given}", None,
-                          sec.line_of(given), source=sec.source,
-                          message=f"{given} is given without {other}: give both, or neither "
-                                  "for the default arc/plate model")
+        raise ConfigError(
+            sec.key_path(other),
+            f"{other} together with {given}",
+            None,
+            sec.line_of(given),
+            source=sec.source,
+            message=f"{given} is given without {other}: give both, or neither "
+            "for the default arc/plate model",
+        )
     if has_com:
         com = sec.vector("com", 3, unit=" [m]")
         inertia = sec.matrix3("inertia")
         problem = inertia_problem(inertia)
         if problem:
-            raise sec.error("inertia", problem + " [kg m^2] about the centre of mass",
-                            inertia.tolist())
+            raise sec.error(
+                "inertia", problem + " [kg m^2] about the centre of mass", inertia.tolist()
+            )
         body = Body(mass, com, 0.5 * (inertia + inertia.T))
     else:
         body = default_body(mass)
@@ -133,8 +144,7 @@ def _read_body(sec: Section, *, default_body, need_all: bool = False) -> Body:
 
 def _read_robot(sec: Section) -> RobotConfig:
     radius = sec.number("radius", PAPER_RADIUS, minimum=0.0, strict_min=True, unit=" [m]")
-    theta = sec.angle("theta", PAPER_THETA, minimum=-math.pi / 2, maximum=math.pi / 2,
-                      strict=True)
+    theta = sec.angle("theta", PAPER_THETA, minimum=-math.pi / 2, maximum=math.pi / 2, strict=True)
     delta = sec.angle("delta", PAPER_DELTA, minimum=-math.pi, maximum=math.pi)
     beta = sec.angle("beta", PAPER_BETA, minimum=0.0, maximum=math.pi, strict=True)
     gamma = sec.angle("gamma", PAPER_GAMMA, minimum=0.0, maximum=math.pi, strict=True)
@@ -187,16 +197,24 @@ def _read_robot(sec: Section) -> RobotConfig:
             if leg_sec.has("elbow"):
                 elbow = leg_sec.raw("elbow")
                 if elbow not in (1, -1) or isinstance(elbow, bool):
-                    raise leg_sec.error("elbow", "1 or -1 (sign of the elbow angle "
-                                                 "phi21 + delta of the working mode)", elbow)
+                    raise leg_sec.error(
+                        "elbow",
+                        "1 or -1 (sign of the elbow angle phi21 + delta of the working mode)",
+                        elbow,
+                    )
             leg_sec.finish()
         if elbow == 0:
             where = legs_sec.key_path(name) if legs_sec is not None else sec.key_path("legs")
-            raise ConfigError(where + ".elbow", "1 or -1", None, sec.line_of("delta"),
-                              source=sec.source,
-                              message="delta = 0 (Agile Eye layout): the home pose is a serial "
-                                      "singularity, so name each leg's working mode with "
-                                      f"robot.legs.{name}.elbow: 1 or -1")
+            raise ConfigError(
+                where + ".elbow",
+                "1 or -1",
+                None,
+                sec.line_of("delta"),
+                source=sec.source,
+                message="delta = 0 (Agile Eye layout): the home pose is a serial "
+                "singularity, so name each leg's working mode with "
+                f"robot.legs.{name}.elbow: 1 or -1",
+            )
         legs.append(LegConfig(name, float(azimuths[i]), int(elbow), leg_prox, leg_dist))
     if legs_sec is not None:
         legs_sec.finish()
@@ -214,15 +232,21 @@ def _read_motion(sec: Section, base_dir: Path) -> MotionConfig:
         duration = sec.number("duration", period, minimum=0.0, strict_min=True, unit=" [s]")
         samples = sec.integer("samples", 301, minimum=2)
         sec.finish()
-        return MotionConfig(law, amplitude=amplitude, offset=offset, period=period,
-                            duration=duration, samples=samples, min_conditioning=min_cond)
+        return MotionConfig(
+            law,
+            amplitude=amplitude,
+            offset=offset,
+            period=period,
+            duration=duration,
+            samples=samples,
+            min_conditioning=min_cond,
+        )
     file_name = sec.string("file")
     path = Path(file_name)
     if not path.is_absolute():
         path = base_dir / path
     if not path.is_file():
-        raise sec.error("file", "an existing CSV file (relative to the config's folder)",
-                        file_name)
+        raise sec.error("file", "an existing CSV file (relative to the config's folder)", file_name)
     samples = sec.integer("samples", None, minimum=2) if sec.has("samples") else None
     sec.finish()
     return MotionConfig(law, file=path, samples=samples, min_conditioning=min_cond)
@@ -249,17 +273,21 @@ _LATER_SECTIONS = {
 }
 
 
-def parse_config(data: dict, *, source: Path | None = None, require_motion: bool = False
-                 ) -> Config:
+def parse_config(data: dict, *, source: Path | None = None, require_motion: bool = False) -> Config:
     """Validate a config mapping (as loaded from YAML) into a frozen Config."""
     src = str(source) if source is not None else None
     top = Section(data, "", source=src)
     for key, command in _LATER_SECTIONS.items():
         if top.has(key):
-            raise ConfigError(key, "a section this version reads", key, top.line_of(key),
-                              source=src,
-                              message=f"section '{key}' is read by `{command}`, which this "
-                                      "version of agile-wrist does not have yet")
+            raise ConfigError(
+                key,
+                "a section this version reads",
+                key,
+                top.line_of(key),
+                source=src,
+                message=f"section '{key}' is read by `{command}`, which this "
+                "version of agile-wrist does not have yet",
+            )
     robot_sec = top.section("robot", required=True)
     robot = _read_robot(robot_sec)
     base_dir = source.parent if source is not None else Path.cwd()

@@ -18,8 +18,9 @@ def body_moment(j_origin, first_moment, omega, eps, gravity_frame):
     J_O eps + omega x (J_O omega) - (m r_C) x g, where J_O is the inertia tensor about O and
     m r_C x g is the moment m*_k of the weight (the only applied load f*_k, m*_k here).
     """
-    return (j_origin @ eps + ca.cross(omega, j_origin @ omega)
-            - ca.cross(first_moment, gravity_frame))
+    return (
+        j_origin @ eps + ca.cross(omega, j_origin @ omega) - ca.cross(first_moment, gravity_frame)
+    )
 
 
 def leg_moments(leg: LegKinematics, link_data, gravity_base, platform_data=None):
@@ -33,10 +34,14 @@ def leg_moments(leg: LegKinematics, link_data, gravity_base, platform_data=None)
     m3 = ca.SX.zeros(3)
     if platform_data is not None:
         m3 = body_moment(*platform_data, leg.omega[2], leg.eps[2], a_k0[2] @ gravity_base)
-    m2 = body_moment(*link_data[1], leg.omega[1], leg.eps[1], a_k0[1] @ gravity_base) \
+    m2 = (
+        body_moment(*link_data[1], leg.omega[1], leg.eps[1], a_k0[1] @ gravity_base)
         + leg.a32.T @ m3
-    m1 = body_moment(*link_data[0], leg.omega[0], leg.eps[0], a_k0[0] @ gravity_base) \
+    )
+    m1 = (
+        body_moment(*link_data[0], leg.omega[0], leg.eps[0], a_k0[0] @ gravity_base)
         + leg.a21.T @ m2
+    )
     return ca.vertcat(m1[2], m2[2], m3[2])
 
 
@@ -50,8 +55,12 @@ def virtual_velocities(legs: list[LegKinematics]):
     k_inv = inverse_3x3_rows(wrist_jacobian(legs))
     out = []
     for leg in legs:
-        rows = ca.horzcat(ca.cross(leg.z2, leg.z3), ca.cross(leg.z3, leg.z1),
-                          ca.cross(leg.z1, leg.z2)).T / leg.det
+        rows = (
+            ca.horzcat(
+                ca.cross(leg.z2, leg.z3), ca.cross(leg.z3, leg.z1), ca.cross(leg.z1, leg.z2)
+            ).T
+            / leg.det
+        )
         out.append(rows @ k_inv)
     return out
 

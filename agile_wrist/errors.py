@@ -10,8 +10,16 @@ class AgileWristError(Exception):
 class ConfigError(AgileWristError, ValueError):
     """A config or input file is malformed: names the key path (and line), expected and found."""
 
-    def __init__(self, path: str, expected: str, got: object = None, line: int | None = None,
-                 *, source: str | None = None, message: str | None = None):
+    def __init__(
+        self,
+        path: str,
+        expected: str,
+        got: object = None,
+        line: int | None = None,
+        *,
+        source: str | None = None,
+        message: str | None = None,
+    ):
         self.path = path
         self.expected = expected
         self.got = got

@@ -29,7 +29,7 @@ def rx(p):
     return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, s), ca.horzcat(0, -s, c))
 
 
-THETA_1 = ry(ca.pi / 2)            # eq. (1): [[0, 0, -1], [0, 1, 0], [1, 0, 0]]
+THETA_1 = ry(ca.pi / 2)  # eq. (1): [[0, 0, -1], [0, 1, 0], [1, 0, 0]]
 THETA_2 = ca.DM(ca.diag(ca.DM([-1.0, -1.0, 1.0])))
 
 
@@ -52,5 +52,6 @@ def leg_constants(theta: float, delta: float, beta: float, gamma: float, azimuth
 
 def skew(v):
     """Skew matrix with skew(v) @ w = cross(v, w), eq. (11)'s u~ for v = u3."""
-    return ca.vertcat(ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]),
-                      ca.horzcat(-v[1], v[0], 0))
+    return ca.vertcat(
+        ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]), ca.horzcat(-v[1], v[0], 0)
+    )

@@ -69,8 +69,16 @@ def circular_arc(mass: float, radius: float, start: np.ndarray, end: np.ndarray)
     icc = phi / 2 + np.sin(2 * phi) / 4
     iss = phi / 2 - np.sin(2 * phi) / 4
     ics = np.sin(phi) ** 2 / 2
-    second = mass * radius**2 / phi * (icc * np.outer(e1, e1) + iss * np.outer(e2, e2)
-                                       + ics * (np.outer(e1, e2) + np.outer(e2, e1)))
+    second = (
+        mass
+        * radius**2
+        / phi
+        * (
+            icc * np.outer(e1, e1)
+            + iss * np.outer(e2, e2)
+            + ics * (np.outer(e1, e2) + np.outer(e2, e1))
+        )
+    )
     return _body_from_second_moment(mass, com, second)
 
 
@@ -96,7 +104,9 @@ def inertia_problem(j: np.ndarray) -> str | None:
     if eig[0] < -tol:
         return f"a positive semi-definite matrix (its smallest eigenvalue is {eig[0]:.3g})"
     if eig[0] + eig[1] < eig[2] - tol:
-        return ("principal moments obeying the triangle inequality I1 + I2 >= I3 "
-                f"(got {eig[0]:.3g}, {eig[1]:.3g}, {eig[2]:.3g}); CAD 'products of inertia' "
-                "enter the tensor with a minus sign")
+        return (
+            "principal moments obeying the triangle inequality I1 + I2 >= I3 "
+            f"(got {eig[0]:.3g}, {eig[1]:.3g}, {eig[2]:.3g}); CAD 'products of inertia' "
+            "enter the tensor with a minus sign"
+        )
     return None

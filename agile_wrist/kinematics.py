@@ -36,9 +36,11 @@ def platform_motion(alpha, dalpha, ddalpha):
     e = euler_rate_matrix(alpha)
     ax1, ax2, ax3 = e[:, 0], e[:, 1], e[:, 2]
     omega = e @ dalpha
-    eps = (e @ ddalpha
-           + dalpha[0] * dalpha[1] * ca.cross(ax1, ax2)
-           + dalpha[2] * ca.cross(dalpha[0] * ax1 + dalpha[1] * ax2, ax3))
+    eps = (
+        e @ ddalpha
+        + dalpha[0] * dalpha[1] * ca.cross(ax1, ax2)
+        + dalpha[2] * ca.cross(dalpha[0] * ax1 + dalpha[1] * ax2, ax3)
+    )
     return omega, eps
 
 
@@ -90,7 +92,7 @@ def leg_inverse_kinematics(c1, c2, c3, beta: float, gamma: float, elbow: int, a)
     Returns phi10, phi21, phi32, reach (= D / (A^2 + B^2)), a10, a21, a32.
     """
     a30_home = c3 @ c2 @ c1
-    target = a30_home @ a                       # a30 that closes the chain, eq. (5)
+    target = a30_home @ a  # a30 that closes the chain, eq. (5)
     z3 = target[2, :].T
     w = c1 @ z3
     sb, cb, cg = ca.sin(beta), ca.cos(beta), ca.cos(gamma)
@@ -106,7 +108,7 @@ def leg_inverse_kinematics(c1, c2, c3, beta: float, gamma: float, elbow: int, a)
     v = c2 @ (a10 @ z3)
     phi21 = ca.atan2(v[1], v[0])
     a21 = rz(phi21) @ c2
-    r32 = target @ (a21 @ a10).T @ c3.T          # = rz(phi32)
+    r32 = target @ (a21 @ a10).T @ c3.T  # = rz(phi32)
     phi32 = ca.atan2(r32[0, 1], r32[0, 0])
     a32 = rz(phi32) @ c3
     return phi10, phi21, phi32, disc / rho2, a10, a21, a32
@@ -128,7 +130,8 @@ def leg_kinematics(c1, c2, c3, beta, gamma, elbow, a, omega_p, eps_p) -> LegKine
     since each axis z_k turns with the body before it.
     """
     phi10, phi21, phi32, reach, a10, a21, a32 = leg_inverse_kinematics(
-        c1, c2, c3, beta, gamma, elbow, a)
+        c1, c2, c3, beta, gamma, elbow, a
+    )
     a20 = a21 @ a10
     a30 = a32 @ a20
     z1, z2, z3 = a10[2, :].T, a20[2, :].T, a30[2, :].T
@@ -151,8 +154,23 @@ def leg_kinematics(c1, c2, c3, beta, gamma, elbow, a, omega_p, eps_p) -> LegKine
 
     a30_home = c3 @ c2 @ c1
     closure = a30 - a30_home @ a
-    return LegKinematics(ca.vertcat(phi10, phi21, phi32), dphi, ddphi, a10, a21, a32,
-                         a30_home, z1, z2, z3, det, reach, omega, eps, closure)
+    return LegKinematics(
+        ca.vertcat(phi10, phi21, phi32),
+        dphi,
+        ddphi,
+        a10,
+        a21,
+        a32,
+        a30_home,
+        z1,
+        z2,
+        z3,
+        det,
+        reach,
+        omega,
+        eps,
+        closure,
+    )
 
 
 def wrist_jacobian(legs: list[LegKinematics]):

@@ -1,7 +1,7 @@
 """The Agile Wrist model: CasADi Functions built once per robot, and numeric evaluation.
 
-    RobotConfig -> symbolic graph (kinematics, dynamics) -> named casadi.Functions
-                -> Model.evaluate(): checked numpy results (Trajectory)
+RobotConfig -> symbolic graph (kinematics, dynamics) -> named casadi.Functions
+            -> Model.evaluate(): checked numpy results (Trajectory)
 """
 
 from __future__ import annotations
@@ -53,31 +53,52 @@ class Model:
         legs, link_data = [], []
         for leg in r.legs:
             c1, c2, c3 = geometry.leg_constants(r.theta, r.delta, r.beta, r.gamma, leg.azimuth)
-            legs.append(leg_kinematics(c1, c2, c3, r.beta, r.gamma, leg.elbow, a,
-                                       omega_p, eps_p))
-            link_data.append([(ca.DM(b.inertia_about_origin()), ca.DM(b.first_moment()))
-                              for b in (leg.proximal, leg.distal)])
+            legs.append(leg_kinematics(c1, c2, c3, r.beta, r.gamma, leg.elbow, a, omega_p, eps_p))
+            link_data.append(
+                [
+                    (ca.DM(b.inertia_about_origin()), ca.DM(b.first_moment()))
+                    for b in (leg.proximal, leg.distal)
+                ]
+            )
         plat = combine([r.platform] + ([r.payload] if r.payload is not None else []))
-        c = np.asarray(legs[0].a30_home, float)       # platform frame -> frame 3 of leg A
-        platform_data = (ca.DM(c @ plat.inertia_about_origin() @ c.T),
-                         ca.DM(c @ plat.first_moment()))
+        c = np.asarray(legs[0].a30_home, float)  # platform frame -> frame 3 of leg A
+        platform_data = (
+            ca.DM(c @ plat.inertia_about_origin() @ c.T),
+            ca.DM(c @ plat.first_moment()),
+        )
         g = ca.DM(r.gravity)
         tau = motor_torques(legs, link_data, platform_data, g)
         kinetic, potential = energies(legs, link_data, platform_data, g)
-        return _Graph(alpha, dalpha, ddalpha, legs, omega_p, eps_p, tau, kinetic, potential,
-                      wrist_jacobian(legs))
+        return _Graph(
+            alpha,
+            dalpha,
+            ddalpha,
+            legs,
+            omega_p,
+            eps_p,
+            tau,
+            kinetic,
+            potential,
+            wrist_jacobian(legs),
+        )
 
     def _function(self, name, inputs, outputs):
         g = self._graph
         sym = {"alpha": g.alpha, "dalpha": g.dalpha, "ddalpha": g.ddalpha}
-        return ca.Function(name, [sym[n] for n in inputs], [o[1] for o in outputs],
-                           list(inputs), [o[0] for o in outputs])
+        return ca.Function(
+            name,
+            [sym[n] for n in inputs],
+            [o[1] for o in outputs],
+            list(inputs),
+            [o[0] for o in outputs],
+        )
 
     # -- public Functions ---------------------------------------------------------------------
     @cached_property
     def _inverse_dynamics(self) -> ca.Function:
-        return self._function("inverse_dynamics", ("alpha", "dalpha", "ddalpha"),
-                              [("tau", self._graph.tau)])
+        return self._function(
+            "inverse_dynamics", ("alpha", "dalpha", "ddalpha"), [("tau", self._graph.tau)]
+        )
 
     def inverse_dynamics_function(self) -> ca.Function:
         """casadi.Function "inverse_dynamics": (alpha[3], dalpha[3], ddalpha[3]) -> tau[3].
@@ -91,12 +112,17 @@ class Model:
     @cached_property
     def _inverse_kinematics(self) -> ca.Function:
         legs = self._graph.legs
-        return self._function("inverse_kinematics", ("alpha",),
-                              [("phi", ca.vertcat(*[leg.phi for leg in legs])),
-                               ("reach", ca.vertcat(*[leg.reach for leg in legs]))])
+        return self._function(
+            "inverse_kinematics",
+            ("alpha",),
+            [
+                ("phi", ca.vertcat(*[leg.phi for leg in legs])),
+                ("reach", ca.vertcat(*[leg.reach for leg in legs])),
+            ],
+        )
 
     def inverse_kinematics_function(self) -> ca.Function:
-        """"inverse_kinematics": alpha[3] -> (phi[9], reach[3]).
+        """ "inverse_kinematics": alpha[3] -> (phi[9], reach[3]).
 
         phi = (phi10, phi21, phi32) of legs A, B, C in their working modes; reach < 0 where a
         leg cannot reach the orientation (the closed-form root is then not real).
@@ -108,19 +134,26 @@ class Model:
         g = self._graph
         legs = g.legs
         return self._function(
-            "kinematics", ("alpha", "dalpha", "ddalpha"),
-            [("phi", ca.vertcat(*[leg.phi for leg in legs])),
-             ("dphi", ca.vertcat(*[leg.dphi for leg in legs])),
-             ("ddphi", ca.vertcat(*[leg.ddphi for leg in legs])),
-             ("omega", g.omega_p), ("eps", g.eps_p),
-             ("reach", ca.vertcat(*[leg.reach for leg in legs])),
-             ("leg_det", ca.vertcat(*[leg.det for leg in legs])),
-             ("jacobian", g.jacobian),
-             ("closure", ca.vertcat(*[ca.mmax(ca.fabs(leg.closure)) for leg in legs])),
-             ("kinetic", g.kinetic), ("potential", g.potential), ("tau", g.tau)])
+            "kinematics",
+            ("alpha", "dalpha", "ddalpha"),
+            [
+                ("phi", ca.vertcat(*[leg.phi for leg in legs])),
+                ("dphi", ca.vertcat(*[leg.dphi for leg in legs])),
+                ("ddphi", ca.vertcat(*[leg.ddphi for leg in legs])),
+                ("omega", g.omega_p),
+                ("eps", g.eps_p),
+                ("reach", ca.vertcat(*[leg.reach for leg in legs])),
+                ("leg_det", ca.vertcat(*[leg.det for leg in legs])),
+                ("jacobian", g.jacobian),
+                ("closure", ca.vertcat(*[ca.mmax(ca.fabs(leg.closure)) for leg in legs])),
+                ("kinetic", g.kinetic),
+                ("potential", g.potential),
+                ("tau", g.tau),
+            ],
+        )
 
     def kinematics_function(self) -> ca.Function:
-        """"kinematics": (alpha, dalpha, ddalpha) -> everything evaluate() reports:
+        """ "kinematics": (alpha, dalpha, ddalpha) -> everything evaluate() reports:
 
         phi, dphi, ddphi [9] (legs A, B, C), platform omega and eps [3] (base coordinates),
         reach [3], leg_det [3] (z1 . (z2 x z3) per leg), jacobian [3x3] (w10 = K omega),
@@ -131,31 +164,35 @@ class Model:
     @cached_property
     def _energy(self) -> ca.Function:
         g = self._graph
-        return self._function("energy", ("alpha", "dalpha"),
-                              [("kinetic", g.kinetic), ("potential", g.potential)])
+        return self._function(
+            "energy", ("alpha", "dalpha"), [("kinetic", g.kinetic), ("potential", g.potential)]
+        )
 
     def energy_function(self) -> ca.Function:
-        """"energy": (alpha, dalpha) -> (kinetic, potential) [J] of all bodies."""
+        """ "energy": (alpha, dalpha) -> (kinetic, potential) [J] of all bodies."""
         return self._energy
 
     @cached_property
     def _leg_frames(self) -> ca.Function:
         legs = self._graph.legs
         outs = []
-        for name, leg in zip(LEG_NAMES, legs):
-            for k, (a_k0, om, ep) in enumerate(zip(leg.a_k0, leg.omega, leg.eps), start=1):
-                outs += [(f"a{k}0_{name}", a_k0), (f"omega{k}0_{name}", om),
-                         (f"eps{k}0_{name}", ep)]
+        for name, leg in zip(LEG_NAMES, legs, strict=True):
+            bodies = zip(leg.a_k0, leg.omega, leg.eps, strict=True)
+            for k, (a_k0, om, ep) in enumerate(bodies, start=1):
+                outs += [
+                    (f"a{k}0_{name}", a_k0),
+                    (f"omega{k}0_{name}", om),
+                    (f"eps{k}0_{name}", ep),
+                ]
         return self._function("leg_frames", ("alpha", "dalpha", "ddalpha"), outs)
 
     def leg_frames_function(self) -> ca.Function:
-        """"leg_frames": base -> link matrices a_k0 and body-frame omega_k0, eps_k0 of every
+        """ "leg_frames": base -> link matrices a_k0 and body-frame omega_k0, eps_k0 of every
         body of every leg (outputs a10_A, omega10_A, eps10_A, ..., eps30_C), eq. (2), (7), (14)."""
         return self._leg_frames
 
     # -- numeric evaluation -------------------------------------------------------------------
-    def evaluate(self, t, alpha, dalpha, ddalpha, *, min_conditioning: float = 1e-3
-                 ) -> Trajectory:
+    def evaluate(self, t, alpha, dalpha, ddalpha, *, min_conditioning: float = 1e-3) -> Trajectory:
         """Torques and joint motion along sampled platform motion (arrays of shape (N, 3)).
 
         Raises MotionError naming the first time and leg where the pose is unreachable, a leg
@@ -163,13 +200,14 @@ class Model:
         parallel singularity (inverse condition number of K < min_conditioning).
         """
         t = np.asarray(t, float)
-        alpha, dalpha, ddalpha = (np.atleast_2d(np.asarray(x, float)) for x in
-                                  (alpha, dalpha, ddalpha))
+        alpha, dalpha, ddalpha = (
+            np.atleast_2d(np.asarray(x, float)) for x in (alpha, dalpha, ddalpha)
+        )
         n = t.size
         f = self._kinematics.map(n)
         out = f(alpha.T, dalpha.T, ddalpha.T)
         names = self._kinematics.name_out()
-        val = {k: np.asarray(v, float) for k, v in zip(names, out)}
+        val = {k: np.asarray(v, float) for k, v in zip(names, out, strict=True)}
         reach = val["reach"].T
         leg_det = val["leg_det"].T
         # map() concatenates the 3x3 outputs horizontally: [K_0 | K_1 | ...], shape (3, 3n).
@@ -179,31 +217,50 @@ class Model:
             conditioning = np.where(np.isfinite(jac).all(axis=(1, 2)), sv[:, 2] / sv[:, 0], 0.0)
         self._check_poses(t, reach, leg_det, conditioning, min_conditioning)
         return Trajectory(
-            t=t, alpha=alpha, dalpha=dalpha, ddalpha=ddalpha,
-            phi=val["phi"].T, dphi=val["dphi"].T, ddphi=val["ddphi"].T,
-            tau=val["tau"].T, omega=val["omega"].T, conditioning=conditioning,
-            leg_det=leg_det, closure=val["closure"].max(axis=0),
-            kinetic=val["kinetic"].ravel(), potential=val["potential"].ravel())
+            t=t,
+            alpha=alpha,
+            dalpha=dalpha,
+            ddalpha=ddalpha,
+            phi=val["phi"].T,
+            dphi=val["dphi"].T,
+            ddphi=val["ddphi"].T,
+            tau=val["tau"].T,
+            omega=val["omega"].T,
+            conditioning=conditioning,
+            leg_det=leg_det,
+            closure=val["closure"].max(axis=0),
+            kinetic=val["kinetic"].ravel(),
+            potential=val["potential"].ravel(),
+        )
 
     @staticmethod
     def _check_poses(t, reach, leg_det, conditioning, min_conditioning):
         bad = np.argwhere(~(reach >= 0))
         if bad.size:
             i, j = bad[0]
-            raise MotionError(f"leg {LEG_NAMES[j]} cannot reach the orientation at t = "
-                              f"{t[i]:.6g} s (no real inverse-kinematics solution)",
-                              t=float(t[i]), leg=LEG_NAMES[j])
+            raise MotionError(
+                f"leg {LEG_NAMES[j]} cannot reach the orientation at t = "
+                f"{t[i]:.6g} s (no real inverse-kinematics solution)",
+                t=float(t[i]),
+                leg=LEG_NAMES[j],
+            )
         bad = np.argwhere(~(np.abs(leg_det) >= min_conditioning))
         if bad.size:
             i, j = bad[0]
             raise MotionError(
                 f"leg {LEG_NAMES[j]} is at a serial singularity at t = {t[i]:.6g} s "
                 f"(folded or stretched flat: |z1 . (z2 x z3)| = {abs(leg_det[i, j]):.3g} < "
-                f"{min_conditioning:g})", t=float(t[i]), leg=LEG_NAMES[j])
+                f"{min_conditioning:g})",
+                t=float(t[i]),
+                leg=LEG_NAMES[j],
+            )
         bad = np.flatnonzero(~(conditioning >= min_conditioning))
         if bad.size:
             i = bad[0]
             raise MotionError(
                 f"the wrist is at a parallel singularity at t = {t[i]:.6g} s (legs A, B, C: "
                 f"inverse condition number of the wrist Jacobian {conditioning[i]:.3g} < "
-                f"{min_conditioning:g})", t=float(t[i]), leg="A,B,C")
+                f"{min_conditioning:g})",
+                t=float(t[i]),
+                leg="A,B,C",
+            )

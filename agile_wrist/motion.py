@@ -28,8 +28,7 @@ def cosine_law(t, amplitude, period, offset=None) -> SampledMotion:
     offset = np.zeros(3) if offset is None else np.asarray(offset, float)
     w = 2 * np.pi / period
     c, s = np.cos(w * t)[:, None], np.sin(w * t)[:, None]
-    return SampledMotion(t, offset + amplitude * (1 - c), amplitude * w * s,
-                         amplitude * w**2 * c)
+    return SampledMotion(t, offset + amplitude * (1 - c), amplitude * w * s, amplitude * w**2 * c)
 
 
 def sample_motion(motion: MotionConfig) -> SampledMotion:

@@ -27,7 +27,7 @@ def _save(fig, path: Path) -> None:
 def plot_torques(traj: Trajectory, path: Path, title: str = "", limits=None) -> None:
     """The paper's Figs. 3-5 in one figure: m10_A, m10_B, m10_C against time."""
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 7), constrained_layout=True)
-    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES)):
+    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES, strict=True)):
         ax.plot(traj.t, traj.tau[:, i], color=_COLOURS[leg])
         if limits is not None:
             for sign in (1, -1):
@@ -44,7 +44,9 @@ def plot_speeds(traj: Trajectory, path: Path, title: str = "") -> None:
     """Motor speeds w10 of the three legs against time."""
     fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
     for i, leg in enumerate(LEG_NAMES):
-        ax.plot(traj.t, traj.motor_speed[:, i], color=_COLOURS[leg], label=f"$\\omega_{{10}}^{leg}$")
+        ax.plot(
+            traj.t, traj.motor_speed[:, i], color=_COLOURS[leg], label=f"$\\omega_{{10}}^{leg}$"
+        )
     ax.set_xlabel("t [s]")
     ax.set_ylabel("motor speed [rad/s]")
     ax.grid(alpha=0.3)
@@ -58,8 +60,8 @@ def plot_joints(traj: Trajectory, path: Path, title: str = "") -> None:
     import numpy as np
 
     fig, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 9), constrained_layout=True)
-    for l in range(3):
-        axes[0].plot(traj.t, np.degrees(traj.alpha[:, l]), label=f"$\\alpha_{l + 1}$")
+    for k in range(3):
+        axes[0].plot(traj.t, np.degrees(traj.alpha[:, k]), label=f"$\\alpha_{k + 1}$")
     axes[0].set_ylabel("platform [deg]")
     axes[0].legend(ncol=3)
     names = ("10", "21", "32")

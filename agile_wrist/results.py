@@ -23,8 +23,16 @@ EULER_ACCELERATIONS = ["ddalpha1", "ddalpha2", "ddalpha3"]
 JOINTS = [f"phi{k}_{leg}" for leg in LEG_NAMES for k in ("10", "21", "32")]
 MOTOR_SPEEDS = [f"w10_{leg}" for leg in LEG_NAMES]
 TORQUES = [f"m10_{leg}" for leg in LEG_NAMES]
-CSV_COLUMNS = (["t"] + EULER + JOINTS + MOTOR_SPEEDS + TORQUES + EULER_RATES
-               + EULER_ACCELERATIONS + ["conditioning", "kinetic_energy", "potential_energy"])
+CSV_COLUMNS = (
+    ["t"]
+    + EULER
+    + JOINTS
+    + MOTOR_SPEEDS
+    + TORQUES
+    + EULER_RATES
+    + EULER_ACCELERATIONS
+    + ["conditioning", "kinetic_energy", "potential_energy"]
+)
 
 
 @dataclass(frozen=True)
@@ -60,9 +68,20 @@ class Trajectory:
 
     def table(self) -> np.ndarray:
         """The rows of the CSV file, columns CSV_COLUMNS."""
-        return np.column_stack([self.t, self.alpha, self.phi, self.motor_speed, self.tau,
-                                self.dalpha, self.ddalpha, self.conditioning, self.kinetic,
-                                self.potential])
+        return np.column_stack(
+            [
+                self.t,
+                self.alpha,
+                self.phi,
+                self.motor_speed,
+                self.tau,
+                self.dalpha,
+                self.ddalpha,
+                self.conditioning,
+                self.kinetic,
+                self.potential,
+            ]
+        )
 
 
 def rms(t: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -128,37 +147,55 @@ def read_motion_csv(path: Path) -> MotionTable:
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(src, "a readable CSV file", None, message=f"cannot read it ({exc})"
-                          ) from None
+        raise ConfigError(
+            src, "a readable CSV file", None, message=f"cannot read it ({exc})"
+        ) from None
     if not lines or not lines[0].strip():
         raise ConfigError(src, "a header row", None, 1, message="empty file, no header row")
     header = [h.strip() for h in lines[0].split(",")]
     col = {name: i for i, name in enumerate(header)}
     missing = [c for c in ["t"] + EULER if c not in col]
     if missing:
-        raise ConfigError(src, "columns t, alpha1, alpha2, alpha3", header, 1,
-                          message=f"missing column(s) {', '.join(missing)} in the header "
-                                  f"{lines[0].strip()!r}")
+        raise ConfigError(
+            src,
+            "columns t, alpha1, alpha2, alpha3",
+            header,
+            1,
+            message=f"missing column(s) {', '.join(missing)} in the header {lines[0].strip()!r}",
+        )
     groups = {}
     for key, names in (("dalpha", EULER_RATES), ("ddalpha", EULER_ACCELERATIONS)):
         present = [c in col for c in names]
         if any(present) and not all(present):
-            absent = [c for c, p in zip(names, present) if not p]
-            raise ConfigError(src, f"all of {', '.join(names)} or none", header, 1,
-                              message=f"column(s) {', '.join(absent)} missing: give all of "
-                                      f"{', '.join(names)} or none")
+            absent = [c for c, p in zip(names, present, strict=True) if not p]
+            raise ConfigError(
+                src,
+                f"all of {', '.join(names)} or none",
+                header,
+                1,
+                message=f"column(s) {', '.join(absent)} missing: give all of "
+                f"{', '.join(names)} or none",
+            )
         groups[key] = all(present)
-    wanted = ["t"] + EULER + (EULER_RATES if groups["dalpha"] else []) \
+    wanted = (
+        ["t"]
+        + EULER
+        + (EULER_RATES if groups["dalpha"] else [])
         + (EULER_ACCELERATIONS if groups["ddalpha"] else [])
+    )
     rows = []
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
         cells = line.split(",")
         if len(cells) != len(header):
-            raise ConfigError(src, f"{len(header)} comma-separated values", len(cells), number,
-                              message=f"{len(cells)} values where the header has "
-                                      f"{len(header)}")
+            raise ConfigError(
+                src,
+                f"{len(header)} comma-separated values",
+                len(cells),
+                number,
+                message=f"{len(cells)} values where the header has {len(header)}",
+            )
         row = []
         for name in wanted:
             text = cells[col[name]].strip()
@@ -171,17 +208,26 @@ def read_motion_csv(path: Path) -> MotionTable:
             row.append(x)
         rows.append((number, row))
     if len(rows) < 2:
-        raise ConfigError(src, "at least 2 data rows", len(rows),
-                          message=f"{len(rows)} data row(s); a motion needs at least 2")
+        raise ConfigError(
+            src,
+            "at least 2 data rows",
+            len(rows),
+            message=f"{len(rows)} data row(s); a motion needs at least 2",
+        )
     data = np.array([r for _, r in rows])
     dt = np.diff(data[:, 0])
     if np.any(dt <= 0):
         k = int(np.flatnonzero(dt <= 0)[0]) + 1
-        raise ConfigError(f"{src}: column t", "strictly increasing times", data[k, 0],
-                          rows[k][0], message=f"time {data[k, 0]!r} does not increase "
-                                              f"(previous row has {data[k - 1, 0]!r})")
+        raise ConfigError(
+            f"{src}: column t",
+            "strictly increasing times",
+            data[k, 0],
+            rows[k][0],
+            message=f"time {data[k, 0]!r} does not increase (previous row has {data[k - 1, 0]!r})",
+        )
     t, alpha = data[:, 0], data[:, 1:4]
     dalpha = data[:, 4:7] if groups["dalpha"] else None
-    ddalpha = data[:, 4 + 3 * groups["dalpha"]:7 + 3 * groups["dalpha"]] \
-        if groups["ddalpha"] else None
+    ddalpha = (
+        data[:, 4 + 3 * groups["dalpha"] : 7 + 3 * groups["dalpha"]] if groups["ddalpha"] else None
+    )
     return MotionTable(t, alpha, dalpha, ddalpha)

@@ -24,8 +24,9 @@ def _is_number(x: object) -> bool:
 class Section:
     """A mapping at key path `path`, read key by key."""
 
-    def __init__(self, data: object, path: str, *, line: int | None = None,
-                 source: str | None = None):
+    def __init__(
+        self, data: object, path: str, *, line: int | None = None, source: str | None = None
+    ):
         self.path = path
         self.source = source
         if data is None:
@@ -56,8 +57,14 @@ class Section:
         if key in self.data:
             return self.data[key]
         if default is _MISSING:
-            raise ConfigError(self.key_path(key), "this key to be given", None, self.line,
-                              source=self.source, message="required key is missing")
+            raise ConfigError(
+                self.key_path(key),
+                "this key to be given",
+                None,
+                self.line,
+                source=self.source,
+                message="required key is missing",
+            )
         return default
 
     def section(self, key: str, *, required: bool = False) -> Section | None:
@@ -76,20 +83,34 @@ class Section:
         for key in self.data:
             if key not in self._used:
                 known = sorted(self._used)
-                raise ConfigError(self.key_path(str(key)), "a known key", key, self.line_of(key),
-                                  source=self.source,
-                                  message=f"unknown key; known keys here: {', '.join(known)}")
+                raise ConfigError(
+                    self.key_path(str(key)),
+                    "a known key",
+                    key,
+                    self.line_of(key),
+                    source=self.source,
+                    message=f"unknown key; known keys here: {', '.join(known)}",
+                )
 
     # -- typed accessors --------------------------------------------------------------------
-    def number(self, key: str, default: object = _MISSING, *, minimum: float | None = None,
-               maximum: float | None = None, strict_min: bool = False,
-               strict_max: bool = False, scale: float = 1.0, unit: str = "") -> float:
+    def number(
+        self,
+        key: str,
+        default: object = _MISSING,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        strict_min: bool = False,
+        strict_max: bool = False,
+        scale: float = 1.0,
+        unit: str = "",
+    ) -> float:
         value = self.raw(key, default)
-        return self._check_number(key, value, minimum, maximum, strict_min, strict_max,
-                                  scale, unit)
+        return self._check_number(key, value, minimum, maximum, strict_min, strict_max, scale, unit)
 
-    def _check_number(self, key, value, minimum, maximum, strict_min, strict_max, scale, unit,
-                      shown=None):
+    def _check_number(
+        self, key, value, minimum, maximum, strict_min, strict_max, scale, unit, shown=None
+    ):
         shown = value if shown is None else shown
         if not _is_number(value) or not math.isfinite(value):
             raise self.error(key, f"a finite number{unit}", shown)
@@ -113,8 +134,9 @@ class Section:
             raise self.error(key, f"an integer >= {minimum}", value)
         return int(value)
 
-    def string(self, key: str, default: object = _MISSING, *,
-               choices: Sequence[str] | None = None) -> str:
+    def string(
+        self, key: str, default: object = _MISSING, *, choices: Sequence[str] | None = None
+    ) -> str:
         value = self.raw(key, default)
         if not isinstance(value, str):
             raise self.error(key, "a string", value)
@@ -122,8 +144,9 @@ class Section:
             raise self.error(key, "one of " + " | ".join(choices), value)
         return value
 
-    def vector(self, key: str, n: int, default: object = _MISSING, *,
-               scale: float = 1.0, unit: str = "") -> np.ndarray:
+    def vector(
+        self, key: str, n: int, default: object = _MISSING, *, scale: float = 1.0, unit: str = ""
+    ) -> np.ndarray:
         value = self.raw(key, default)
         return self._check_vector(key, value, n, scale, unit)
 
@@ -138,30 +161,49 @@ class Section:
 
     def matrix3(self, key: str) -> np.ndarray:
         value = self.raw(key)
-        ok = (isinstance(value, (list, tuple)) and len(value) == 3
-              and all(isinstance(row, (list, tuple)) and len(row) == 3 for row in value)
-              and all(_is_number(v) and math.isfinite(v) for row in value for v in row))
+        ok = (
+            isinstance(value, (list, tuple))
+            and len(value) == 3
+            and all(isinstance(row, (list, tuple)) and len(row) == 3 for row in value)
+            and all(_is_number(v) and math.isfinite(v) for row in value for v in row)
+        )
         if not ok:
             raise self.error(key, "a 3x3 matrix of finite numbers, [[..], [..], [..]]", value)
         return np.array(value, dtype=float)
 
-    def angle(self, key: str, default: object = _MISSING, *, n: int | None = None,
-              minimum: float | None = None, maximum: float | None = None,
-              strict: bool = False) -> float | np.ndarray:
+    def angle(
+        self,
+        key: str,
+        default: object = _MISSING,
+        *,
+        n: int | None = None,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        strict: bool = False,
+    ) -> float | np.ndarray:
         """An angle in radians from `key` (radians) or `key_deg` (degrees); both is an error."""
         key_deg = key + "_deg"
         if self.has(key) and self.has(key_deg):
             self._used.update((key, key_deg))
-            raise ConfigError(self.key_path(key_deg), f"either {key} (rad) or {key_deg} (deg)",
-                              None, self.line_of(key_deg), source=self.source,
-                              message=f"give either {key} (radians) or {key_deg} (degrees), "
-                                      "not both")
+            raise ConfigError(
+                self.key_path(key_deg),
+                f"either {key} (rad) or {key_deg} (deg)",
+                None,
+                self.line_of(key_deg),
+                source=self.source,
+                message=f"give either {key} (radians) or {key_deg} (degrees), not both",
+            )
         if not self.has(key) and not self.has(key_deg):
             self._used.update((key, key_deg))
             if default is _MISSING:
-                raise ConfigError(self.key_path(key_deg), "this key to be given", None, self.line,
-                                  source=self.source,
-                                  message=f"required key is missing ({key_deg} or {key})")
+                raise ConfigError(
+                    self.key_path(key_deg),
+                    "this key to be given",
+                    None,
+                    self.line,
+                    source=self.source,
+                    message=f"required key is missing ({key_deg} or {key})",
+                )
             return default
         if self.has(key_deg):
             use, scale, unit, value = key_deg, math.pi / 180.0, " (degrees)", self.raw(key_deg)
@@ -174,6 +216,7 @@ class Section:
             lo_bad = minimum is not None and (x <= minimum if strict else x < minimum)
             hi_bad = maximum is not None and (x >= maximum if strict else x > maximum)
             if lo_bad or hi_bad:
-                raise self.error(use, f"values between {minimum / scale:g} and "
-                                      f"{maximum / scale:g}{unit}", value)
+                raise self.error(
+                    use, f"values between {minimum / scale:g} and {maximum / scale:g}{unit}", value
+                )
         return vec

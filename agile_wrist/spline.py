@@ -65,8 +65,12 @@ def cubic_spline(x, y, xq):
     u = ((xq - x[i]) / (x[i + 1] - x[i]))[:, None]
     y0, y1, s0, s1 = y[i], y[i + 1], s[i], s[i + 1]
     # Cubic Hermite basis on [x_i, x_{i+1}] with values y and slopes s.
-    h00, h10, h01, h11 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, \
-        u**3 - u**2
+    h00, h10, h01, h11 = (
+        2 * u**3 - 3 * u**2 + 1,
+        u**3 - 2 * u**2 + u,
+        -2 * u**3 + 3 * u**2,
+        u**3 - u**2,
+    )
     d00, d10, d01, d11 = 6 * u**2 - 6 * u, 3 * u**2 - 4 * u + 1, -6 * u**2 + 6 * u, 3 * u**2 - 2 * u
     e00, e10, e01, e11 = 12 * u - 6, 6 * u - 4, -12 * u + 6, 6 * u - 2
     value = h00 * y0 + h10 * h * s0 + h01 * y1 + h11 * h * s1

@@ -36,8 +36,13 @@ def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode, deep: bool =
         key = loader.construct_object(key_node, deep=True)
         line = key_node.start_mark.line + 1
         if key in out:
-            raise ConfigError(str(key), "each key once", None, line,
-                              message=f"key given twice (first on line {out.key_lines[key]})")
+            raise ConfigError(
+                str(key),
+                "each key once",
+                None,
+                line,
+                message=f"key given twice (first on line {out.key_lines[key]})",
+            )
         out[key] = loader.construct_object(value_node, deep=True)
         out.key_lines[key] = line
     return out
@@ -52,29 +57,49 @@ def load_yaml(path: str | Path) -> LineDict:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(str(path), "an existing config file", None,
-                          message="no such file") from None
+        raise ConfigError(
+            str(path), "an existing config file", None, message="no such file"
+        ) from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(path), "a readable UTF-8 text file", None,
-                          message=f"cannot read it ({exc})") from None
+        raise ConfigError(
+            str(path), "a readable UTF-8 text file", None, message=f"cannot read it ({exc})"
+        ) from None
     try:
         data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
     except ConfigError as exc:
         exc.source = str(path)
-        raise ConfigError(exc.path, exc.expected, None, exc.line, source=str(path),
-                          message=str(exc).split(": ", 1)[1]) from None
+        raise ConfigError(
+            exc.path,
+            exc.expected,
+            None,
+            exc.line,
+            source=str(path),
+            message=str(exc).split(": ", 1)[1],
+        ) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         problem = exc.problem or exc.context or "malformed YAML"
-        raise ConfigError("YAML", "well-formed YAML", None, line, source=str(path),
-                          message=f"malformed YAML: {problem}") from None
+        raise ConfigError(
+            "YAML",
+            "well-formed YAML",
+            None,
+            line,
+            source=str(path),
+            message=f"malformed YAML: {problem}",
+        ) from None
     except yaml.YAMLError as exc:
-        raise ConfigError("YAML", "well-formed YAML", None, source=str(path),
-                          message=f"malformed YAML: {exc}") from None
+        raise ConfigError(
+            "YAML", "well-formed YAML", None, source=str(path), message=f"malformed YAML: {exc}"
+        ) from None
     if data is None:
         data = LineDict()
     if not isinstance(data, dict):
-        raise ConfigError("(top level)", "a mapping of sections such as 'robot:'",
-                          type(data).__name__, 1, source=str(path))
+        raise ConfigError(
+            "(top level)",
+            "a mapping of sections such as 'robot:'",
+            type(data).__name__,
+            1,
+            source=str(path),
+        )
     return data

@@ -54,20 +54,30 @@ def main() -> None:
     full = model.kinematics_function().map(n)
     rows = [
         ("single call (Python loop, SX VM)", median_time(single, args.repeats) / 200),
-        (f"Function.map({n}), serial", median_time(lambda: batched(a, da, dda),
-                                                   args.repeats) / n),
-        (f"Function.map({n}), 2 threads", median_time(lambda: threaded(a, da, dda),
-                                                      args.repeats) / n),
-        ("Model.evaluate (all outputs + checks)",
-         median_time(lambda: model.evaluate(m.t, m.alpha, m.dalpha, m.ddalpha),
-                     args.repeats) / n),
-        ("kinematics Function (all outputs), map",
-         median_time(lambda: full(a, da, dda), args.repeats) / n),
+        (f"Function.map({n}), serial", median_time(lambda: batched(a, da, dda), args.repeats) / n),
+        (
+            f"Function.map({n}), 2 threads",
+            median_time(lambda: threaded(a, da, dda), args.repeats) / n,
+        ),
+        (
+            "Model.evaluate (all outputs + checks)",
+            median_time(lambda: model.evaluate(m.t, m.alpha, m.dalpha, m.ddalpha), args.repeats)
+            / n,
+        ),
+        (
+            "kinematics Function (all outputs), map",
+            median_time(lambda: full(a, da, dda), args.repeats) / n,
+        ),
     ]
-    print(f"agile-wrist {agile_wrist.__version__} bench - {platform.processor() or platform.machine()}"
-          f", Python {platform.python_version()}, {n} samples, median of {args.repeats}")
-    print(f"graph build + Function creation: {build * 1e3:.1f} ms; "
-          f"inverse_dynamics SX graph: {f.n_instructions()} instructions")
+    cpu = platform.processor() or platform.machine()
+    print(
+        f"agile-wrist {agile_wrist.__version__} bench - {cpu}, Python "
+        f"{platform.python_version()}, {n} samples, median of {args.repeats}"
+    )
+    print(
+        f"graph build + Function creation: {build * 1e3:.1f} ms; "
+        f"inverse_dynamics SX graph: {f.n_instructions()} instructions"
+    )
     print()
     print(f"| {'inverse dynamics, per sample':<42} | {'time [us]':>10} |")
     print(f"|{'-' * 44}|{'-' * 12}|")

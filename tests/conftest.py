@@ -24,14 +24,25 @@ ASYMMETRIC = {
         "leg_azimuths_deg": [5.0, 118.0, -125.0],
         "gravity": [1.2, -0.8, -9.7],
         "proximal": {"mass": 0.2},
-        "distal": {"mass": 0.11, "com": [0.02, -0.01, 0.05],
-                   "inertia": [[3e-4, 1e-5, -2e-5], [1e-5, 2.5e-4, 3e-5], [-2e-5, 3e-5, 1e-4]]},
+        "distal": {
+            "mass": 0.11,
+            "com": [0.02, -0.01, 0.05],
+            "inertia": [[3e-4, 1e-5, -2e-5], [1e-5, 2.5e-4, 3e-5], [-2e-5, 3e-5, 1e-4]],
+        },
         "platform": {"mass": 0.5},
-        "payload": {"mass": 0.3, "com": [0.01, 0.02, 0.04],
-                    "inertia": [[2e-4, 0, 1e-5], [0, 3e-4, 0], [1e-5, 0, 1.5e-4]]},
+        "payload": {
+            "mass": 0.3,
+            "com": [0.01, 0.02, 0.04],
+            "inertia": [[2e-4, 0, 1e-5], [0, 3e-4, 0], [1e-5, 0, 1.5e-4]],
+        },
         "legs": {
-            "B": {"proximal": {"mass": 0.17, "com": [-0.03, 0.005, 0.06],
-                               "inertia": [[1e-4, 0, 2e-5], [0, 1.2e-4, 0], [2e-5, 0, 5e-5]]}},
+            "B": {
+                "proximal": {
+                    "mass": 0.17,
+                    "com": [-0.03, 0.005, 0.06],
+                    "inertia": [[1e-4, 0, 2e-5], [0, 1.2e-4, 0], [2e-5, 0, 5e-5]],
+                }
+            },
             "C": {"distal": {"mass": 0.09}},
         },
     }
@@ -89,8 +100,11 @@ def well_conditioned(model, alphas, min_conditioning=0.1):
     for al in alphas:
         out = kin(al, np.zeros(3), np.zeros(3))
         sv = np.linalg.svd(np.asarray(out[7]), compute_uv=False)
-        if (np.asarray(out[5]).min() > 0 and np.abs(np.asarray(out[6])).min() >= min_conditioning
-                and sv[2] / sv[0] >= min_conditioning):
+        if (
+            np.asarray(out[5]).min() > 0
+            and np.abs(np.asarray(out[6])).min() >= min_conditioning
+            and sv[2] / sv[0] >= min_conditioning
+        ):
             keep.append(al)
     return np.array(keep)
 

@@ -49,7 +49,7 @@ class LagrangeWrist:
     def __init__(self, robot):
         r = robot
         q, dq, ddq = ca.SX.sym("q", 3), ca.SX.sym("dq", 3), ca.SX.sym("ddq", 3)
-        a = rz(q[2]) @ ry(q[1]) @ rx(q[0])                    # passive base -> platform
+        a = rz(q[2]) @ ry(q[1]) @ rx(q[0])  # passive base -> platform
         sb, cb, sg, cg = np.sin(r.beta), np.cos(r.beta), np.sin(r.gamma), np.cos(r.gamma)
         theta1 = np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]])
         theta2 = np.diag([-1.0, -1.0, 1.0])
@@ -61,7 +61,7 @@ class LagrangeWrist:
             a20_home = rz(r.delta) @ ry(r.beta) @ theta2 @ a10_home
             a30_home = ry(r.gamma) @ a20_home
             z1 = ca.DM(a10_home)[2, :].T
-            z3 = a.T @ ca.DM(a30_home)[2, :].T               # platform joint axis, base coords
+            z3 = a.T @ ca.DM(a30_home)[2, :].T  # platform joint axis, base coords
             c = ca.dot(z1, z3)
             x = (cb - c * cg) / (1 - c**2)
             y = (cg - c * cb) / (1 - c**2)
@@ -71,7 +71,7 @@ class LagrangeWrist:
             z2 = x * z1 + y * z3 - leg.elbow * ca.sqrt(w2) * n
             r1 = _frame(z1, (cb * z1 - z2) / sb)
             r2 = _frame(z2, (z3 - cg * z2) / sg)
-            rel = r1 @ ca.DM(a10_home).T                      # = rz(phi10)
+            rel = r1 @ ca.DM(a10_home).T  # = rz(phi10)
             phi10.append(ca.atan2(rel[0, 1], rel[0, 0]))
             rotations += [r1, r2]
             bodies += [leg.proximal, leg.distal]
@@ -81,18 +81,19 @@ class LagrangeWrist:
             bodies.append(body)
 
         kinetic, potential = 0, 0
-        for rot, body in zip(rotations, bodies):
+        for rot, body in zip(rotations, bodies, strict=True):
             rdot = ca.reshape(ca.jtimes(ca.reshape(rot, 9, 1), q, dq), 3, 3)
-            omega = _unskew(-rdot @ rot.T)                   # body-frame angular velocity
+            omega = _unskew(-rdot @ rot.T)  # body-frame angular velocity
             j_o = ca.DM(_inertia_about_origin(body))
             kinetic += 0.5 * ca.dot(omega, j_o @ omega)
             potential -= ca.dot(rot @ g, ca.DM(body.mass * np.asarray(body.com, float)))
         lag = kinetic - potential
         dl_ddq = ca.gradient(lag, dq)
-        generalized = (ca.jacobian(dl_ddq, dq) @ ddq + ca.jacobian(dl_ddq, q) @ dq
-                       - ca.gradient(lag, q))
+        generalized = (
+            ca.jacobian(dl_ddq, dq) @ ddq + ca.jacobian(dl_ddq, q) @ dq - ca.gradient(lag, q)
+        )
         phi10 = ca.vertcat(*phi10)
-        jac = ca.jacobian(phi10, q)                           # d phi10 / d alpha
+        jac = ca.jacobian(phi10, q)  # d phi10 / d alpha
         tau = ca.solve(jac.T, generalized)
         self.torques = ca.Function("lagrange_torques", [q, dq, ddq], [tau])
         self.energy = ca.Function("lagrange_energy", [q, dq], [kinetic, potential])

@@ -90,10 +90,11 @@ def test_table_motion_through_cli(tmp_path):
 
 
 BAD = [
-    ("robot:\n  radius: 0.07\n  radias: 0.07\nmotion: {amplitude_deg: [1, 1, 1]}\n",
-     "robot.radias"),
-    ("robot:\n  proximal: {mass: -1}\nmotion: {amplitude_deg: [1, 1, 1]}\n",
-     "robot.proximal.mass"),
+    (
+        "robot:\n  radius: 0.07\n  radias: 0.07\nmotion: {amplitude_deg: [1, 1, 1]}\n",
+        "robot.radias",
+    ),
+    ("robot:\n  proximal: {mass: -1}\nmotion: {amplitude_deg: [1, 1, 1]}\n", "robot.proximal.mass"),
     ("robot: {}\n", "motion"),
     ("robot: [1\n", "line"),
     ("robot: {}\nmotion: {amplitude_deg: [1, 1]}\n", "motion.amplitude_deg"),
@@ -123,8 +124,9 @@ def test_out_is_a_file_is_exit_2(tmp_path, capsys):
 
 
 def test_unreachable_pose_exit_1_names_time_and_leg(tmp_path, capsys):
-    text = "robot: {beta_deg: 60, gamma_deg: 60}\nmotion: {amplitude_deg: [30, 0, 0], " \
-           "samples: 61}\n"
+    text = (
+        "robot: {beta_deg: 60, gamma_deg: 60}\nmotion: {amplitude_deg: [30, 0, 0], samples: 61}\n"
+    )
     code, out = run(tmp_path, text)
     assert code == 1
     err = capsys.readouterr().err
@@ -133,8 +135,10 @@ def test_unreachable_pose_exit_1_names_time_and_leg(tmp_path, capsys):
 
 
 def test_singular_pose_exit_1_names_time_and_leg(tmp_path, capsys):
-    text = ("robot: {delta: 0, legs: {A: {elbow: 1}, B: {elbow: 1}, C: {elbow: 1}}}\n"
-            "motion: {amplitude_deg: [5, 5, 5], samples: 11}\n")
+    text = (
+        "robot: {delta: 0, legs: {A: {elbow: 1}, B: {elbow: 1}, C: {elbow: 1}}}\n"
+        "motion: {amplitude_deg: [5, 5, 5], samples: 11}\n"
+    )
     code, out = run(tmp_path, text)
     assert code == 1
     err = capsys.readouterr().err
@@ -145,10 +149,23 @@ def test_singular_pose_exit_1_names_time_and_leg(tmp_path, capsys):
 def test_console_entry_point_runs_as_module(tmp_path):
     cfg = tmp_path / "c.yaml"
     cfg.write_text(SMALL)
-    proc = subprocess.run([sys.executable, "-m", "agile_wrist", "torques", str(cfg), "--out",
-                           str(tmp_path / "o"), "--no-plots"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "agile_wrist",
+            "torques",
+            str(cfg),
+            "--out",
+            str(tmp_path / "o"),
+            "--no-plots",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "o" / "torques.csv").exists()
-    proc = subprocess.run([sys.executable, "-m", "agile_wrist", "torques", str(cfg)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "agile_wrist", "torques", str(cfg)], capture_output=True, text=True
+    )
     assert proc.returncode == 2 and "--out" in proc.stderr

@@ -32,18 +32,20 @@ def test_defaults_are_the_paper_values(tmp_path):
 
 def test_example_config_spells_out_the_defaults():
     a = load_config("configs/staicu_example.yaml")
-    b = load_config  # noqa: F841
     d = a.robot
     assert math.isclose(d.theta, math.asin(1 / math.sqrt(3)), rel_tol=1e-15)
-    assert np.allclose(a.motion.amplitude, [math.pi / 36, math.pi / 18, math.pi / 12],
-                       rtol=1e-15, atol=0)
+    assert np.allclose(
+        a.motion.amplitude, [math.pi / 36, math.pi / 18, math.pi / 12], rtol=1e-15, atol=0
+    )
     assert a.motion.samples == 301 and a.motion.duration == 3.0
 
 
 def test_degrees_and_radians_agree(tmp_path):
     a = load_config(write(tmp_path, "robot: {delta_deg: 20, leg_azimuths_deg: [0, 90, 180]}\n"))
-    b = load_config(write(tmp_path, f"robot: {{delta: {math.radians(20)!r}, "
-                                    f"leg_azimuths: [0, {math.pi / 2!r}, {math.pi!r}]}}\n", "d.yaml"))
+    text = (
+        f"robot: {{delta: {math.radians(20)!r}, leg_azimuths: [0, {math.pi / 2!r}, {math.pi!r}]}}\n"
+    )
+    b = load_config(write(tmp_path, text, "d.yaml"))
     assert a.robot.delta == pytest.approx(b.robot.delta, abs=1e-16)
     assert [x.azimuth for x in a.robot.legs] == pytest.approx([x.azimuth for x in b.robot.legs])
 
@@ -57,38 +59,51 @@ def test_python_entry_point():
     assert model.inverse_dynamics_function() is f  # built once
 
 
-@pytest.mark.parametrize("text, fragments", [
-    ("robot: {delta: 0.5, delta_deg: 30}\n", ["robot.delta_deg", "line 1", "not both"]),
-    ("robot:\n  radius: 0.07\n  radias: 0.07\n", ["robot.radias", "line 3", "unknown key"]),
-    ("robot:\n  radius: fast\n", ["robot.radius", "line 2", "number", "'fast'"]),
-    ("robot:\n  radius: -0.07\n", ["robot.radius", "> 0", "-0.07"]),
-    ("robot:\n  gravity: [0, -9.81]\n", ["robot.gravity", "list of 3 numbers", "[0, -9.81]"]),
-    ("robot:\n  proximal: {mass: -0.1}\n", ["robot.proximal.mass", ">= 0", "-0.1"]),
-    ("robot:\n  proximal: {mass: 0.1, com: [0, 0, 0]}\n", ["robot.proximal.inertia", "both"]),
-    ("robot:\n  platform: {mass: 1, com: [0, 0, 0], inertia: [[1, 2, 0], [0, 1, 0], [0, 0, 1]]}\n",
-     ["robot.platform.inertia", "symmetric"]),
-    ("robot:\n  platform: {mass: 1, com: [0, 0, 0], inertia: [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]}\n",
-     ["robot.platform.inertia", "positive semi-definite"]),
-    ("robot:\n  platform: {mass: 1, com: [0, 0, 0], inertia: [[1, 0], [0, 1]]}\n",
-     ["robot.platform.inertia", "3x3"]),
-    ("robot:\n  payload: {mass: 0.1}\n", ["robot.payload.com", "payload needs"]),
-    ("robot:\n  legs: {D: {elbow: 1}}\n", ["robot.legs.D", "unknown key"]),
-    ("robot:\n  legs: {A: {elbow: 2}}\n", ["robot.legs.A.elbow", "1 or -1"]),
-    ("robot:\n  beta_deg: 180\n", ["robot.beta_deg", "< 180"]),
-    ("robot: {}\nmotion: {law: spiral, amplitude_deg: [1, 1, 1]}\n",
-     ["motion.law", "cosine | table", "'spiral'"]),
-    ("robot: {}\nmotion: {amplitude_deg: [1, 1, 1], samples: 1}\n", ["motion.samples", ">= 2"]),
-    ("robot: {}\nmotion: {amplitude_deg: [1, 1, 1], period: 0}\n", ["motion.period", "> 0"]),
-    ("robot: {}\nmotion: {period: 2}\n", ["motion.amplitude_deg", "missing"]),
-    ("robot: {}\nmotion: {law: table, file: nowhere.csv}\n", ["motion.file", "existing CSV"]),
-    ("robot: {}\nlimits: {torque: [1, 1, -1]}\n", ["limits.torque", "positive"]),
-    ("robot: {}\nrobot: {}\n", ["robot", "line 2", "twice"]),
-    ("motion: {amplitude_deg: [1, 1, 1]}\n", ["robot", "missing"]),
-    ("robot: {}\ntask: {objective: min_time}\n", ["task", "agile-wrist optimize"]),
-    ("robot:\n  radius: [0.07\n", ["line", "malformed YAML"]),
-    ("robot:\n\tradius: 1\n", ["line 2", "malformed YAML"]),
-    ("- 1\n- 2\n", ["top level", "mapping"]),
-])
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        ("robot: {delta: 0.5, delta_deg: 30}\n", ["robot.delta_deg", "line 1", "not both"]),
+        ("robot:\n  radius: 0.07\n  radias: 0.07\n", ["robot.radias", "line 3", "unknown key"]),
+        ("robot:\n  radius: fast\n", ["robot.radius", "line 2", "number", "'fast'"]),
+        ("robot:\n  radius: -0.07\n", ["robot.radius", "> 0", "-0.07"]),
+        ("robot:\n  gravity: [0, -9.81]\n", ["robot.gravity", "list of 3 numbers", "[0, -9.81]"]),
+        ("robot:\n  proximal: {mass: -0.1}\n", ["robot.proximal.mass", ">= 0", "-0.1"]),
+        ("robot:\n  proximal: {mass: 0.1, com: [0, 0, 0]}\n", ["robot.proximal.inertia", "both"]),
+        (
+            "robot:\n  platform: {mass: 1, com: [0, 0, 0],\n"
+            "    inertia: [[1, 2, 0], [0, 1, 0], [0, 0, 1]]}\n",
+            ["robot.platform.inertia", "symmetric"],
+        ),
+        (
+            "robot:\n  platform: {mass: 1, com: [0, 0, 0],\n"
+            "    inertia: [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]}\n",
+            ["robot.platform.inertia", "positive semi-definite"],
+        ),
+        (
+            "robot:\n  platform: {mass: 1, com: [0, 0, 0], inertia: [[1, 0], [0, 1]]}\n",
+            ["robot.platform.inertia", "3x3"],
+        ),
+        ("robot:\n  payload: {mass: 0.1}\n", ["robot.payload.com", "payload needs"]),
+        ("robot:\n  legs: {D: {elbow: 1}}\n", ["robot.legs.D", "unknown key"]),
+        ("robot:\n  legs: {A: {elbow: 2}}\n", ["robot.legs.A.elbow", "1 or -1"]),
+        ("robot:\n  beta_deg: 180\n", ["robot.beta_deg", "< 180"]),
+        (
+            "robot: {}\nmotion: {law: spiral, amplitude_deg: [1, 1, 1]}\n",
+            ["motion.law", "cosine | table", "'spiral'"],
+        ),
+        ("robot: {}\nmotion: {amplitude_deg: [1, 1, 1], samples: 1}\n", ["motion.samples", ">= 2"]),
+        ("robot: {}\nmotion: {amplitude_deg: [1, 1, 1], period: 0}\n", ["motion.period", "> 0"]),
+        ("robot: {}\nmotion: {period: 2}\n", ["motion.amplitude_deg", "missing"]),
+        ("robot: {}\nmotion: {law: table, file: nowhere.csv}\n", ["motion.file", "existing CSV"]),
+        ("robot: {}\nlimits: {torque: [1, 1, -1]}\n", ["limits.torque", "positive"]),
+        ("robot: {}\nrobot: {}\n", ["robot", "line 2", "twice"]),
+        ("motion: {amplitude_deg: [1, 1, 1]}\n", ["robot", "missing"]),
+        ("robot: {}\ntask: {objective: min_time}\n", ["task", "agile-wrist optimize"]),
+        ("robot:\n  radius: [0.07\n", ["line", "malformed YAML"]),
+        ("robot:\n\tradius: 1\n", ["line 2", "malformed YAML"]),
+        ("- 1\n- 2\n", ["top level", "mapping"]),
+    ],
+)
 def test_bad_config_names_key_line_expected_and_got(tmp_path, text, fragments):
     with pytest.raises(ConfigError) as info:
         load_config(write(tmp_path, text))

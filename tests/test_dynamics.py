@@ -28,8 +28,9 @@ def test_eq15_eq16_virtual_power_equals_lagrange(which, paper_robot, asym_robot,
         tau = np.asarray(f(al, dal, ddal)).ravel()
         ref = np.asarray(oracle.torques(al, dal, ddal)).ravel()
         assert_close(tau, ref, 1e-12, "tau vs Lagrange")
-        assert_close(model.inverse_kinematics_function()(al)[0][0::3], oracle.phi10(al), 1e-12,
-                     "phi10")
+        assert_close(
+            model.inverse_kinematics_function()(al)[0][0::3], oracle.phi10(al), 1e-12, "phi10"
+        )
 
 
 def test_energy_equals_independent_energy(asym_model, asym_robot, rng):
@@ -47,8 +48,7 @@ def _exact_power_balance(model, t, alpha, dalpha, ddalpha):
     dda = ca.SX.sym("dda", 3)
     kin, pot = model.energy_function()(a, da)
     energy = kin + pot
-    de_dt = ca.Function("dE", [a, da, dda],
-                        [ca.jtimes(energy, a, da) + ca.jtimes(energy, da, dda)])
+    de_dt = ca.Function("dE", [a, da, dda], [ca.jtimes(energy, a, da) + ca.jtimes(energy, da, dda)])
     traj = model.evaluate(t, alpha, dalpha, ddalpha)
     power = (traj.tau * traj.motor_speed).sum(axis=1)
     ref = np.asarray(de_dt.map(t.size)(alpha.T, dalpha.T, ddalpha.T)).ravel()
@@ -111,10 +111,12 @@ def test_static_pose_gives_gravity_torque(asym_model, rng):
         for i in range(3):
             e = np.zeros(3)
             e[i] = h
-            grad[i] = (float(pot(al + e, np.zeros(3))[1]) - float(pot(al - e, np.zeros(3))[1])) \
-                / (2 * h)
-            jac[:, i] = (np.asarray(ik(al + e)[0])[0::3] - np.asarray(ik(al - e)[0])[0::3]
-                         ).ravel() / (2 * h)
+            grad[i] = (float(pot(al + e, np.zeros(3))[1]) - float(pot(al - e, np.zeros(3))[1])) / (
+                2 * h
+            )
+            jac[:, i] = (
+                np.asarray(ik(al + e)[0])[0::3] - np.asarray(ik(al - e)[0])[0::3]
+            ).ravel() / (2 * h)
         tau = np.asarray(f(al, np.zeros(3), np.zeros(3))).ravel()
         assert_close(jac.T @ tau, grad, 1e-8, "static torque")
 
@@ -122,8 +124,7 @@ def test_static_pose_gives_gravity_torque(asym_model, rng):
 def test_static_gravity_torque_paper_home_pose_is_zero(paper_model):
     """At home every leg's plane holds the vertical and the platform's centre of mass is above
     O: gravity has no moment about any motor axis."""
-    tau = np.asarray(paper_model.inverse_dynamics_function()(np.zeros(3), np.zeros(3),
-                                                             np.zeros(3)))
+    tau = np.asarray(paper_model.inverse_dynamics_function()(np.zeros(3), np.zeros(3), np.zeros(3)))
     assert np.abs(tau).max() < 1e-15
 
 
@@ -135,13 +136,20 @@ def test_payload_adds_to_platform(rng):
     merged = combine([base.platform, base.payload])
     data = {"robot": dict(ASYMMETRIC["robot"])}
     del data["robot"]["payload"]
-    data["robot"]["platform"] = {"mass": merged.mass, "com": merged.com.tolist(),
-                                 "inertia": merged.inertia.tolist()}
+    data["robot"]["platform"] = {
+        "mass": merged.mass,
+        "com": merged.com.tolist(),
+        "inertia": merged.inertia.tolist(),
+    }
     a, b = Model(base), Model(robot_from(data))
     for al in well_conditioned(a, cone_poses(rng, 5)):
         dal, ddal = rng.normal(size=3), rng.normal(size=3)
-        assert_close(a.inverse_dynamics_function()(al, dal, ddal),
-                     b.inverse_dynamics_function()(al, dal, ddal), 1e-13, "payload")
+        assert_close(
+            a.inverse_dynamics_function()(al, dal, ddal),
+            b.inverse_dynamics_function()(al, dal, ddal),
+            1e-13,
+            "payload",
+        )
 
 
 def test_120_degree_symmetry_of_torques(paper_model, rng):

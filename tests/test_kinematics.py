@@ -17,7 +17,8 @@ TOL = 1e-12
 
 
 def _rates_fd(f, alpha, dalpha, ddalpha, h=1e-4):
-    """Fourth-order central differences in time along alpha(t) = alpha + dalpha t + ddalpha t^2/2."""
+    """4th-order central differences in time along alpha(t) = alpha + dalpha t + ddalpha t^2/2."""
+
     def at(t):
         return np.asarray(f(alpha + dalpha * t + 0.5 * ddalpha * t**2), float).ravel()
 
@@ -40,8 +41,9 @@ def test_eq1_home_triangle_side(data):
     robot = robot_from(data)
     corners = []
     for leg in robot.legs:
-        c1, c2, c3 = geometry.leg_constants(robot.theta, robot.delta, robot.beta, robot.gamma,
-                                            leg.azimuth)
+        c1, c2, c3 = geometry.leg_constants(
+            robot.theta, robot.delta, robot.beta, robot.gamma, leg.azimuth
+        )
         corners.append(robot.radius * np.asarray(c3 @ c2 @ c1, float)[2])
     sides = [np.linalg.norm(corners[i] - corners[j]) for i, j in ((0, 1), (1, 2), (2, 0))]
     if data is ASYMMETRIC:  # non-paper geometry: only check the triangle is not degenerate
@@ -54,8 +56,9 @@ def test_eq1_home_triangle_side(data):
 def test_eq1_paper_motor_axes_mutually_orthogonal(paper_robot):
     axes = []
     for leg in paper_robot.legs:
-        c1, _, _ = geometry.leg_constants(paper_robot.theta, paper_robot.delta,
-                                          paper_robot.beta, paper_robot.gamma, leg.azimuth)
+        c1, _, _ = geometry.leg_constants(
+            paper_robot.theta, paper_robot.delta, paper_robot.beta, paper_robot.gamma, leg.azimuth
+        )
         axes.append(np.asarray(c1, float)[2])
     gram = np.array(axes) @ np.array(axes).T
     assert np.abs(gram - np.eye(3)).max() < 1e-15
@@ -66,10 +69,11 @@ def test_eq1_paper_motor_axes_mutually_orthogonal(paper_robot):
 def test_eq5_closure_on_random_cone_poses(which, paper_model, asym_model, rng):
     model = paper_model if which == "paper" else asym_model
     alpha = cone_poses(rng, 200)
-    out = model.kinematics_function().map(len(alpha))(alpha.T, np.zeros((3, len(alpha))),
-                                                        np.zeros((3, len(alpha))))
+    out = model.kinematics_function().map(len(alpha))(
+        alpha.T, np.zeros((3, len(alpha))), np.zeros((3, len(alpha)))
+    )
     names = model.kinematics_function().name_out()
-    val = dict(zip(names, (np.asarray(v) for v in out)))
+    val = dict(zip(names, (np.asarray(v) for v in out), strict=True))
     ok = val["reach"].min(axis=0) > 0
     assert ok.mean() > 0.9
     assert val["closure"][:, ok].max() < 1e-10
@@ -80,8 +84,9 @@ def test_eq5_closure_along_trajectory_with_non_paper_geometry(asym_model):
     amp = np.radians([12.0, -8.0, 20.0])
     w = 2 * np.pi / 2
     alpha = amp * (1 - np.cos(w * t))[:, None]
-    traj = asym_model.evaluate(t, alpha, amp * w * np.sin(w * t)[:, None],
-                               amp * w**2 * np.cos(w * t)[:, None])
+    traj = asym_model.evaluate(
+        t, alpha, amp * w * np.sin(w * t)[:, None], amp * w**2 * np.cos(w * t)[:, None]
+    )
     assert traj.closure.max() < 1e-10
 
 
@@ -139,11 +144,14 @@ def test_eq10_eq13_rates_equal_derivatives_of_ik(which, paper_model, asym_model,
         omega = np.array([w_skew[2, 1], w_skew[0, 2], w_skew[1, 0]])
         assert_close(out[3], omega, 1e-9, "platform omega")
         # platform angular acceleration (13): time derivative of omega along the motion
-        eps = _time_derivative(lambda x, v: np.asarray(kin(x, v, ddal)[3]).ravel(), al, dal, ddal)
+        eps = _time_derivative(
+            lambda x, v, dd=ddal: np.asarray(kin(x, v, dd)[3]).ravel(), al, dal, ddal
+        )
         assert_close(out[4], eps, 1e-8, "platform eps")
         # leg accelerations of (13) against the time derivative of the rates of (10)
-        ddphi_fd = _time_derivative(lambda x, v: np.asarray(kin(x, v, ddal)[1]).ravel(),
-                                    al, dal, ddal)
+        ddphi_fd = _time_derivative(
+            lambda x, v, dd=ddal: np.asarray(kin(x, v, dd)[1]).ravel(), al, dal, ddal
+        )
         assert_close(ddphi, ddphi_fd, 1e-8, "ddphi vs d/dt dphi")
 
 
@@ -153,6 +161,7 @@ def _platform_matrix(alpha):
 
 def _time_derivative(f, alpha, dalpha, ddalpha, h=1e-4):
     """d/dt f(alpha(t), dalpha(t)) at t = 0 along a constant-acceleration motion (4th order)."""
+
     def at(t):
         return f(alpha + dalpha * t + 0.5 * ddalpha * t**2, dalpha + ddalpha * t)
 
@@ -172,15 +181,17 @@ def test_eq7_eq14_body_recursions_match_base_frame_kinematics(asym_model, asym_r
             for k in (1, 2):
                 rot = got[f"a{k}0_{leg}"]
                 assert np.abs(rot - np.asarray(oracle.frames(al)[2 * i + k - 1])).max() < 1e-12
-                d1, _ = _rates_fd(lambda x, j=2 * i + k - 1: np.asarray(oracle.frames(x)[j]),
-                                  al, dal, ddal)
-                w = -d1.reshape(3, 3) @ rot.T      # passive R: omega~ (body) = -Rdot R^T
+                d1, _ = _rates_fd(
+                    lambda x, j=2 * i + k - 1: np.asarray(oracle.frames(x)[j]), al, dal, ddal
+                )
+                w = -d1.reshape(3, 3) @ rot.T  # passive R: omega~ (body) = -Rdot R^T
                 omega = np.array([w[2, 1], w[0, 2], w[1, 0]])
                 assert_close(got[f"omega{k}0_{leg}"], omega, 1e-9, "omega_k0")
 
-                def omega_base(x, v, key=f"{k}0_{leg}"):
-                    g = frames(alpha=x, dalpha=v, ddalpha=ddal)
+                def omega_base(x, v, key=f"{k}0_{leg}", dd=ddal):
+                    g = frames(alpha=x, dalpha=v, ddalpha=dd)
                     return (np.asarray(g["a" + key]).T @ np.asarray(g["omega" + key])).ravel()
+
                 eps = rot @ _time_derivative(omega_base, al, dal, ddal)
                 assert_close(got[f"eps{k}0_{leg}"], eps, 1e-8, "eps_k0")
         # frame 3 is the platform frame turned by the constant a30(0): omega30 = a30 omega (base)
@@ -198,8 +209,9 @@ def test_wrist_jacobian_maps_platform_velocity_to_motor_rates(asym_model, rng):
         dal = rng.normal(size=3)
         out = kin(al, dal, np.zeros(3))
         k = np.asarray(out[7])
-        assert np.abs(k @ np.asarray(out[3]).ravel() - np.asarray(out[1]).ravel()[0::3]).max() \
-            < 1e-12
+        assert (
+            np.abs(k @ np.asarray(out[3]).ravel() - np.asarray(out[1]).ravel()[0::3]).max() < 1e-12
+        )
 
 
 def test_120_degree_symmetry_of_joint_angles(paper_model, rng):

@@ -39,8 +39,9 @@ def test_spline_matches_scipy_not_a_knot(n, rng):
 
 def _table(tmp_path, rows, header="t,alpha1,alpha2,alpha3"):
     path = tmp_path / "motion.csv"
-    path.write_text(header + "\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in rows)
-                    + "\n")
+    path.write_text(
+        header + "\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in rows) + "\n"
+    )
     return path
 
 
@@ -70,16 +71,19 @@ def test_table_with_derivative_columns_is_used_as_is(tmp_path):
     assert np.array_equal(table.dalpha, m.dalpha) and np.array_equal(table.ddalpha, m.ddalpha)
 
 
-@pytest.mark.parametrize("text, fragments", [
-    ("t,alpha1,alpha2\n0,0,0\n1,0,0\n", ["missing column", "alpha3", "line 1"]),
-    ("t,alpha1,alpha2,alpha3\n0,0,0,0\n1,0,nan,0\n", ["column alpha2", "line 3", "finite"]),
-    ("t,alpha1,alpha2,alpha3\n0,0,0,0\n1,0,x,0\n", ["column alpha2", "line 3", "number"]),
-    ("t,alpha1,alpha2,alpha3\n0,0,0,0\n1,0,0,0\n1,0,0,0\n", ["column t", "line 4", "increase"]),
-    ("t,alpha1,alpha2,alpha3\n0,0,0,0\n", ["at least 2"]),
-    ("t,alpha1,alpha2,alpha3\n0,0,0\n", ["line 2", "3 values"]),
-    ("t,alpha1,alpha2,alpha3,dalpha1\n0,0,0,0,0\n1,0,0,0,0\n", ["dalpha2", "all of"]),
-    ("", ["header"]),
-])
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        ("t,alpha1,alpha2\n0,0,0\n1,0,0\n", ["missing column", "alpha3", "line 1"]),
+        ("t,alpha1,alpha2,alpha3\n0,0,0,0\n1,0,nan,0\n", ["column alpha2", "line 3", "finite"]),
+        ("t,alpha1,alpha2,alpha3\n0,0,0,0\n1,0,x,0\n", ["column alpha2", "line 3", "number"]),
+        ("t,alpha1,alpha2,alpha3\n0,0,0,0\n1,0,0,0\n1,0,0,0\n", ["column t", "line 4", "increase"]),
+        ("t,alpha1,alpha2,alpha3\n0,0,0,0\n", ["at least 2"]),
+        ("t,alpha1,alpha2,alpha3\n0,0,0\n", ["line 2", "3 values"]),
+        ("t,alpha1,alpha2,alpha3,dalpha1\n0,0,0,0,0\n1,0,0,0,0\n", ["dalpha2", "all of"]),
+        ("", ["header"]),
+    ],
+)
 def test_bad_tables_name_column_and_line(tmp_path, text, fragments):
     path = tmp_path / "bad.csv"
     path.write_text(text)
