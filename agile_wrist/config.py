@@ -16,6 +16,7 @@ from . import geometry
 from .errors import ConfigError
 from .inertia import Body, circular_arc, inertia_problem, triangular_plate
 from .schema import Section
+from .task import SolverConfig, TaskConfig, read_solver, read_task
 from .yamlio import load_yaml
 
 LEG_NAMES = ("A", "B", "C")
@@ -84,12 +85,20 @@ class MotionConfig:
     min_conditioning: float = 1e-3
 
 
+DEFAULT_MIN_CONDITIONING = 0.02
+
+
 @dataclass(frozen=True)
 class LimitsConfig:
-    """Per-motor limits: |m10| <= torque [N m], |w10| <= speed [rad/s]; None where not given."""
+    """Per-motor limits, None where not given: |m10| <= torque [N m], |w10| <= speed [rad/s],
+    the linear envelope |m10| <= stall_torque (1 - |w10| / no_load_speed); and the singularity
+    margin: the wrist Jacobian's inverse condition number stays >= min_conditioning."""
 
     torque: np.ndarray | None = None
     speed: np.ndarray | None = None
+    stall_torque: np.ndarray | None = None
+    no_load_speed: np.ndarray | None = None
+    min_conditioning: float = DEFAULT_MIN_CONDITIONING
 
 
 @dataclass(frozen=True)
@@ -98,6 +107,8 @@ class Config:
     motion: MotionConfig | None
     limits: LimitsConfig
     source: Path | None = None
+    task: TaskConfig | None = None
+    solver: SolverConfig = field(default_factory=SolverConfig)
 
 
 # --------------------------------------------------------------------------------------------
@@ -256,24 +267,51 @@ def _read_limits(sec: Section | None) -> LimitsConfig:
     if sec is None:
         return LimitsConfig()
     out = {}
-    for key, unit in (("torque", " [N m]"), ("speed", " [rad/s]")):
+    for key, unit in (
+        ("torque", " [N m]"),
+        ("speed", " [rad/s]"),
+        ("stall_torque", " [N m]"),
+        ("no_load_speed", " [rad/s]"),
+    ):
         if sec.has(key):
             vec = sec.vector(key, 3, unit=unit)
             if np.any(vec <= 0):
                 raise sec.error(key, f"3 positive numbers{unit}", vec.tolist())
             out[key] = vec
+    if ("stall_torque" in out) != ("no_load_speed" in out):
+        given, other = (
+            ("stall_torque", "no_load_speed")
+            if "stall_torque" in out
+            else ("no_load_speed", "stall_torque")
+        )
+        raise ConfigError(
+            sec.key_path(other),
+            f"{other} together with {given}",
+            None,
+            sec.line_of(given),
+            source=sec.source,
+            message=f"the torque-speed envelope needs both stall_torque and "
+            f"no_load_speed ({given} given alone)",
+        )
+    out["min_conditioning"] = sec.number(
+        "min_conditioning", DEFAULT_MIN_CONDITIONING, minimum=0.0, maximum=1.0, strict_max=True
+    )
     sec.finish()
     return LimitsConfig(**out)
 
 
 _LATER_SECTIONS = {
-    "task": "agile-wrist optimize",
-    "solver": "agile-wrist optimize",
     "motors": "agile-wrist report",
 }
 
 
-def parse_config(data: dict, *, source: Path | None = None, require_motion: bool = False) -> Config:
+def parse_config(
+    data: dict,
+    *,
+    source: Path | None = None,
+    require_motion: bool = False,
+    require_task: bool = False,
+) -> Config:
     """Validate a config mapping (as loaded from YAML) into a frozen Config."""
     src = str(source) if source is not None else None
     top = Section(data, "", source=src)
@@ -294,11 +332,18 @@ def parse_config(data: dict, *, source: Path | None = None, require_motion: bool
     motion_sec = top.section("motion", required=require_motion)
     motion = _read_motion(motion_sec, base_dir) if motion_sec is not None else None
     limits = _read_limits(top.section("limits"))
+    task_sec = top.section("task", required=require_task)
+    task = read_task(task_sec) if task_sec is not None else None
+    solver = read_solver(top.section("solver"))
     top.finish()
-    return Config(robot, motion, limits, source)
+    return Config(robot, motion, limits, source, task, solver)
 
 
-def load_config(path: str | Path, *, require_motion: bool = False) -> Config:
+def load_config(
+    path: str | Path, *, require_motion: bool = False, require_task: bool = False
+) -> Config:
     """Read and validate a YAML config file; ConfigError names the key path and line."""
     path = Path(path)
-    return parse_config(load_yaml(path), source=path, require_motion=require_motion)
+    return parse_config(
+        load_yaml(path), source=path, require_motion=require_motion, require_task=require_task
+    )

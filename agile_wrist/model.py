@@ -17,7 +17,7 @@ from .config import LEG_NAMES, RobotConfig
 from .dynamics import energies, motor_torques
 from .errors import MotionError
 from .inertia import combine
-from .kinematics import leg_kinematics, platform_motion, wrist_jacobian
+from .kinematics import inverse_3x3_rows, leg_kinematics, platform_motion, wrist_jacobian
 from .results import Trajectory
 
 
@@ -35,6 +35,8 @@ class _Graph:
     kinetic: ca.SX
     potential: ca.SX
     jacobian: ca.SX
+    margin: ca.SX
+    a: ca.SX
 
 
 class Model:
@@ -69,6 +71,11 @@ class Model:
         g = ca.DM(r.gravity)
         tau = motor_torques(legs, link_data, platform_data, g)
         kinetic, potential = energies(legs, link_data, platform_data, g)
+        k = wrist_jacobian(legs)
+        # Smooth singularity margin 1 / (|K|_F |K^-1|_F): it bounds the inverse condition
+        # number s_min / s_max from below (and from above by three times itself), and is
+        # differentiable where the singular values repeat, as at isotropic poses.
+        margin = 1 / (ca.norm_fro(k) * ca.norm_fro(inverse_3x3_rows(k)))
         return _Graph(
             alpha,
             dalpha,
@@ -79,7 +86,9 @@ class Model:
             tau,
             kinetic,
             potential,
-            wrist_jacobian(legs),
+            k,
+            margin,
+            a,
         )
 
     def _function(self, name, inputs, outputs):
@@ -171,6 +180,30 @@ class Model:
     def energy_function(self) -> ca.Function:
         """ "energy": (alpha, dalpha) -> (kinetic, potential) [J] of all bodies."""
         return self._energy
+
+    def state_function(self, camera_axis=(0.0, 0.0, 1.0)) -> ca.Function:
+        """ "state": (alpha, dalpha) -> (w10[3], margin, reach[3], camera[3]): what an
+        optimal-control problem constrains at one instant beside the torques.
+
+        margin = 1 / (|K|_F |K^-1|_F) <= inverse condition number of the wrist Jacobian K
+        (so margin >= c guarantees it is >= c; it is smooth where the exact ratio is not);
+        camera = a^T camera_axis, the camera axis (platform frame) in base coordinates.
+        """
+        key = tuple(float(x) for x in camera_axis)
+        cache = self.__dict__.setdefault("_state_cache", {})
+        if key not in cache:
+            g = self._graph
+            cache[key] = self._function(
+                "state",
+                ("alpha", "dalpha"),
+                [
+                    ("w10", ca.vertcat(*[leg.dphi[0] for leg in g.legs])),
+                    ("margin", g.margin),
+                    ("reach", ca.vertcat(*[leg.reach for leg in g.legs])),
+                    ("camera", g.a.T @ ca.DM(key)),
+                ],
+            )
+        return cache[key]
 
     @cached_property
     def _leg_frames(self) -> ca.Function:

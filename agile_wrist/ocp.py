@@ -1,0 +1,183 @@
+"""Free-path optimal reorientation: direct transcription in the Euler angles of eq. (4).
+
+States alpha, dalpha at N+1 nodes; the control ddalpha = u_k is constant on each interval,
+so the double integrator is integrated exactly and the motion between nodes is known in
+closed form (plans.PiecewiseQuadratic). The inverse dynamics, motor speeds and singularity
+margin of the model (one SX Function, mapped over all check points) are constrained at both
+ends of every interval and at any extra points the refinement adds. Via targets split the
+horizon into phases of equal node counts, each with its own duration.
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from .config import LimitsConfig
+from .geodesic import _energy_regularisation
+from .geometry import platform_rotation
+from .nlp import check_points, ipopt_options, solve_opti
+from .plans import PiecewiseQuadratic
+from .rotations import orthonormal_complement
+from .task import Objective, Target
+
+
+def phase_layout(nodes: int, n_phases: int) -> list[int]:
+    per = max(2, int(round(nodes / n_phases)))
+    return [per] * n_phases
+
+
+def _target_constraints(opti, alpha_col, target: Target, camera_axis):
+    if target.is_full:
+        opti.subject_to(alpha_col == ca.DM(target.alpha))
+        return
+    cam = platform_rotation(alpha_col).T @ ca.DM(camera_axis)
+    u, v = orthonormal_complement(target.direction)
+    opti.subject_to(ca.dot(cam, ca.DM(u)) == 0)
+    opti.subject_to(ca.dot(cam, ca.DM(v)) == 0)
+    opti.subject_to(ca.dot(cam, ca.DM(target.direction)) >= 0)
+
+
+def solve_free(
+    model,
+    task,
+    limits: LimitsConfig,
+    solver,
+    targets: list[Target],
+    *,
+    objective: Objective,
+    duration: float | None,
+    guess,
+    phase_durations: list[float],
+    extra: dict[int, list[float]] | None = None,
+    warm: bool = False,
+):
+    """Optimal free-path motion through `targets` (start, vias..., goal); returns
+    (PiecewiseQuadratic, NlpOutcome). `guess` is any plan with `at_times`; the phases start
+    from `phase_durations`."""
+    build_start = time.perf_counter()
+    phases = phase_layout(solver.nodes, len(targets) - 1)
+    n = sum(phases)
+    phase_of = np.repeat(np.arange(len(phases)), phases)
+    junction = np.concatenate([[0], np.cumsum(phases)])
+
+    # initial guess on the node grid of the guessed phase durations
+    t_nodes = np.concatenate(
+        [[0.0]]
+        + [
+            t0 + np.linspace(0, d, p + 1)[1:]
+            for t0, d, p in zip(
+                np.concatenate([[0], np.cumsum(phase_durations)[:-1]]),
+                phase_durations,
+                phases,
+                strict=True,
+            )
+        ]
+    )
+    _, a0, v0, _ = guess.at_times(t_nodes)
+    h0 = np.diff(t_nodes)
+    u0 = np.diff(v0, axis=0) / h0[:, None]
+    v_scale = max(float(np.max(np.abs(v0))), 1e-3)
+    u_scale = max(float(np.max(np.abs(u0))), 1e-3)
+
+    opti = ca.Opti()
+    alpha = opti.variable(3, n + 1)
+    vel = opti.variable(3, n + 1)
+    acc = opti.variable(3, n)
+    v = v_scale * vel
+    u = u_scale * acc
+    opti.set_initial(alpha, a0.T)
+    opti.set_initial(vel, v0.T / v_scale)
+    opti.set_initial(acc, u0.T / u_scale)
+    if objective is Objective.MIN_TIME or len(phases) > 1:
+        t_phase = opti.variable(len(phases))
+        opti.set_initial(t_phase, phase_durations)
+        opti.subject_to(t_phase >= 1e-4)
+        if objective is not Objective.MIN_TIME:
+            opti.subject_to(ca.sum1(t_phase) == duration)
+    else:
+        t_phase = ca.DM([duration])
+    h = ca.horzcat(*[t_phase[phase_of[k]] / phases[phase_of[k]] for k in range(n)])
+
+    # exact integration of the double integrator
+    h3 = ca.repmat(h, 3, 1)
+    opti.subject_to((alpha[:, 1:] - alpha[:, :-1] - v[:, :-1] * h3 - 0.5 * u * h3**2) == 0)
+    opti.subject_to((v[:, 1:] - v[:, :-1] - u * h3) / v_scale == 0)
+
+    # boundary conditions and targets
+    for j, target in zip(junction, targets, strict=True):
+        _target_constraints(opti, alpha[:, int(j)], target, task.camera_axis)
+    if task.rest:
+        opti.subject_to(vel[:, 0] == 0)
+        opti.subject_to(vel[:, n] == 0)
+
+    # torques at the check points (k, theta): both ends of every interval and the extras
+    pk, pth = check_points(n, extra)
+    tau_h = ca.repmat(ca.DM(pth).T, 3, 1) * h3[:, list(pk)]
+    a_pts = alpha[:, list(pk)] + v[:, list(pk)] * tau_h + 0.5 * u[:, list(pk)] * tau_h**2
+    v_pts = v[:, list(pk)] + u[:, list(pk)] * tau_h
+    tau = model.inverse_dynamics_function().map(pk.size)(a_pts, v_pts, u[:, list(pk)])
+    # speeds and pose limits depend on the state only: the nodes and the extra points
+    xk = 2 * n + np.flatnonzero((pth[2 * n :] > 0) & (pth[2 * n :] < 1))  # inside intervals
+    s_alpha = ca.horzcat(alpha, a_pts[:, list(xk)]) if xk.size else alpha
+    s_vel = ca.horzcat(v, v_pts[:, list(xk)]) if xk.size else v
+    w, margin, reach, camera = model.state_function(task.camera_axis).map(n + 1 + xk.size)(
+        s_alpha, s_vel
+    )
+    for i in range(3):
+        if limits.torque is not None:
+            opti.subject_to(opti.bounded(-1, tau[i, :] / float(limits.torque[i]), 1))
+        if limits.speed is not None:
+            opti.subject_to(opti.bounded(-1, w[i, :] / float(limits.speed[i]), 1))
+        if limits.stall_torque is not None:
+            stall, nl = float(limits.stall_torque[i]), float(limits.no_load_speed[i])
+            # the speed of each torque point: node k for (k, 0), node k+1 for (k, 1)
+            node_of = np.where(pth[: 2 * n] == 0, pk[: 2 * n], pk[: 2 * n] + 1)
+            w_at = (
+                ca.horzcat(w[i, list(node_of)], w[i, n + 1 :]) if xk.size else w[i, list(node_of)]
+            )
+            t_at = ca.horzcat(tau[i, : 2 * n], tau[i, list(xk)]) if xk.size else tau[i, : 2 * n]
+            for sign_t in (1, -1):
+                for sign_w in (1, -1):
+                    opti.subject_to((sign_t * t_at + sign_w * stall / nl * w_at) / stall <= 1)
+    if limits.min_conditioning > 0:
+        opti.subject_to(margin >= limits.min_conditioning)
+    opti.subject_to(ca.vec(reach) >= 0)
+    if task.tilt_cone is not None:
+        opti.subject_to(ca.mtimes(ca.DM(task.cone_axis).T, camera) >= np.cos(task.tilt_cone))
+
+    base = 2 * n
+    starts, ends = list(range(0, base, 2)), list(range(1, base, 2))
+    if objective is Objective.MIN_TIME:
+        opti.minimize(ca.sum1(t_phase))
+    else:
+        sq = ca.sum1(tau[:, :base] ** 2)
+        integral_sq = ca.dot(h, sq[starts] + sq[ends]) / 2
+        if objective is Objective.MIN_TORQUE:
+            opti.minimize(integral_sq)
+        else:
+            # positive mechanical work: slack p >= max(0, m10 w10) at both interval ends
+            w_base = ca.horzcat(w[:, :n], w[:, 1 : n + 1])  # nodes k (starts), k+1 (ends)
+            t_base = ca.horzcat(tau[:, starts], tau[:, ends])
+            work = opti.variable(3, base)
+            opti.subject_to(ca.vec(work) >= 0)
+            opti.subject_to(ca.vec(work - t_base * w_base) >= 0)
+            opti.set_initial(work, 0)
+            ws = ca.sum1(work)
+            opti.minimize(
+                ca.dot(h, ws[:n] + ws[n:]) / 2
+                + _energy_regularisation(limits, duration) * integral_sq
+            )
+
+    opti.solver("ipopt", ipopt_options(solver, warm=warm))
+    value, outcome = solve_opti(opti, build_start)
+    t_sol = np.concatenate([[0.0], np.cumsum(np.asarray(value(h), float).ravel())])
+    plan = PiecewiseQuadratic(
+        t_sol,
+        np.asarray(value(alpha), float).T,
+        np.asarray(value(v), float).T,
+        np.asarray(value(u), float).T,
+    )
+    return plan, outcome
