@@ -7,6 +7,7 @@ Only wiring: read the config, run the model, write the files, choose the exit co
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import shutil
@@ -143,6 +144,90 @@ def cmd_torques(args) -> int:
     return EXIT_OK
 
 
+def _optimize_summary(result) -> str:
+    lines = [f"status: {result.status.value}: {result.message}"]
+    if result.trajectory is not None:
+        traj = result.trajectory
+        lines.append(
+            f"solve {result.solve_time_s:.3g} s (+ build {result.build_time_s:.3g} s), "
+            f"{result.iterations} Ipopt iterations, {result.refinements} refinement(s), "
+            f"{traj.t.size} rows re-checked"
+        )
+        lines.append("")
+        lines.append(
+            f"{'motor':<6}{'peak |m10| [N m]':>18}{'RMS m10 [N m]':>15}{'peak |w10| [rad/s]':>20}"
+        )
+        tau_rms = rms(traj.t, traj.tau)
+        for i, leg in enumerate(LEG_NAMES):
+            lines.append(
+                f"{leg:<6}{np.abs(traj.tau[:, i]).max():>18.6g}{tau_rms[i]:>15.6g}"
+                f"{np.abs(traj.motor_speed[:, i]).max():>20.6g}"
+            )
+        binding = result.binding()
+        if binding:
+            lines.append("")
+            lines.append(
+                "binding limits: "
+                + ", ".join(
+                    f"{b['label']} ({100 * b['time_share_at_limit']:.0f} % of the time)"
+                    for b in binding
+                )
+            )
+    return "\n".join(lines)
+
+
+def cmd_optimize(args) -> int:
+    from .optimize import optimize
+
+    config = load_config(args.config, require_task=True)
+    model = Model(config.robot)
+    quiet = args.quiet
+
+    def progress(message: str) -> None:
+        if not quiet:
+            print(f"agile-wrist: {message}", file=sys.stderr, flush=True)
+
+    result = optimize(model, config, progress=progress)
+    solution = result.to_json()
+    solution["config"] = str(args.config)
+
+    def write(folder: Path) -> None:
+        atomic_write_text(
+            folder / "solution.json", json.dumps(solution, indent=2, allow_nan=False) + "\n"
+        )
+        if result.trajectory is None:
+            return
+        atomic_write_text(folder / "trajectory.csv", trajectory_csv(result.trajectory))
+        if not args.no_plots:
+            from . import plotting
+
+            title = Path(args.config).name
+            traj = result.trajectory
+            plotting.plot_torques(
+                traj, folder / "torques.png", f"Motor torques - {title}", config.limits.torque
+            )
+            plotting.plot_speeds(
+                traj, folder / "speeds.png", f"Motor speeds - {title}", config.limits.speed
+            )
+            plotting.plot_motion(
+                traj, _camera_path(model, config, traj), folder / "motion.png", f"Motion - {title}"
+            )
+            plotting.plot_usage(traj, result.usage, folder / "limits.png", f"Limits - {title}")
+
+    written = _with_output(Path(args.out), write)
+    print(_optimize_summary(result))
+    print("wrote " + ", ".join(str(p) for p in written))
+    if not result.ok:
+        print(f"agile-wrist: no solution: {result.message}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def _camera_path(model, config, traj):
+    f = model.state_function(config.task.camera_axis).map(traj.t.size)
+    return np.asarray(f(traj.alpha.T, traj.dalpha.T)[3], float).T
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="agile-wrist",
@@ -162,6 +247,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-plots", action="store_true", help="write the CSV only")
     p.set_defaults(run=cmd_torques)
+    p = sub.add_parser(
+        "optimize",
+        help="minimum-time / -torque / -energy reorientation (Ipopt)",
+        description="Solve the config's `task` under its `limits` and write "
+        "DIR/trajectory.csv, DIR/solution.json and plots.",
+    )
+    p.add_argument("config", help="YAML config with `robot` and `task` (and `limits`, `solver`)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(run=cmd_optimize)
     return parser
 
 

@@ -151,7 +151,10 @@ def solve_free(
     base = 2 * n
     starts, ends = list(range(0, base, 2)), list(range(1, base, 2))
     if objective is Objective.MIN_TIME:
-        opti.minimize(ca.sum1(t_phase))
+        # On singular arcs the duration does not decide the control; a tiny penalty on its
+        # changes (1e-6 of the guessed duration per unit scaled change) picks the smooth one.
+        smooth = 1e-6 * sum(phase_durations) * ca.sumsqr(acc[:, 1:] - acc[:, :-1])
+        opti.minimize(ca.sum1(t_phase) + smooth)
     else:
         sq = ca.sum1(tau[:, :base] ** 2)
         integral_sq = ca.dot(h, sq[starts] + sq[ends]) / 2

@@ -27,7 +27,7 @@ from .task import Objective, PathKind
 
 log = logging.getLogger(__name__)
 ACCEPT = 0.01  # a written trajectory keeps every limit within 1 %
-REFINE = 1e-4  # points above 1 + REFINE of a limit are added as constraints
+REFINE = 1e-3  # points above 1 + REFINE of a limit are added as constraints
 
 
 class SolveStatus(Enum):

@@ -40,13 +40,16 @@ def plot_torques(traj: Trajectory, path: Path, title: str = "", limits=None) -> 
     _save(fig, path)
 
 
-def plot_speeds(traj: Trajectory, path: Path, title: str = "") -> None:
-    """Motor speeds w10 of the three legs against time."""
+def plot_speeds(traj: Trajectory, path: Path, title: str = "", limits=None) -> None:
+    """Motor speeds w10 of the three legs against time (with +-limits, if given)."""
     fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
     for i, leg in enumerate(LEG_NAMES):
         ax.plot(
             traj.t, traj.motor_speed[:, i], color=_COLOURS[leg], label=f"$\\omega_{{10}}^{leg}$"
         )
+        if limits is not None:
+            for sign in (1, -1):
+                ax.axhline(sign * limits[i], color=_COLOURS[leg], ls="--", lw=0.8)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("motor speed [rad/s]")
     ax.grid(alpha=0.3)
@@ -74,4 +77,44 @@ def plot_joints(traj: Trajectory, path: Path, title: str = "") -> None:
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(title or "Platform orientation and joint angles")
+    _save(fig, path)
+
+
+def plot_usage(traj: Trajectory, usage, path: Path, title: str = "") -> None:
+    """Every limit's usage (value / limit, 1 = at the limit) against time."""
+    fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
+    for series in usage:
+        ax.plot(traj.t, series.usage, label=series.label, lw=1.2)
+    ax.axhline(1.0, color="tab:red", ls="--", lw=1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("usage of the limit")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title(title or "Limits along the motion (1 = at the limit)")
+    _save(fig, path)
+
+
+def plot_motion(traj: Trajectory, camera, path: Path, title: str = "") -> None:
+    """Platform Euler angles against time, and the camera axis path (tilt/azimuth, polar)."""
+    import numpy as np
+
+    fig = plt.figure(figsize=(10, 4), constrained_layout=True)
+    ax = fig.add_subplot(1, 2, 1)
+    for k in range(3):
+        ax.plot(traj.t, np.degrees(traj.alpha[:, k]), label=f"$\\alpha_{k + 1}$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("Euler angle [deg]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    polar = fig.add_subplot(1, 2, 2, projection="polar")
+    if camera is not None:
+        tilt = np.degrees(np.arccos(np.clip(camera[:, 2], -1, 1)))
+        azimuth = np.arctan2(camera[:, 1], camera[:, 0])
+        polar.plot(azimuth, tilt, color="tab:purple")
+        polar.plot(azimuth[0], tilt[0], "o", color="tab:green", label="start")
+        polar.plot(azimuth[-1], tilt[-1], "s", color="tab:red", label="goal")
+        polar.legend(loc="lower left", fontsize=7)
+    polar.set_title("camera axis: tilt from base z [deg] / azimuth", fontsize=9)
+    fig.suptitle(title or "Motion")
     _save(fig, path)
