@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from .config import LEG_NAMES  # noqa: E402
 from .results import Trajectory  # noqa: E402
@@ -60,8 +61,6 @@ def plot_speeds(traj: Trajectory, path: Path, title: str = "", limits=None) -> N
 
 def plot_joints(traj: Trajectory, path: Path, title: str = "") -> None:
     """Platform Euler angles and the nine joint angles (degrees) against time."""
-    import numpy as np
-
     fig, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 9), constrained_layout=True)
     for k in range(3):
         axes[0].plot(traj.t, np.degrees(traj.alpha[:, k]), label=f"$\\alpha_{k + 1}$")
@@ -82,23 +81,22 @@ def plot_joints(traj: Trajectory, path: Path, title: str = "") -> None:
 
 def plot_usage(traj: Trajectory, usage, path: Path, title: str = "") -> None:
     """Every limit's usage (value / limit, 1 = at the limit) against time."""
-    fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
-    for series in usage:
-        ax.plot(traj.t, series.usage, label=series.label, lw=1.2)
+    fig, ax = plt.subplots(figsize=(9.5, 3.8), constrained_layout=True)
+    colours = plt.cm.tab20(np.linspace(0, 1, 20))
+    for i, series in enumerate(usage):
+        ax.plot(traj.t, series.usage, label=series.label, lw=1.2, color=colours[(2 * i) % 19])
     ax.axhline(1.0, color="tab:red", ls="--", lw=1)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("usage of the limit")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.set_title(title or "Limits along the motion (1 = at the limit)")
     _save(fig, path)
 
 
 def plot_motion(traj: Trajectory, camera, path: Path, title: str = "") -> None:
     """Platform Euler angles against time, and the camera axis path (tilt/azimuth, polar)."""
-    import numpy as np
-
     fig = plt.figure(figsize=(10, 4), constrained_layout=True)
     ax = fig.add_subplot(1, 2, 1)
     for k in range(3):

@@ -5,6 +5,7 @@ Validation errors can then point at `line N` of the user's file, not only at a k
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import yaml
@@ -49,6 +50,17 @@ def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode, deep: bool =
 
 
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+# YAML 1.1 (PyYAML) reads 2e-5 or 1E3 without a decimal point as strings; YAML 1.2 and every
+# engineer read them as numbers. Resolve those forms as floats too.
+_LineLoader.yaml_implicit_resolvers = {
+    key: list(value) for key, value in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_LineLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
 
 
 def load_yaml(path: str | Path) -> LineDict:

@@ -35,6 +35,11 @@ def main() -> None:
     parser.add_argument("--config", default=str(ROOT / "configs" / "staicu_example.yaml"))
     parser.add_argument("--samples", type=int, default=10_000)
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument(
+        "--free-repeats", type=int, default=1, help="runs per free-path solve (slow: seconds each)"
+    )
+    parser.add_argument("--nodes", default="25,50,100,200")
+    parser.add_argument("--skip-optimisation", action="store_true")
     args = parser.parse_args()
 
     start = time.perf_counter()
@@ -83,8 +88,62 @@ def main() -> None:
     print(f"|{'-' * 44}|{'-' * 12}|")
     for name, seconds in rows:
         print(f"| {name:<42} | {seconds * 1e6:>10.3f} |")
+    if args.skip_optimisation:
+        return
     print()
-    print("Optimisation solve times: not yet in this version (issue 3).")
+    bench_optimisation(args)
+
+
+def bench_optimisation(args) -> None:
+    """Solve time (Ipopt wall time, refinements included) per objective, path and node count,
+    on the paper's robot turning to Euler angles (10, 20, 30) deg under 0.5 N m, 30 rad/s."""
+    from agile_wrist.config import parse_config
+    from agile_wrist.model import Model
+    from agile_wrist.optimize import optimize
+
+    nodes = [int(n) for n in args.nodes.split(",")]
+    cases = [(o, p) for p in ("geodesic", "free") for o in ("min_time", "min_torque", "min_energy")]
+    robot = parse_config({"robot": {}}).robot
+    model = Model(robot)
+    header = f"| {'objective':<11} | {'path':<9} | " + " | ".join(f"{n:>5} nodes" for n in nodes)
+    print(
+        f"Optimisation: Ipopt wall time [s], refinements included; median of {args.repeats} "
+        f"(geodesic) / {args.free_repeats} (free) runs; growth p of time ~ nodes^p"
+    )
+    print(header + " | growth |")
+    print(
+        "|" + "|".join("-" * (len(c) + 2) for c in header.strip("| ").split(" | ")) + "|--------|"
+    )
+    for objective, path in cases:
+        repeats = args.repeats if path == "geodesic" else args.free_repeats
+        times = []
+        for n in nodes:
+            task = {
+                "objective": objective,
+                "path": path,
+                "start": {"euler_deg": [0, 0, 0]},
+                "goal": {"euler_deg": [10, 20, 30]},
+            }
+            if objective != "min_time":
+                task["duration"] = 0.3
+            cfg = parse_config(
+                {
+                    "robot": {},
+                    "task": task,
+                    "limits": {"torque": [0.5] * 3, "speed": [30] * 3},
+                    "solver": {"nodes": n},
+                },
+                require_task=True,
+            )
+            runs = []
+            for _ in range(repeats):
+                result = optimize(model, cfg, progress=lambda m: None)
+                runs.append(result.solve_time_s if result.ok else float("nan"))
+            times.append(statistics.median(runs))
+        # growth exponent p of time ~ nodes^p between the first and last node counts
+        growth = np.log(times[-1] / times[0]) / np.log(nodes[-1] / nodes[0])
+        cells = " | ".join(f"{t:>11.3f}" for t in times)
+        print(f"| {objective:<11} | {path:<9} | {cells} | {growth:>6.2f} |", flush=True)
 
 
 if __name__ == "__main__":

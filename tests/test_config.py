@@ -111,3 +111,85 @@ def test_bad_config_names_key_line_expected_and_got(tmp_path, text, fragments):
     message = str(info.value)
     for fragment in fragments:
         assert fragment in message, message
+
+
+T = "robot: {}\ntask: {objective: min_time, "  # an open task mapping, completed per case
+TASK_OK = "robot: {}\ntask:\n  objective: min_time\n  goal: {euler_deg: [1, 2, 3]}\n"
+
+
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        (
+            "robot: {}\ntask: {objective: fastest, goal: {euler: [0, 0, 0]}}\n",
+            ["task.objective", "min_time | min_torque | min_energy", "'fastest'"],
+        ),
+        (
+            "robot: {}\ntask: {objective: min_torque, goal: {euler: [0, 0, 0]}}\n",
+            ["task.duration", "missing", "min_torque"],
+        ),
+        (
+            T + "goal: {point: [0, 0, 0]}}\n",
+            ["task.goal.point", "non-zero"],
+        ),
+        (
+            T + "goal: {point: [0, 0, 1], euler: [0, 0, 0]}}\n",
+            ["task.goal", "exactly one"],
+        ),
+        (
+            T + "goal: {matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 2]]}}\n",
+            ["task.goal.matrix", "rotation matrix"],
+        ),
+        (
+            T + "goal: {euler: [0, 0, 0]}, via: {euler: [0, 0, 0]}}\n",
+            ["task.via", "list of targets"],
+        ),
+        (
+            T + "goal: {euler: [0, 0, 0]}, via: [{eulr: [0, 0, 0]}]}\n",
+            ["task.via[0]", "exactly one"],
+        ),
+        (
+            T + "path: geodesic, rest: false, goal: {euler: [0, 0, 1]}}\n",
+            ["task.rest", "geodesic"],
+        ),
+        (
+            T + "goal: {euler: [0, 0, 1]}, objectve: x}\n",
+            ["task.objectve", "unknown key"],
+        ),
+        (TASK_OK + "solver: {nodes: 2}\n", ["solver.nodes", ">= 4"]),
+        (TASK_OK + "limits: {stall_torque: [1, 1, 1]}\n", ["limits.no_load_speed", "both"]),
+        (TASK_OK + "limits: {min_conditioning: 1.5}\n", ["limits.min_conditioning", "< 1"]),
+        (TASK_OK + "limits: {speed: [1, 1]}\n", ["limits.speed", "3 numbers"]),
+    ],
+)
+def test_bad_task_config_names_key(tmp_path, text, fragments):
+    with pytest.raises(ConfigError) as info:
+        load_config(write(tmp_path, text), require_task=True)
+    for fragment in fragments:
+        assert fragment in str(info.value), str(info.value)
+
+
+def test_task_targets_in_every_form(tmp_path):
+    a = np.array([[0.0, 1, 0], [-1, 0, 0], [0, 0, 1]])  # rz(90 deg), base -> platform
+    text = (
+        "robot: {}\ntask:\n  objective: min_time\n  start: {euler_deg: [0, 0, 90]}\n"
+        f"  goal: {{matrix: {a.tolist()}}}\n"
+        "  via: [{point: [0, 0.2, 1]}, {point: [0.2, 0, 1], roll_deg: 10}]\n"
+    )
+    task = load_config(write(tmp_path, text), require_task=True).task
+    assert np.allclose(task.start.alpha, [0, 0, math.pi / 2])
+    assert np.allclose(task.goal.alpha, [0, 0, math.pi / 2], atol=1e-15)
+    assert not task.via[0].is_full and task.via[0].roll is None
+    assert task.via[1].is_full and task.via[1].roll == pytest.approx(math.radians(10))
+    assert task.rest and task.tilt_cone is None
+
+
+def test_exponent_without_decimal_point_is_a_number(tmp_path):
+    """YAML 1.1 would read 2e-5 as a string; SPEC.md writes inertia that way."""
+    text = (
+        "robot:\n  payload: {mass: 5e-2, com: [0, 0, 3E-2], "
+        "inertia: [[2e-5, 0, 0], [0, 2e-5, 0], [0, 0, 1e-5]]}\n  radius: 7.4e-2\n"
+    )
+    robot = load_config(write(tmp_path, text)).robot
+    assert robot.payload.inertia[0, 0] == 2e-5 and robot.payload.mass == 0.05
+    assert robot.radius == 0.074 and robot.payload.com[2] == 0.03
