@@ -223,6 +223,95 @@ def cmd_optimize(args) -> int:
     return EXIT_OK
 
 
+def _report_summary(data) -> str:
+    lines = [data.verdict(), ""]
+    lines.append(
+        f"{'motor':<6}{'peak |torque|':>15}{'limit':>10}{'RMS':>12}{'rating':>10}"
+        f"{'peak |speed|':>14}{'limit':>10}  verdict"
+    )
+    for m in data.motors:
+
+        def f(x):
+            return "-" if x is None else f"{x:.4g}"
+
+        lines.append(
+            f"{m.name:<6}{m.peak_torque:>15.4g}{f(m.torque_limit):>10}"
+            f"{m.rms_torque:>12.4g}{f(m.rated_torque):>10}{m.peak_speed:>14.4g}"
+            f"{f(m.speed_limit):>10}  {'ok' if m.feasible else 'FAIL'}"
+        )
+    lines.append(f"torques: {data.torque_basis}; {data.t.size} instants checked")
+    return "\n".join(lines)
+
+
+def cmd_report(args) -> int:
+    from .motion import refine_table
+    from .report import ReportData, build_report, report_html
+    from .results import read_motion_csv
+
+    config = load_config(args.config, require_motion=args.trajectory is None)
+    if args.trajectory is not None:
+        table = read_motion_csv(Path(args.trajectory))
+        motion = refine_table(table, args.refine)
+        source = {
+            "config": str(args.config),
+            "trajectory": str(args.trajectory),
+            "rows": int(table.t.size),
+            "refine": args.refine,
+        }
+    else:
+        motion = sample_motion(config.motion, refine=args.refine)
+        source = {
+            "config": str(args.config),
+            "motion": config.motion.law.value,
+            "refine": args.refine,
+        }
+    model = Model(config.robot)
+    try:
+        traj = model.evaluate(
+            motion.t, motion.alpha, motion.dalpha, motion.ddalpha, min_conditioning=0.0
+        )
+        data = build_report(traj, config.limits, config.motors, source)
+    except MotionError as exc:
+        data = ReportData(
+            source,
+            np.zeros(0),
+            [],
+            "",
+            np.zeros(0),
+            config.limits.min_conditioning,
+            [],
+            0.0,
+            reason=str(exc),
+        )
+    summary = data.to_json()
+
+    def write(folder: Path) -> None:
+        atomic_write_text(
+            folder / "report.json", json.dumps(summary, indent=2, allow_nan=False) + "\n"
+        )
+        figures = []
+        if data.reason is None and not args.no_plots:
+            from . import plotting
+
+            figs = plotting.report_figures(data)
+            if args.pdf:
+                plotting.write_pdf(figs, folder / "report.pdf")
+            figures = plotting.render_png(figs)
+        atomic_write_text(
+            folder / "report.html",
+            report_html(data, figures, Path(args.trajectory or args.config).name),
+        )
+
+    written = _with_output(Path(args.out), write)
+    if data.reason is None:
+        print(_report_summary(data))
+    print("wrote " + ", ".join(str(p) for p in written))
+    if not data.feasible:
+        print(f"agile-wrist: not feasible: {'; '.join(data.reasons())}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
 def _camera_path(model, config, traj):
     f = model.state_function(config.task.camera_axis).map(traj.t.size)
     return np.asarray(f(traj.alpha.T, traj.dalpha.T)[3], float).T
@@ -258,6 +347,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     p.set_defaults(run=cmd_optimize)
+    p = sub.add_parser(
+        "report",
+        help="can these motors drive this motion? (exit 0 yes, 1 no)",
+        description="Check the config's `motion`, or a trajectory CSV, against the motors of "
+        "`limits` and `motors`; write DIR/report.html and DIR/report.json.",
+    )
+    p.add_argument("config", help="YAML config with `robot` (and `limits`, `motors`, `motion`)")
+    p.add_argument("--trajectory", metavar="CSV", help="a trajectory file (t, alpha1..3, ...)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument(
+        "--refine",
+        type=int,
+        default=4,
+        metavar="F",
+        help="instants checked per sample interval (default 4; 1: the samples only)",
+    )
+    p.add_argument("--pdf", action="store_true", help="also write DIR/report.pdf")
+    p.add_argument("--no-plots", action="store_true", help="no figures in the report")
+    p.set_defaults(run=cmd_report)
     return parser
 
 

@@ -14,12 +14,12 @@ import numpy as np
 
 from . import geometry
 from .errors import ConfigError
+from .geometry import LEG_NAMES  # noqa: E402  (re-exported)
 from .inertia import Body, circular_arc, inertia_problem, triangular_plate
+from .motors import MotorSet, read_motors
 from .schema import Section
 from .task import SolverConfig, TaskConfig, read_solver, read_task
 from .yamlio import load_yaml
-
-LEG_NAMES = ("A", "B", "C")
 
 # Paper values (SPEC.md sections 1, 3 and 6): the defaults of every robot key.
 PAPER_RADIUS = 0.074
@@ -109,6 +109,7 @@ class Config:
     source: Path | None = None
     task: TaskConfig | None = None
     solver: SolverConfig = field(default_factory=SolverConfig)
+    motors: MotorSet = field(default_factory=MotorSet)
 
 
 # --------------------------------------------------------------------------------------------
@@ -300,11 +301,6 @@ def _read_limits(sec: Section | None) -> LimitsConfig:
     return LimitsConfig(**out)
 
 
-_LATER_SECTIONS = {
-    "motors": "agile-wrist report",
-}
-
-
 def parse_config(
     data: dict,
     *,
@@ -315,17 +311,6 @@ def parse_config(
     """Validate a config mapping (as loaded from YAML) into a frozen Config."""
     src = str(source) if source is not None else None
     top = Section(data, "", source=src)
-    for key, command in _LATER_SECTIONS.items():
-        if top.has(key):
-            raise ConfigError(
-                key,
-                "a section this version reads",
-                key,
-                top.line_of(key),
-                source=src,
-                message=f"section '{key}' is read by `{command}`, which this "
-                "version of agile-wrist does not have yet",
-            )
     robot_sec = top.section("robot", required=True)
     robot = _read_robot(robot_sec)
     base_dir = source.parent if source is not None else Path.cwd()
@@ -335,8 +320,9 @@ def parse_config(
     task_sec = top.section("task", required=require_task)
     task = read_task(task_sec) if task_sec is not None else None
     solver = read_solver(top.section("solver"))
+    motors = read_motors(top.section("motors"), base_dir)
     top.finish()
-    return Config(robot, motion, limits, source, task, solver)
+    return Config(robot, motion, limits, source, task, solver, motors)
 
 
 def load_config(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+LEG_NAMES = ("A", "B", "C")
 U3 = ca.DM([0.0, 0.0, 1.0])
 
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from .config import MotionConfig, MotionLaw
 from .results import read_motion_csv
-from .spline import cubic_spline
+from .spline import cubic_spline, hermite
 
 
 @dataclass(frozen=True)
@@ -31,12 +31,15 @@ def cosine_law(t, amplitude, period, offset=None) -> SampledMotion:
     return SampledMotion(t, offset + amplitude * (1 - c), amplitude * w * s, amplitude * w**2 * c)
 
 
-def sample_motion(motion: MotionConfig) -> SampledMotion:
-    """The motion of a config's `motion` section, sampled (SPEC.md section 6)."""
+def sample_motion(motion: MotionConfig, refine: int = 1) -> SampledMotion:
+    """The motion of a config's `motion` section, sampled (SPEC.md section 6); `refine` > 1
+    puts refine - 1 more instants between consecutive samples."""
     if motion.law is MotionLaw.COSINE:
-        t = np.linspace(0.0, motion.duration, motion.samples)
+        t = np.linspace(0.0, motion.duration, (motion.samples - 1) * refine + 1)
         return cosine_law(t, motion.amplitude, motion.period, motion.offset)
     table = read_motion_csv(motion.file)
+    if refine > 1:
+        return refine_table(table, refine)
     if motion.samples is not None:
         t = np.linspace(table.t[0], table.t[-1], motion.samples)
         if table.dalpha is None:
@@ -52,3 +55,32 @@ def sample_motion(motion: MotionConfig) -> SampledMotion:
     elif ddalpha is None:
         ddalpha = cubic_spline(table.t, table.dalpha, table.t)[1]
     return SampledMotion(table.t, table.alpha, dalpha, ddalpha)
+
+
+def refine_table(table, refine: int) -> SampledMotion:
+    """A tabulated motion with refine - 1 instants between rows: cubic Hermite interpolation
+    of (alpha, dalpha) where the file has rates (exact where alpha is piecewise quadratic
+    with breaks at rows, as in `optimize` output), else the not-a-knot spline; the rows keep
+    their own values."""
+    t = table.t
+    frac = np.arange(refine) / refine
+    k = np.append(np.repeat(np.arange(t.size - 1), refine), t.size - 2)
+    theta = np.append(np.tile(frac, t.size - 1), 1.0)
+    tq = t[k] + theta * (t[k + 1] - t[k])
+    if table.dalpha is None:
+        alpha, dalpha, ddalpha = cubic_spline(t, table.alpha, tq)
+        return SampledMotion(tq, alpha, dalpha, ddalpha)
+    alpha, dalpha, ddalpha = hermite(
+        table.alpha[k],
+        table.alpha[k + 1],
+        table.dalpha[k],
+        table.dalpha[k + 1],
+        (t[k + 1] - t[k])[:, None],
+        theta[:, None],
+    )
+    rows = np.append(np.flatnonzero(theta == 0), tq.size - 1)  # positions of the file's rows
+    idx = np.append(k[theta == 0], t.size - 1)
+    alpha[rows], dalpha[rows] = table.alpha[idx], table.dalpha[idx]
+    if table.ddalpha is not None:
+        ddalpha[rows] = table.ddalpha[idx]
+    return SampledMotion(tq, alpha, dalpha, ddalpha)

@@ -26,8 +26,8 @@ from .rotations import euler_from_matrix, euler_to_matrix, pointing_matrix
 from .task import Objective, PathKind
 
 log = logging.getLogger(__name__)
-ACCEPT = 0.01  # a written trajectory keeps every limit within 1 %
-REFINE = 1e-3  # points above 1 + REFINE of a limit are added as constraints
+ACCEPT = 0.01  # a result breaking a limit by more than 1 % on the dense grid is a failure
+REFINE = 1e-3  # without back-off: points above 1 + REFINE of a limit become constraints
 
 
 class SolveStatus(Enum):
@@ -253,6 +253,10 @@ def optimize(
     """Solve the config's task; never raises for an infeasible or failed solve."""
     say = progress or log.info
     task, limits, solver = config.task, config.limits, config.solver
+    # The NLP sees limits tightened by solver.backoff, so that the motion between nodes keeps
+    # the true limits, which the dense re-check (and `agile-wrist report`) hold it to.
+    nlp_limits, nlp_task = backed_off(limits, task, solver.backoff)
+    refine_level = 1 - solver.backoff / 2 if solver.backoff > 0 else 1 + REFINE
     targets = [task.start, *task.via, task.goal]
     result = OptimizationResult(
         SolveStatus.FAILED, "", task.objective, task.path, nodes=solver.nodes
@@ -283,8 +287,8 @@ def optimize(
         def solve(extra, warm):
             return solve_geodesic(
                 model,
-                task,
-                limits,
+                nlp_task,
+                nlp_limits,
                 solver,
                 path,
                 objective=task.objective,
@@ -294,7 +298,7 @@ def optimize(
             )
     else:
         guess, phase_durations = _free_guess(
-            model, task, limits, solver, path, path_problem, say, result
+            model, nlp_task, nlp_limits, solver, path, path_problem, say, result
         )
         say(
             f"free-path {task.objective.value}: {solver.nodes} nodes, {len(targets) - 1} "
@@ -305,8 +309,8 @@ def optimize(
         def solve(extra, warm):
             plan, outcome = solve_free(
                 model,
-                task,
-                limits,
+                nlp_task,
+                nlp_limits,
                 solver,
                 targets,
                 objective=task.objective,
@@ -337,7 +341,7 @@ def optimize(
             f"{outcome.solve_time_s:.3g} s; objective {outcome.objective:.6g}; worst limit "
             f"usage on the {solver.check_factor}x grid {worst:.6f}"
         )
-        more = _violated_points(usage, k, theta, 1 + REFINE)
+        more = _violated_points(usage, k, theta, refine_level)
         if not more or round_ == solver.refinements:
             break
         extra = _merge(extra, more)
@@ -355,6 +359,12 @@ def optimize(
     result.duration = plan.duration
     result.objective_value = outcome.objective
     worst = max((s.max_usage for s in usage), default=0.0)
+    if worst > 1:
+        bad = max(usage, key=lambda s: s.max_usage)
+        result.notes.append(
+            f"{bad.label} reaches {100 * bad.max_usage:.3f} % of its limit "
+            "between nodes on the dense grid"
+        )
     if worst > 1 + ACCEPT:
         result.status = SolveStatus.FAILED
         bad = max(usage, key=lambda s: s.max_usage)
@@ -369,6 +379,27 @@ def optimize(
         f"{plan.duration:.6g} s, objective {outcome.objective:.6g}"
     )
     return result
+
+
+def backed_off(limits, task, backoff: float):
+    """Limits and task with every bound tightened by the fraction `backoff`."""
+    if backoff == 0:
+        return limits, task
+    keep = 1 - backoff
+
+    def scale(x):
+        return None if x is None else x * keep
+
+    nlp_limits = replace(
+        limits,
+        torque=scale(limits.torque),
+        speed=scale(limits.speed),
+        stall_torque=scale(limits.stall_torque),
+        no_load_speed=scale(limits.no_load_speed),
+        min_conditioning=limits.min_conditioning * (1 + backoff),
+    )
+    nlp_task = replace(task, tilt_cone=scale(task.tilt_cone))
+    return nlp_limits, nlp_task
 
 
 def _phase_durations(plan, n_phases, nodes):

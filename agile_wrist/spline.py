@@ -63,8 +63,12 @@ def cubic_spline(x, y, xq):
     i = np.clip(np.searchsorted(x, xq, side="right") - 1, 0, x.size - 2)
     h = (x[i + 1] - x[i])[:, None]
     u = ((xq - x[i]) / (x[i + 1] - x[i]))[:, None]
-    y0, y1, s0, s1 = y[i], y[i + 1], s[i], s[i + 1]
-    # Cubic Hermite basis on [x_i, x_{i+1}] with values y and slopes s.
+    return hermite(y[i], y[i + 1], s[i], s[i + 1], h, u)
+
+
+def hermite(y0, y1, m0, m1, h, u):
+    """The cubic with values y0, y1 and slopes m0, m1 at the ends of an interval of length h,
+    at fractions u of it: value, first and second derivative."""
     h00, h10, h01, h11 = (
         2 * u**3 - 3 * u**2 + 1,
         u**3 - 2 * u**2 + u,
@@ -73,7 +77,7 @@ def cubic_spline(x, y, xq):
     )
     d00, d10, d01, d11 = 6 * u**2 - 6 * u, 3 * u**2 - 4 * u + 1, -6 * u**2 + 6 * u, 3 * u**2 - 2 * u
     e00, e10, e01, e11 = 12 * u - 6, 6 * u - 4, -12 * u + 6, 6 * u - 2
-    value = h00 * y0 + h10 * h * s0 + h01 * y1 + h11 * h * s1
-    first = (d00 * y0 + d10 * h * s0 + d01 * y1 + d11 * h * s1) / h
-    second = (e00 * y0 + e10 * h * s0 + e01 * y1 + e11 * h * s1) / h**2
+    value = h00 * y0 + h10 * h * m0 + h01 * y1 + h11 * h * m1
+    first = (d00 * y0 + d10 * h * m0 + d01 * y1 + d11 * h * m1) / h
+    second = (e00 * y0 + e10 * h * m0 + e01 * y1 + e11 * h * m1) / h**2
     return value, first, second

@@ -71,6 +71,7 @@ class SolverConfig:
     check_factor: int = 8
     refinements: int = 4
     verbose: bool = False
+    backoff: float = 2e-3
 
 
 def _unit(sec: Section, key: str, default=None) -> np.ndarray:
@@ -194,8 +195,9 @@ def read_solver(sec: Section | None) -> SolverConfig:
     tol = sec.number("tol", 1e-8, minimum=0.0, strict_min=True)
     check_factor = sec.integer("check_factor", 8, minimum=1)
     refinements = sec.integer("refinements", 4, minimum=0)
+    backoff = sec.number("backoff", 2e-3, minimum=0.0, maximum=0.1)
     verbose = sec.raw("verbose", False)
     if not isinstance(verbose, bool):
         raise sec.error("verbose", "true or false", verbose)
     sec.finish()
-    return SolverConfig(nodes, max_iter, tol, check_factor, refinements, verbose)
+    return SolverConfig(nodes, max_iter, tol, check_factor, refinements, verbose, backoff)

@@ -99,7 +99,7 @@ def test_python_entry_point():
         ("robot: {}\nrobot: {}\n", ["robot", "line 2", "twice"]),
         ("motion: {amplitude_deg: [1, 1, 1]}\n", ["robot", "missing"]),
         ("robot: {}\ntask: {objective: min_time}\n", ["task.goal", "missing"]),
-        ("robot: {}\nmotors: {}\n", ["motors", "agile-wrist report"]),
+        ("robot: {}\nmotors: {A: {gear_ratio: -2}}\n", ["motors.A.gear_ratio", "> 0", "-2"]),
         ("robot:\n  radius: [0.07\n", ["line", "malformed YAML"]),
         ("robot:\n\tradius: 1\n", ["line 2", "malformed YAML"]),
         ("- 1\n- 2\n", ["top level", "mapping"]),

@@ -91,6 +91,7 @@ def test_bang_bang_1dof_rotation_about_z_matches_analytic_minimum_time():
         limits={"torque": [0.05, 0.05, 0.05]},
         nodes=200,
         robot=SPHERE,
+        backoff=0,
     )
     result = solve(cfg)
     assert result.status is SolveStatus.SOLVED
@@ -116,11 +117,11 @@ def test_min_time_is_bang_bang_and_keeps_limits_on_dense_grid(free_min_time):
     r = free_min_time
     assert r.status is SolveStatus.SOLVED
     usage = motor_usage(r).max(axis=1)
-    # at almost every node (where the limits are imposed) a motor is at its limit, and between
-    # nodes (where ddalpha is constant and the torque drifts) one stays within 5 % of it
-    assert (usage[::8] >= 0.999).mean() >= 0.9
+    # at almost every node (where the limits are imposed, backed off by 0.2 %) a motor is at
+    # its limit, and between nodes (ddalpha constant, the torque drifts) one is within 5 %
+    assert (usage[::8] >= 0.997).mean() >= 0.9
     assert usage.min() >= 0.95
-    assert max(s.max_usage for s in r.usage) <= 1.01
+    assert max(s.max_usage for s in r.usage) <= 1.0  # the back-off keeps the true limits
     assert r.trajectory.t.size == r.nodes * 8 + 1
 
 
@@ -137,8 +138,8 @@ def test_written_trajectory_keeps_limits_when_re_evaluated(tmp_path):
     ddalpha = np.column_stack([rows[f"ddalpha{i}"] for i in (1, 2, 3)])
     model = Model(parse_config({"robot": {}}).robot)
     traj = model.evaluate(rows["t"], alpha, dalpha, ddalpha)
-    assert np.abs(traj.tau).max() <= 0.5 * 1.01
-    assert np.abs(traj.motor_speed).max() <= 30 * 1.01
+    assert np.abs(traj.tau).max() <= 0.5
+    assert np.abs(traj.motor_speed).max() <= 30
     assert np.array_equal(traj.tau[:, 0], rows["m10_A"])
     solution = json.loads((tmp_path / "out" / "solution.json").read_text())
     for key in (
@@ -209,7 +210,7 @@ def test_geodesic_min_time_agrees_with_toppra(geodesic_min_time):
     assert traj is not None
     # the speed limits do not bind on this task (peak |w10| is well below 30 rad/s)
     assert max(s.max_usage for s in geodesic_min_time.usage if s.key.startswith("speed")) < 0.9
-    ours = solve(config({"path": "geodesic"}, nodes=200)).duration
+    ours = solve(config({"path": "geodesic"}, nodes=200, backoff=0)).duration
     assert ours == pytest.approx(traj.duration, rel=2e-3)  # 4e-4 measured at 200 nodes
 
 
@@ -283,7 +284,7 @@ def test_tilt_cone_and_envelope_hold():
     assert r.ok, r.message
     keys = {s.key for s in r.usage}
     assert {"envelope_A", "tilt"} <= keys
-    assert max(s.max_usage for s in r.usage) <= 1.01
+    assert max(s.max_usage for s in r.usage) <= 1.0
 
 
 # -- infeasible tasks -------------------------------------------------------------------------
