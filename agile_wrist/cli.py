@@ -312,6 +312,28 @@ def cmd_report(args) -> int:
     return EXIT_OK
 
 
+def cmd_codegen(args) -> int:
+    from .compiled import generate_c
+
+    config = load_config(args.config)
+    f = Model(config.robot).inverse_dynamics_function()
+    code, header = generate_c([f], "inverse_dynamics")
+
+    def write(folder: Path) -> None:
+        atomic_write_text(folder / "inverse_dynamics.c", code)
+        atomic_write_text(folder / "inverse_dynamics.h", header)
+
+    written = _with_output(Path(args.out), write)
+    print(
+        f"inverse dynamics of {args.config} as C: {f.n_instructions()} instructions; "
+        "build with `cc -O3 -fPIC -shared inverse_dynamics.c -o libinverse_dynamics.so -lm`, "
+        "load with casadi.external('inverse_dynamics', path) or call "
+        "inverse_dynamics_batch() from C"
+    )
+    print("wrote " + ", ".join(str(p) for p in written))
+    return EXIT_OK
+
+
 def _camera_path(model, config, traj):
     f = model.state_function(config.task.camera_axis).map(traj.t.size)
     return np.asarray(f(traj.alpha.T, traj.dalpha.T)[3], float).T
@@ -366,6 +388,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pdf", action="store_true", help="also write DIR/report.pdf")
     p.add_argument("--no-plots", action="store_true", help="no figures in the report")
     p.set_defaults(run=cmd_report)
+    p = sub.add_parser(
+        "codegen",
+        help="the inverse dynamics as a self-contained C file (feed-forward of a controller)",
+        description="Write DIR/inverse_dynamics.c and DIR/inverse_dynamics.h: the robot's "
+        "inverse dynamics in CasADi's calling convention, plus inverse_dynamics_batch().",
+    )
+    p.add_argument("config", help="YAML config with a `robot` section")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.set_defaults(run=cmd_codegen)
     return parser
 
 

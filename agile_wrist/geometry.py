@@ -18,6 +18,11 @@ def rz(p):
     return ca.vertcat(ca.horzcat(c, s, 0), ca.horzcat(-s, c, 0), ca.horzcat(0, 0, 1))
 
 
+def rz_cs(c, s):
+    """rz from its cosine and sine."""
+    return ca.vertcat(ca.horzcat(c, s, 0), ca.horzcat(-s, c, 0), ca.horzcat(0, 0, 1))
+
+
 def ry(p):
     """Passive rotation about y: [[c, 0, -s], [0, 1, 0], [s, 0, c]]."""
     c, s = ca.cos(p), ca.sin(p)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .geometry import U3, platform_rotation, rx, ry, rz  # noqa: F401  (rx/ry re-exported)
+from .geometry import U3, platform_rotation, rx, ry, rz, rz_cs  # noqa: F401
 
 E1 = ca.DM([1.0, 0.0, 0.0])
 E2 = ca.DM([0.0, 1.0, 0.0])
@@ -103,14 +103,16 @@ def leg_inverse_kinematics(c1, c2, c3, beta: float, gamma: float, elbow: int, a)
     disc = rho2 - big_c**2
     root = ca.sqrt(ca.fmax(disc, 0.0))
     s = -float(elbow)
-    phi10 = ca.atan2(big_b * big_c + s * big_a * root, big_a * big_c - s * big_b * root)
-    a10 = rz(phi10) @ c1
+    # cos and sin of each angle straight from the geometry (the angles themselves are only
+    # outputs): |(x10, y10)| = rho2 exactly, and r32 is rz(phi32) itself
+    x10, y10 = big_a * big_c - s * big_b * root, big_b * big_c + s * big_a * root
+    a10 = rz_cs(x10 / rho2, y10 / rho2) @ c1
     v = c2 @ (a10 @ z3)
-    phi21 = ca.atan2(v[1], v[0])
-    a21 = rz(phi21) @ c2
-    r32 = target @ (a21 @ a10).T @ c3.T  # = rz(phi32)
-    phi32 = ca.atan2(r32[0, 1], r32[0, 0])
-    a32 = rz(phi32) @ c3
+    norm21 = ca.sqrt(v[0] ** 2 + v[1] ** 2)
+    a21 = rz_cs(v[0] / norm21, v[1] / norm21) @ c2
+    r32 = target @ (a21 @ a10).T @ c3.T
+    a32 = rz_cs(r32[0, 0], r32[0, 1]) @ c3
+    phi10, phi21, phi32 = ca.atan2(y10, x10), ca.atan2(v[1], v[0]), ca.atan2(r32[0, 1], r32[0, 0])
     return phi10, phi21, phi32, disc / rho2, a10, a21, a32
 
 
