@@ -53,11 +53,14 @@ def solve_free(
     phase_durations: list[float],
     extra: dict[int, list[float]] | None = None,
     warm: bool = False,
+    functions=None,
 ):
     """Optimal free-path motion through `targets` (start, vias..., goal); returns
     (PiecewiseQuadratic, NlpOutcome). `guess` is any plan with `at_times`; the phases start
     from `phase_durations`."""
     build_start = time.perf_counter()
+    if functions is None:  # (inverse_dynamics, state) Functions, as Model.nlp_functions gives
+        functions = model.nlp_functions(task.camera_axis)
     phases = phase_layout(solver.nodes, len(targets) - 1)
     n = sum(phases)
     phase_of = np.repeat(np.arange(len(phases)), phases)
@@ -118,14 +121,13 @@ def solve_free(
     tau_h = ca.repmat(ca.DM(pth).T, 3, 1) * h3[:, list(pk)]
     a_pts = alpha[:, list(pk)] + v[:, list(pk)] * tau_h + 0.5 * u[:, list(pk)] * tau_h**2
     v_pts = v[:, list(pk)] + u[:, list(pk)] * tau_h
-    tau = model.inverse_dynamics_function().map(pk.size)(a_pts, v_pts, u[:, list(pk)])
+    tau_fun, state_fun = functions
+    tau = tau_fun.map(pk.size)(a_pts, v_pts, u[:, list(pk)])
     # speeds and pose limits depend on the state only: the nodes and the extra points
     xk = 2 * n + np.flatnonzero((pth[2 * n :] > 0) & (pth[2 * n :] < 1))  # inside intervals
     s_alpha = ca.horzcat(alpha, a_pts[:, list(xk)]) if xk.size else alpha
     s_vel = ca.horzcat(v, v_pts[:, list(xk)]) if xk.size else v
-    w, margin, reach, camera = model.state_function(task.camera_axis).map(n + 1 + xk.size)(
-        s_alpha, s_vel
-    )
+    w, margin, reach, camera = state_fun.map(n + 1 + xk.size)(s_alpha, s_vel)
     for i in range(3):
         if limits.torque is not None:
             opti.subject_to(opti.bounded(-1, tau[i, :] / float(limits.torque[i]), 1))

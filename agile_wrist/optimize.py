@@ -306,6 +306,8 @@ def optimize(
         )
         state = {"guess": guess, "durations": phase_durations}
 
+        functions = _nlp_functions(model, task, solver, result, say)
+
         def solve(extra, warm):
             plan, outcome = solve_free(
                 model,
@@ -319,6 +321,7 @@ def optimize(
                 phase_durations=state["durations"],
                 extra=extra,
                 warm=warm is not None,
+                functions=functions,
             )
             return plan, outcome
 
@@ -379,6 +382,30 @@ def optimize(
         f"{plan.duration:.6g} s, objective {outcome.objective:.6g}"
     )
     return result
+
+
+def _nlp_functions(model, task, solver, result, say):
+    """The model Functions the free-path NLP calls: compiled with their derivatives unless
+    solver.compile is false (or, for auto, no C compiler works)."""
+    import time
+
+    from .compiled import CompilerUnavailable
+
+    if solver.compile == "false":
+        return model.nlp_functions(task.camera_axis)
+    start = time.perf_counter()
+    try:
+        functions = model.nlp_functions(task.camera_axis, compiled=True)
+    except CompilerUnavailable as exc:
+        if solver.compile == "true":
+            raise
+        result.notes.append(f"NLP derivatives evaluated by the CasADi VM: {exc}")
+        return model.nlp_functions(task.camera_axis)
+    elapsed = time.perf_counter() - start
+    result.build_time_s += elapsed
+    if elapsed > 0.5:
+        say(f"compiled the model and its derivatives to C in {elapsed:.3g} s (cached)")
+    return functions
 
 
 def backed_off(limits, task, backoff: float):

@@ -72,6 +72,7 @@ class SolverConfig:
     refinements: int = 4
     verbose: bool = False
     backoff: float = 2e-3
+    compile: str = "auto"  # auto | true | false: NLP derivatives compiled to C
 
 
 def _unit(sec: Section, key: str, default=None) -> np.ndarray:
@@ -196,8 +197,13 @@ def read_solver(sec: Section | None) -> SolverConfig:
     check_factor = sec.integer("check_factor", 8, minimum=1)
     refinements = sec.integer("refinements", 4, minimum=0)
     backoff = sec.number("backoff", 2e-3, minimum=0.0, maximum=0.1)
+    compile_ = sec.raw("compile", "auto")
+    if compile_ not in ("auto", True, False):
+        raise sec.error("compile", "auto, true or false", compile_)
     verbose = sec.raw("verbose", False)
     if not isinstance(verbose, bool):
         raise sec.error("verbose", "true or false", verbose)
     sec.finish()
-    return SolverConfig(nodes, max_iter, tol, check_factor, refinements, verbose, backoff)
+    return SolverConfig(
+        nodes, max_iter, tol, check_factor, refinements, verbose, backoff, str(compile_).lower()
+    )

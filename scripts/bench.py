@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 
 import agile_wrist
+from agile_wrist.compiled import CompilerUnavailable
 from agile_wrist.motion import cosine_law
+from agile_wrist.reference import NumpyWrist
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -57,37 +59,57 @@ def main() -> None:
     batched = f.map(n)
     threaded = f.map(n, "thread", 2)
     full = model.kinematics_function().map(n)
+    reference = NumpyWrist(model.robot)
+
+    def numpy_loop(k=200):
+        for i in range(k):
+            reference.torques(m.alpha[i], m.dalpha[i], m.ddalpha[i])
+
+    def timed(fn, per):
+        return median_time(fn, args.repeats) / per
+
     rows = [
-        ("single call (Python loop, SX VM)", median_time(single, args.repeats) / 200),
-        (f"Function.map({n}), serial", median_time(lambda: batched(a, da, dda), args.repeats) / n),
-        (
-            f"Function.map({n}), 2 threads",
-            median_time(lambda: threaded(a, da, dda), args.repeats) / n,
-        ),
+        ("plain numpy, one sample at a time", median_time(numpy_loop, 3) / 200),
+        ("single call (Python loop, SX VM)", timed(single, 200)),
+        (f"Function.map({n}), serial, SX VM", timed(lambda: batched(a, da, dda), n)),
+        (f"Function.map({n}), 2 threads, SX VM", timed(lambda: threaded(a, da, dda), n)),
         (
             "Model.evaluate (all outputs + checks)",
-            median_time(lambda: model.evaluate(m.t, m.alpha, m.dalpha, m.ddalpha), args.repeats)
-            / n,
+            timed(lambda: model.evaluate(m.t, m.alpha, m.dalpha, m.ddalpha), n),
         ),
-        (
-            "kinematics Function (all outputs), map",
-            median_time(lambda: full(a, da, dda), args.repeats) / n,
-        ),
+        ("kinematics Function (all outputs), map", timed(lambda: full(a, da, dda), n)),
     ]
+    try:
+        start = time.perf_counter()
+        compiled = model.compiled_inverse_dynamics()
+        compile_time = time.perf_counter() - start
+        ext = compiled.function.map(n)
+        rows += [
+            (f"compiled C, casadi.external map({n})", timed(lambda: ext(a, da, dda), n)),
+            (
+                f"compiled C, batch on numpy ({n}, 3) arrays",
+                timed(lambda: compiled.batch(m.alpha, m.dalpha, m.ddalpha), n),
+            ),
+        ]
+    except CompilerUnavailable as exc:
+        compile_time = None
+        print(f"(no compiled rows: {exc})")
     cpu = platform.processor() or platform.machine()
     print(
         f"agile-wrist {agile_wrist.__version__} bench - {cpu}, Python "
         f"{platform.python_version()}, {n} samples, median of {args.repeats}"
     )
     print(
-        f"graph build + Function creation: {build * 1e3:.1f} ms; "
-        f"inverse_dynamics SX graph: {f.n_instructions()} instructions"
+        f"graph build + Function creation: {build * 1e3:.1f} ms; inverse_dynamics SX graph: "
+        f"{f.n_instructions()} instructions"
+        + (f"; C build (or cache hit): {compile_time:.2f} s" if compile_time else "")
     )
     print()
-    print(f"| {'inverse dynamics, per sample':<42} | {'time [us]':>10} |")
-    print(f"|{'-' * 44}|{'-' * 12}|")
+    numpy_time = rows[0][1]
+    print(f"| {'inverse dynamics, per sample':<44} | {'time [us]':>10} | {'vs numpy':>9} |")
+    print(f"|{'-' * 46}|{'-' * 12}|{'-' * 11}|")
     for name, seconds in rows:
-        print(f"| {name:<42} | {seconds * 1e6:>10.3f} |")
+        print(f"| {name:<44} | {seconds * 1e6:>10.3f} | {numpy_time / seconds:>8.0f}x |")
     if args.skip_optimisation:
         return
     print()

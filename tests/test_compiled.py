@@ -119,3 +119,51 @@ def test_numpy_reference_equals_casadi_model(which, paper_model, asym_model, rng
             1e-12,
             "numpy",
         )
+
+
+@needs_cc
+def test_compiled_derivatives_equal_the_vm(paper_model, rng):
+    """The library's Jacobian and reverse-then-Jacobian (the Lagrangian Hessian) match AD of
+    the VM Function."""
+    from agile_wrist.compiled import with_derivatives
+
+    f = paper_model.inverse_dynamics_function()
+    g = with_derivatives(f)
+    x = [ca.MX.sym(n, 3) for n in ("a", "da", "dda")]
+    lam = ca.MX.sym("lam", 3)
+    xs = ca.vertcat(*x)
+
+    def derivs(fun):
+        out = fun(*x)
+        hess = ca.hessian(ca.dot(lam, out), xs)[0]
+        return ca.Function("d", [*x, lam], [ca.jacobian(out, xs), hess])
+
+    vm, cc = derivs(f), derivs(g)
+    alpha, dalpha, ddalpha = _states(paper_model, rng, 4)
+    for i in range(len(alpha)):
+        args = (alpha[i], dalpha[i], ddalpha[i], rng.normal(size=3))
+        for a, b in zip(vm(*args), cc(*args), strict=True):
+            assert_close(b, a, 1e-13, "compiled derivative")
+
+
+@needs_cc
+def test_optimize_same_with_and_without_compilation():
+    from agile_wrist.config import parse_config
+    from agile_wrist.model import Model
+    from agile_wrist.optimize import optimize
+
+    results = []
+    for compile_ in (False, True):
+        cfg = parse_config(
+            {
+                "robot": {},
+                "task": {"objective": "min_time", "goal": {"euler_deg": [10, 20, 30]}},
+                "limits": {"torque": [0.5] * 3},
+                "solver": {"nodes": 20, "compile": compile_},
+            },
+            require_task=True,
+        )
+        results.append(optimize(Model(cfg.robot), cfg, progress=lambda m: None))
+    assert results[0].ok and results[1].ok
+    assert results[1].duration == pytest.approx(results[0].duration, rel=1e-8)
+    assert results[0].iterations == results[1].iterations
