@@ -114,6 +114,8 @@ def main() -> None:
         return
     print()
     bench_optimisation(args)
+    print()
+    bench_fatrop(model, args)
 
 
 def bench_optimisation(args) -> None:
@@ -170,3 +172,86 @@ def bench_optimisation(args) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def stagewise_min_time(model, solver_name, nodes, tol):
+    """Free-path minimum time written stage by stage (x_k = [alpha, dalpha, T], u_k = ddalpha,
+    x_k+1 = F(x_k, u_k) first in each stage), the layout fatrop's structure detection needs;
+    torque limits at both interval ends, the singularity margin at the nodes."""
+    import casadi as ca
+
+    tau_f, state_f = model.nlp_functions(compiled=True)
+    goal, t0, lim, u_scale = np.radians([10, 20, 30]), 0.11, 0.5, 300.0
+    opti = ca.Opti()
+    xs, us = [], []
+    for _ in range(nodes):
+        xs.append(opti.variable(7))
+        us.append(opti.variable(3))
+    xs.append(opti.variable(7))
+
+    def step(x, u):
+        h = x[6] / nodes
+        return ca.vertcat(x[:3] + x[3:6] * h + 0.5 * u * h**2, x[3:6] + u * h, x[6])
+
+    for k in range(nodes):
+        x, u = xs[k], u_scale * us[k]
+        opti.subject_to(xs[k + 1] == step(x, u))
+        if k == 0:
+            opti.subject_to(x[:6] == 0)
+        for theta in (0.0, 1.0):
+            dt = theta * x[6] / nodes
+            tau = tau_f(x[:3] + x[3:6] * dt + 0.5 * u * dt**2, x[3:6] + u * dt, u)
+            opti.subject_to(opti.bounded(-1, tau / lim, 1))
+        opti.subject_to(state_f(x[:3], x[3:6])[1] >= 0.02)
+        opti.subject_to(x[6] >= 1e-3)
+    opti.subject_to(xs[nodes][:3] == ca.DM(goal))
+    opti.subject_to(xs[nodes][3:6] == 0)
+    for k in range(nodes + 1):
+        s = k / nodes
+        opti.set_initial(
+            xs[k],
+            ca.vertcat(
+                goal * (10 * s**3 - 15 * s**4 + 6 * s**5),
+                goal * (30 * s**2 - 60 * s**3 + 30 * s**4) / t0,
+                t0,
+            ),
+        )
+    opti.minimize(xs[0][6])
+    if solver_name == "fatrop":
+        opts = {
+            "structure_detection": "auto",
+            "fatrop": {"mu_init": 0.1, "tol": tol, "print_level": 0},
+        }
+    else:
+        opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol}
+    opts["print_time"] = False
+    opti.solver(solver_name, opts)
+    start = time.perf_counter()
+    try:
+        sol = opti.solve()
+        value = float(sol.value(xs[0][6]))
+    except RuntimeError:
+        value = float("nan")
+    return time.perf_counter() - start, opti.stats().get("iter_count", -1), value
+
+
+def bench_fatrop(model, args) -> None:
+    """Ipopt against fatrop on the same stage-wise free-path minimum-time problem."""
+    import casadi as ca
+
+    if not ca.has_nlpsol("fatrop"):
+        print("fatrop: not in this CasADi build")
+        return
+    print(
+        "Ipopt vs fatrop, stage-wise free-path minimum time (wall s incl. setup / iterations"
+        " / minimum time [s]):"
+    )
+    print("| nodes | tol  | Ipopt                    | fatrop                   |")
+    print("|-------|------|--------------------------|--------------------------|")
+    for nodes in (25, 50, 100):
+        for tol in (1e-6, 1e-8):
+            cells = []
+            for name in ("ipopt", "fatrop"):
+                wall, iters, value = stagewise_min_time(model, name, nodes, tol)
+                cells.append(f"{wall:6.2f} / {iters:4d} / {value:.6f}")
+            print(f"| {nodes:5d} | {tol:.0e} | {cells[0]:<24} | {cells[1]:<24} |", flush=True)
