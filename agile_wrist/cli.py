@@ -334,6 +334,161 @@ def cmd_codegen(args) -> int:
     return EXIT_OK
 
 
+def cmd_fk(args) -> int:
+    from .fk import ForwardKinematics
+
+    config = load_config(args.config)
+    motors = np.radians(args.motors_deg) if args.motors_deg else np.asarray(args.motors, float)
+    model = Model(config.robot)
+    solutions = ForwardKinematics(model).solve_all(motors)
+    if args.json:
+        print(json.dumps([s.to_json() for s in solutions], indent=2))
+    else:
+        print(
+            f"forward kinematics for motor angles {np.degrees(motors).round(6).tolist()} deg: "
+            f"{len(solutions)} assembly mode(s)"
+        )
+        print(f"{'#':>2}  {'alpha1..3 [deg]':<36}{'elbows A B C':<14}{'residual':>10}")
+        for i, sol in enumerate(solutions):
+            euler = ", ".join(f"{x:9.4f}" for x in np.degrees(sol.euler))
+            tag = "  (home assembly)" if sol.home else ""
+            elbows = " ".join(f"{e:+d}" for e in sol.elbows)
+            print(f"{i:>2}  {euler:<36}{elbows:<14}{sol.residual:>10.1e}{tag}")
+    return EXIT_OK if solutions else EXIT_INFEASIBLE
+
+
+def cmd_workspace(args) -> int:
+    from . import plotting
+    from .workspace import workspace_csv, workspace_map
+
+    config = load_config(args.config)
+    model = Model(config.robot)
+    camera = config.task.camera_axis if config.task is not None else (0.0, 0.0, 1.0)
+    ws = workspace_map(
+        model,
+        tilt_max=np.radians(args.tilt_max_deg),
+        tilt_steps=args.tilt_steps,
+        azimuth_steps=args.azimuth_steps,
+        rolls=np.radians(args.roll_deg),
+        camera_axis=camera,
+        torque_limits=config.limits.torque,
+    )
+    name = Path(args.config).name
+
+    def write(folder: Path) -> None:
+        atomic_write_text(folder / "workspace.csv", workspace_csv(ws))
+        plotting.plot_workspace(
+            ws,
+            "conditioning",
+            folder / "conditioning.png",
+            "inverse condition number of K",
+            f"Conditioning (x: serial, +: parallel singularity) - {name}",
+        )
+        plotting.plot_workspace(
+            ws,
+            "serial",
+            folder / "serial.png",
+            "min over legs of |z1 . (z2 x z3)|",
+            f"Serial measure (0: a leg folded or stretched flat) - {name}",
+        )
+        plotting.plot_workspace(
+            ws,
+            "static_torque",
+            folder / "static_torque.png",
+            "largest motor torque at rest [N m]",
+            f"Torque to hold the pose against gravity - {name}",
+        )
+        if ws.max_acceleration is not None:
+            plotting.plot_workspace(
+                ws,
+                "max_acceleration",
+                folder / "max_acceleration.png",
+                "angular acceleration available in every direction [rad/s^2]",
+                f"Acceleration from rest - {name}",
+            )
+
+    written = _with_output(Path(args.out), write)
+    kinds = ws.kind()
+    print(
+        f"workspace of {args.config}: {kinds.size} orientations (tilt 0..{args.tilt_max_deg} "
+        f"deg, rolls {args.roll_deg} deg): {int(ws.reachable.sum())} reachable, "
+        f"{int((kinds == 'serial').sum())} serial and {int((kinds == 'parallel').sum())} "
+        f"parallel singular; conditioning {ws.conditioning[ws.reachable].min():.3g} .. "
+        f"{ws.conditioning.max():.3g}"
+    )
+    print("wrote " + ", ".join(str(p) for p in written))
+    return EXIT_OK
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, got {text!r}") from None
+    if w < 64 or h < 64:
+        raise argparse.ArgumentTypeError(f"at least 64x64 pixels, got {text!r}")
+    return w, h
+
+
+def cmd_animate(args) -> int:
+    from . import plotting
+    from .results import read_motion_csv
+
+    out = Path(args.out)
+    if out.suffix.lower() not in (".gif", ".mp4", ".png"):
+        raise ConfigError("--out", "a .gif, .mp4 or .png file", str(out))
+    config = load_config(args.config)
+    model = Model(config.robot)
+    if args.pose_deg is not None:
+        times, alpha = np.zeros(1), np.radians([args.pose_deg])
+    elif args.trajectory is not None:
+        table = read_motion_csv(Path(args.trajectory))
+        times, alpha = table.t, table.alpha
+    elif config.motion is not None:
+        motion = sample_motion(config.motion)
+        times, alpha = motion.t, motion.alpha
+    else:
+        raise ConfigError(
+            "motion",
+            "--pose-deg, --trajectory or a motion section",
+            None,
+            message="nothing to draw: give --pose-deg, --trajectory or a `motion` section",
+        )
+    if out.suffix.lower() == ".png":
+        times, alpha = times[:1], alpha[:1]
+    else:
+        pick = np.unique(
+            np.linspace(0, times.size - 1, min(args.frames, times.size)).round().astype(int)
+        )
+        times, alpha = times[pick], alpha[pick]
+    model.evaluate(
+        times, alpha, np.zeros_like(alpha), np.zeros_like(alpha), min_conditioning=0.0
+    )  # raises for unreachable poses
+    axes = model.joint_axes(alpha)
+    camera_axis = config.task.camera_axis if config.task is not None else (0.0, 0.0, 1.0)
+    cams = np.asarray(
+        model.state_function(camera_axis).map(times.size)(alpha.T, np.zeros((3, times.size)))[3],
+        float,
+    ).T
+    frames = [
+        ([tuple(axes[i, leg]) for leg in range(3)], cams[i], float(times[i]))
+        for i in range(times.size)
+    ]
+    out.absolute().parent.mkdir(parents=True, exist_ok=True)
+    title = Path(args.config).name
+    if out.suffix.lower() == ".png":
+        plotting.draw_pose(frames, config.robot.radius, out, args.size, title)
+    else:
+        try:
+            plotting.animate(frames, config.robot.radius, out, args.fps, args.size, title)
+        except RuntimeError as exc:
+            raise ConfigError(
+                "--out", "a format this machine can write", str(out), message=str(exc)
+            ) from None
+    print(f"wrote {out} ({len(frames)} frame(s), {args.size[0]}x{args.size[1]} px)")
+    return EXIT_OK
+
+
 def _camera_path(model, config, traj):
     f = model.state_function(config.task.camera_axis).map(traj.t.size)
     return np.asarray(f(traj.alpha.T, traj.dalpha.T)[3], float).T
@@ -397,6 +552,57 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="YAML config with a `robot` section")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(run=cmd_codegen)
+
+    p = sub.add_parser(
+        "fk",
+        help="forward kinematics: every platform orientation for three motor angles",
+        description="Print every assembly mode (up to eight), "
+        "the one reached from the home pose first.",
+    )
+    p.add_argument("config", help="YAML config with a `robot` section")
+    group = p.add_mutually_exclusive_group(required=True)
+    group.add_argument(
+        "--motors", nargs=3, type=float, metavar=("A", "B", "C"), help="motor angles phi10 [rad]"
+    )
+    group.add_argument(
+        "--motors-deg",
+        nargs=3,
+        type=float,
+        metavar=("A", "B", "C"),
+        help="motor angles phi10 [deg]",
+    )
+    p.add_argument("--json", action="store_true", help="a JSON list of solutions")
+    p.set_defaults(run=cmd_fk)
+
+    p = sub.add_parser(
+        "workspace",
+        help="workspace and singularity maps over a tilt cone",
+        description="Conditioning, serial/parallel singularities, holding "
+        "torque and (with limits.torque) the acceleration from rest, over "
+        "camera-axis tilt, azimuth and roll; DIR/workspace.csv and polar maps.",
+    )
+    p.add_argument("config", help="YAML config with a `robot` section")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--tilt-max-deg", type=float, default=60.0)
+    p.add_argument("--tilt-steps", type=int, default=13)
+    p.add_argument("--azimuth-steps", type=int, default=36)
+    p.add_argument("--roll-deg", type=float, nargs="+", default=[-30.0, 0.0, 30.0])
+    p.set_defaults(run=cmd_workspace)
+
+    p = sub.add_parser(
+        "animate",
+        help="draw the wrist at a pose or animate a motion",
+        description="A 3-D drawing (.png) at --pose-deg, or an animation "
+        "(.gif, or .mp4 with ffmpeg) of --trajectory or the config's motion.",
+    )
+    p.add_argument("config", help="YAML config with a `robot` section")
+    p.add_argument("--out", required=True, metavar="FILE", help="FILE.gif, FILE.mp4 or FILE.png")
+    p.add_argument("--trajectory", metavar="CSV")
+    p.add_argument("--pose-deg", type=float, nargs=3, metavar=("A1", "A2", "A3"))
+    p.add_argument("--frames", type=int, default=60)
+    p.add_argument("--fps", type=int, default=20)
+    p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH")
+    p.set_defaults(run=cmd_animate)
     return parser
 
 

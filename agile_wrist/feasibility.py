@@ -75,13 +75,14 @@ def limit_series(
     c = limits.min_conditioning
     if c > 0:
         with np.errstate(divide="ignore"):
-            usage = np.where(traj.conditioning > 0, c / traj.conditioning, np.inf)
+            margin = traj.singularity_margin
+            usage = np.where(margin > 0, c / margin, np.inf)
         out.append(
             LimitSeries(
                 "conditioning",
-                "singularity margin (inverse condition number)",
+                "singularity margin (inverse condition number, serial measure)",
                 "",
-                traj.conditioning,
+                traj.singularity_margin,
                 c,
                 usage,
             )

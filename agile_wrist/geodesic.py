@@ -31,7 +31,7 @@ def path_coefficients(model, camera_axis, path: GeodesicPath, s: np.ndarray) -> 
     c = np.asarray(tau(alpha.T, zero, zero), float)
     a = np.asarray(tau(alpha.T, zero, d1.T), float) - c
     b = np.asarray(tau(alpha.T, d1.T, d2.T), float) - c
-    w_hat, margin, reach, camera = (np.asarray(x, float) for x in state(alpha.T, d1.T))
+    w_hat, margin, reach, camera, serial = (np.asarray(x, float) for x in state(alpha.T, d1.T))
     return {
         "a": a.T,
         "B": b.T,
@@ -40,6 +40,7 @@ def path_coefficients(model, camera_axis, path: GeodesicPath, s: np.ndarray) -> 
         "margin": margin.ravel(),
         "reach": reach.T,
         "camera": camera.T,
+        "serial": serial.T,
         "alpha": alpha,
     }
 

@@ -20,6 +20,18 @@ from .inertia import combine
 from .kinematics import inverse_3x3_rows, leg_kinematics, platform_motion, wrist_jacobian
 from .results import Trajectory
 
+SERIAL_ZERO = 1e-9  # |z1 . (z2 x z3)| below this: the leg is folded flat, K is undefined
+
+
+def inverse_condition_numbers(jac: np.ndarray, leg_det: np.ndarray) -> np.ndarray:
+    """s_min / s_max of the wrist Jacobians K (n, 3, 3); 0 where K is undefined: a leg
+    folded or stretched flat (|z1 . (z2 x z3)| < SERIAL_ZERO; when all legs fold together
+    their 1/det scales cancel in the ratio, so it must be caught here) or K not finite."""
+    finite = np.isfinite(jac).all(axis=(1, 2)) & (np.abs(leg_det).min(axis=1) >= SERIAL_ZERO)
+    sv = np.linalg.svd(np.where(finite[:, None, None], jac, 0.0), compute_uv=False)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(finite & (sv[:, 0] > 0), sv[:, 2] / sv[:, 0], 0.0)
+
 
 @dataclass
 class _Graph:
@@ -227,6 +239,16 @@ class Model:
                     ("margin", g.margin),
                     ("reach", ca.vertcat(*[leg.reach for leg in g.legs])),
                     ("camera", g.a.T @ ca.DM(key)),
+                    # signed serial measure: elbow * z1 . (z2 x z3) > 0 in the working mode
+                    (
+                        "serial",
+                        ca.vertcat(
+                            *[
+                                leg.elbow * gl.det
+                                for leg, gl in zip(self.robot.legs, g.legs, strict=True)
+                            ]
+                        ),
+                    ),
                 ],
             )
         return cache[key]
@@ -250,6 +272,21 @@ class Model:
         body of every leg (outputs a10_A, omega10_A, eps10_A, ..., eps30_C), eq. (2), (7), (14)."""
         return self._leg_frames
 
+    def joint_axes(self, alpha) -> np.ndarray:
+        """Joint axes z1, z2, z3 of every leg in base coordinates at orientations `alpha`
+        (n, 3): an array (n, leg, axis, 3), rows 3 of a10, a20, a30 (eq. 2)."""
+        alpha = np.atleast_2d(np.asarray(alpha, float))
+        n = alpha.shape[0]
+        f = self._leg_frames.map(n)
+        zero = np.zeros((3, n))
+        out = dict(zip(self._leg_frames.name_out(), f(alpha.T, zero, zero), strict=True))
+        axes = np.zeros((n, 3, 3, 3))
+        for i, leg in enumerate(LEG_NAMES):
+            for k in range(3):
+                mats = np.asarray(out[f"a{k + 1}0_{leg}"], float).reshape(3, n, 3)
+                axes[:, i, k, :] = mats[2]  # third row of each a_k0
+        return axes
+
     # -- numeric evaluation -------------------------------------------------------------------
     def evaluate(self, t, alpha, dalpha, ddalpha, *, min_conditioning: float = 1e-3) -> Trajectory:
         """Torques and joint motion along sampled platform motion (arrays of shape (N, 3)).
@@ -271,10 +308,15 @@ class Model:
         leg_det = val["leg_det"].T
         # map() concatenates the 3x3 outputs horizontally: [K_0 | K_1 | ...], shape (3, 3n).
         jac = val["jacobian"].reshape(3, n, 3).transpose(1, 0, 2)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            sv = np.linalg.svd(np.where(np.isfinite(jac), jac, 0.0), compute_uv=False)
-            conditioning = np.where(np.isfinite(jac).all(axis=(1, 2)), sv[:, 2] / sv[:, 0], 0.0)
-        self._check_poses(t, reach, leg_det, conditioning, min_conditioning)
+        conditioning = inverse_condition_numbers(jac, leg_det)
+        self._check_poses(
+            t,
+            reach,
+            leg_det,
+            conditioning,
+            min_conditioning,
+            [leg.elbow for leg in self.robot.legs],
+        )
         return Trajectory(
             t=t,
             alpha=alpha,
@@ -293,7 +335,7 @@ class Model:
         )
 
     @staticmethod
-    def _check_poses(t, reach, leg_det, conditioning, min_conditioning):
+    def _check_poses(t, reach, leg_det, conditioning, min_conditioning, elbows):
         bad = np.argwhere(~(reach >= 0))
         if bad.size:
             i, j = bad[0]
@@ -309,7 +351,8 @@ class Model:
             raise MotionError(
                 f"leg {LEG_NAMES[j]} is at a serial singularity at t = {t[i]:.6g} s "
                 f"(folded or stretched flat: |z1 . (z2 x z3)| = {abs(leg_det[i, j]):.3g} < "
-                f"{min_conditioning:g})",
+                f"{min_conditioning:g}); going on would switch its working mode from elbow "
+                f"{elbows[j]:+d} to {-elbows[j]:+d} (robot.legs.{LEG_NAMES[j]}.elbow)",
                 t=float(t[i]),
                 leg=LEG_NAMES[j],
             )

@@ -127,7 +127,7 @@ def solve_free(
     xk = 2 * n + np.flatnonzero((pth[2 * n :] > 0) & (pth[2 * n :] < 1))  # inside intervals
     s_alpha = ca.horzcat(alpha, a_pts[:, list(xk)]) if xk.size else alpha
     s_vel = ca.horzcat(v, v_pts[:, list(xk)]) if xk.size else v
-    w, margin, reach, camera = state_fun.map(n + 1 + xk.size)(s_alpha, s_vel)
+    w, margin, reach, camera, serial = state_fun.map(n + 1 + xk.size)(s_alpha, s_vel)
     for i in range(3):
         if limits.torque is not None:
             opti.subject_to(opti.bounded(-1, tau[i, :] / float(limits.torque[i]), 1))
@@ -146,6 +146,7 @@ def solve_free(
                     opti.subject_to((sign_t * t_at + sign_w * stall / nl * w_at) / stall <= 1)
     if limits.min_conditioning > 0:
         opti.subject_to(margin >= limits.min_conditioning)
+        opti.subject_to(ca.vec(serial) >= limits.min_conditioning)
     opti.subject_to(ca.vec(reach) >= 0)
     if task.tilt_cone is not None:
         opti.subject_to(ca.mtimes(ca.DM(task.cone_axis).T, camera) >= np.cos(task.tilt_cone))

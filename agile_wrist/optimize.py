@@ -154,7 +154,8 @@ def _static_check(model, task, limits, targets, orientations) -> str | None:
             out = kin(alpha, np.zeros(3), np.zeros(3))
             reach = np.asarray(out[5]).ravel()
             tau = np.abs(np.asarray(f(alpha, np.zeros(3), np.zeros(3))).ravel())
-            margin = float(state(alpha, np.zeros(3))[1])
+            margin_out = state(alpha, np.zeros(3))
+            margin = min(float(margin_out[1]), float(np.min(np.asarray(margin_out[4]))))
             lim = limits.torque if limits.torque is not None else np.full(3, np.inf)
             if limits.stall_torque is not None:
                 lim = np.minimum(lim, limits.stall_torque)
@@ -168,9 +169,11 @@ def _static_check(model, task, limits, targets, orientations) -> str | None:
             out = kin(alpha, np.zeros(3), np.zeros(3))
             if np.asarray(out[5]).min() < 0:
                 return f"the {name} pose cannot be reached by every leg"
-            margin = float(state(alpha, np.zeros(3))[1])
+            margin_out = state(alpha, np.zeros(3))
+            margin = min(float(margin_out[1]), float(np.min(np.asarray(margin_out[4]))))
             return (
-                f"the {name} pose is inside the singularity margin: 1 / (|K|_F |K^-1|_F) = "
+                f"the {name} pose is inside the singularity margin: min(1 / (|K|_F |K^-1|_F), "
+                f"serial measure) = "
                 f"{margin:.3g} < limits.min_conditioning {limits.min_conditioning:g}"
             )
         alpha, tau, lim = best
@@ -198,7 +201,9 @@ def _geodesic_path_problem(model, task, limits, path: GeodesicPath) -> str | Non
     if coef["reach"].min() < 0:
         i = int(np.argmin(coef["reach"].min(axis=1)))
         return f"the geodesic path leaves the reach of the legs at s = {s[i]:.3g}"
-    bad = np.flatnonzero(coef["margin"] < limits.min_conditioning)
+    bad = np.flatnonzero(
+        np.minimum(coef["margin"], coef["serial"].min(axis=1)) < limits.min_conditioning
+    )
     if bad.size:
         return (
             f"the geodesic path passes within the singularity margin "

@@ -221,3 +221,146 @@ def write_pdf(figs, path: Path) -> None:
         for _, fig in figs:
             pdf.savefig(fig)
     tmp.replace(path)
+
+
+# -- workspace maps -----------------------------------------------------------------------------
+def plot_workspace(ws, quantity: str, path: Path, label: str, title: str = "") -> None:
+    """A polar map (radius: tilt of the camera axis [deg], angle: its azimuth) per roll."""
+    values = {
+        "conditioning": ws.conditioning,
+        "max_acceleration": ws.max_acceleration,
+        "static_torque": None if ws.static_torque is None else ws.static_torque.max(axis=3),
+        "serial": ws.serial,
+        "parallel": ws.parallel,
+    }[quantity]
+    n = ws.roll.size
+    fig, axes = plt.subplots(
+        1,
+        n,
+        subplot_kw={"projection": "polar"},
+        figsize=(4.2 * n, 4.4),
+        constrained_layout=True,
+        squeeze=False,
+    )
+    az = np.append(ws.azimuth, ws.azimuth[0] + 2 * np.pi)
+    tilt = np.degrees(ws.tilt)
+    vmax = float(np.nanmax(values)) if np.isfinite(np.nanmax(values)) else 1.0
+    mesh = None
+    for i, ax in enumerate(axes[0]):
+        grid = np.where(ws.reachable[i], values[i], np.nan)
+        grid = np.concatenate([grid, grid[:, :1]], axis=1)
+        mesh = ax.pcolormesh(az, tilt, grid, shading="gouraud", cmap="viridis", vmin=0, vmax=vmax)
+        kind = ws.kind()[i]
+        for name, marker in (("serial", "x"), ("parallel", "+"), ("unreachable", ".")):
+            jj, kk = np.nonzero(kind == name)
+            if jj.size:
+                ax.plot(ws.azimuth[kk], tilt[jj], marker, color="tab:red", ms=4, ls="", label=name)
+        ax.set_title(f"roll {np.degrees(ws.roll[i]):+.0f} deg", fontsize=10)
+        ax.set_rlabel_position(135)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="lower left", fontsize=8)
+    fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.8, label=label)
+    fig.suptitle(title or label)
+    _save(fig, path)
+
+
+# -- drawing and animation ----------------------------------------------------------------------
+def _arc(u, v, r, n=24):
+    """Points of the shorter great-circle arc from r u to r v."""
+    u, v = u / np.linalg.norm(u), v / np.linalg.norm(v)
+    angle = np.arccos(np.clip(u @ v, -1, 1))
+    if angle < 1e-9:
+        return np.array([r * u, r * v])
+    w = v - (u @ v) * u
+    w /= np.linalg.norm(w)
+    s = np.linspace(0, angle, n)
+    return r * (np.cos(s)[:, None] * u + np.sin(s)[:, None] * w)
+
+
+def draw_wrist(ax, axes_by_leg, radius: float, camera=None):
+    """Draw one pose: motor axes, proximal and distal arcs, platform triangle, camera axis.
+    `axes_by_leg`: for legs A, B, C the joint axes (z1, z2, z3) in base coordinates."""
+    artists = []
+    corners = []
+    for (z1, z2, z3), leg in zip(axes_by_leg, LEG_NAMES, strict=True):
+        col = _COLOURS[leg]
+        motor = np.array([np.zeros(3), 1.35 * radius * z1])
+        artists += ax.plot(*motor.T, color="0.35", lw=3)
+        artists += ax.plot(*_arc(z1, z2, radius).T, color=col, lw=3)
+        artists += ax.plot(*_arc(z2, z3, radius).T, color=col, lw=2, ls="-", alpha=0.8)
+        corners.append(radius * z3)
+    tri = np.array(corners + corners[:1])
+    artists += ax.plot(*tri.T, color="k", lw=2)
+    if camera is not None:
+        cam = np.array([np.zeros(3), 1.6 * radius * np.asarray(camera)])
+        artists += ax.plot(*cam.T, color="tab:purple", lw=2)
+    return artists
+
+
+def _setup_3d(fig, radius):
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    lim = 1.6 * radius
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_zlim(-lim, lim)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    for v, c in ((np.eye(3)[0], "r"), (np.eye(3)[1], "g"), (np.eye(3)[2], "b")):
+        ax.plot(*np.array([np.zeros(3), 0.5 * radius * v]).T, color=c, lw=1)
+    return ax
+
+
+def figure_pixels(size: tuple[int, int], dpi: int = 100):
+    return plt.figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+
+
+def draw_pose(frames, radius: float, path: Path, size=(640, 480), title: str = "") -> None:
+    """A PNG of one pose; `frames` as for animate (one item)."""
+    fig = figure_pixels(size)
+    ax = _setup_3d(fig, radius)
+    legs, camera, _ = frames[0]
+    draw_wrist(ax, legs, radius, camera)
+    ax.set_title(title)
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def animate(
+    frames, radius: float, path: Path, fps: int = 20, size=(640, 480), title: str = ""
+) -> None:
+    """A GIF (Pillow) or MP4 (ffmpeg) of the poses in `frames`: a list of
+    (axes_by_leg, camera_axis_base, time)."""
+    from matplotlib import animation
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".mp4" and not animation.writers.is_available("ffmpeg"):
+        raise RuntimeError("MP4 needs ffmpeg on the PATH; write a .gif instead")
+    fig = figure_pixels(size)
+    ax = _setup_3d(fig, radius)
+    drawn: list = []
+    label = ax.set_title(title)
+
+    def update(i):
+        for artist in drawn:
+            artist.remove()
+        drawn.clear()
+        legs, camera, t = frames[i]
+        drawn.extend(draw_wrist(ax, legs, radius, camera))
+        label.set_text(f"{title}  t = {t:.3f} s")
+        return drawn
+
+    anim = animation.FuncAnimation(fig, update, frames=len(frames), blit=False)
+    writer = (
+        animation.PillowWriter(fps=fps) if suffix == ".gif" else animation.FFMpegWriter(fps=fps)
+    )
+    tmp = path.with_name(f".{path.name}.tmp{suffix}")
+    anim.save(tmp, writer=writer, dpi=100)
+    plt.close(fig)
+    tmp.replace(path)

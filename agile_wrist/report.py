@@ -156,7 +156,7 @@ class ReportData:
                 )
         for v in self.singularity_violations:
             out.append(
-                f"singularity margin: inverse condition number below "
+                f"singularity margin (min of inverse condition number, serial measure) below "
                 f"{self.min_conditioning:g} from t = {v.t_start:.4g} s to {v.t_end:.4g} s "
                 f"(lowest {v.worst:.3g})"
             )
@@ -271,18 +271,25 @@ def build_report(
     sing = []
     if c > 0:
         with np.errstate(divide="ignore"):
-            u = np.where(traj.conditioning > 0, c / traj.conditioning, np.inf)
-        usage_all.append(
-            LimitSeries("conditioning", "singularity margin", "", traj.conditioning, c, u)
-        )
-        sing = violation_intervals(t, u, traj.conditioning, "singularity margin")
+            margin = traj.singularity_margin
+            u = np.where(margin > 0, c / margin, np.inf)
+        usage_all.append(LimitSeries("conditioning", "singularity margin", "", margin, c, u))
+        sing = violation_intervals(t, u, margin, "singularity margin")
     basis = (
         "motor shaft: m10 / gear + rotor inertia, viscous and Coulomb friction"
         if motors.any and any(e is not None and e.adds_dynamics for e in motors.entries)
         else "joint torque m10 (no motor data)"
     )
     return ReportData(
-        source, t, out, basis, traj.conditioning, c, sing, float(traj.closure.max()), usage_all
+        source,
+        t,
+        out,
+        basis,
+        traj.singularity_margin,
+        c,
+        sing,
+        float(traj.closure.max()),
+        usage_all,
     )
 
 
@@ -375,7 +382,7 @@ def report_html(data: ReportData, figures: list[tuple[str, bytes]], title: str) 
 {violations}
 <h2>Wrist</h2>
 <table><tr><th class='l'>check</th><th>value</th><th class='l'>note</th></tr>
-<tr><td class='l'>lowest inverse condition number</td><td>{_fmt(sing["min_conditioning"], 3)}</td>
+<tr><td class='l'>lowest singularity margin</td><td>{_fmt(sing["min_conditioning"], 3)}</td>
 <td class='l'>at t = {_fmt(sing["time"])} s; margin limit {_fmt(sing["limit"], 3)}</td></tr>
 <tr><td class='l'>closure residual (eq. 5)</td><td>{_fmt(data.closure_max, 3)}</td>
 <td class='l'>max |a30(phi) - a30(0) a| over the legs</td></tr></table>

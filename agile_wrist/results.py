@@ -62,6 +62,12 @@ class Trajectory:
     potential: np.ndarray
 
     @property
+    def singularity_margin(self) -> np.ndarray:
+        """The smaller of the inverse condition number of K and the serial measure
+        min_X |z1 . (z2 x z3)| (N,): 0 at any singularity, serial or parallel."""
+        return np.minimum(self.conditioning, np.abs(self.leg_det).min(axis=1))
+
+    @property
     def motor_speed(self) -> np.ndarray:
         """w10 of legs A, B, C (N, 3) [rad/s]."""
         return self.dphi[:, 0::3]
