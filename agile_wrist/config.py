@@ -128,17 +128,13 @@ def _read_body(sec: Section, *, default_body, need_all: bool = False) -> Body:
             message=f"required key is missing: a payload needs mass, com and "
             f"inertia (no {missing} given)",
         )
-    if has_com != has_inertia:
-        given, other = ("com", "inertia") if has_com else ("inertia", "com")
-        raise ConfigError(
-            sec.key_path(other),
-            f"{other} together with {given}",
-            None,
-            sec.line_of(given),
-            source=sec.source,
-            message=f"{given} is given without {other}: give both, or neither "
-            "for the default arc/plate model",
-        )
+    sec.require_pair(
+        "com",
+        has_com,
+        "inertia",
+        has_inertia,
+        "give both, or neither for the default arc/plate model",
+    )
     if has_com:
         com = sec.vector("com", 3, unit=" [m]")
         inertia = sec.matrix3("inertia")
@@ -279,21 +275,13 @@ def _read_limits(sec: Section | None) -> LimitsConfig:
             if np.any(vec <= 0):
                 raise sec.error(key, f"3 positive numbers{unit}", vec.tolist())
             out[key] = vec
-    if ("stall_torque" in out) != ("no_load_speed" in out):
-        given, other = (
-            ("stall_torque", "no_load_speed")
-            if "stall_torque" in out
-            else ("no_load_speed", "stall_torque")
-        )
-        raise ConfigError(
-            sec.key_path(other),
-            f"{other} together with {given}",
-            None,
-            sec.line_of(given),
-            source=sec.source,
-            message=f"the torque-speed envelope needs both stall_torque and "
-            f"no_load_speed ({given} given alone)",
-        )
+    sec.require_pair(
+        "stall_torque",
+        "stall_torque" in out,
+        "no_load_speed",
+        "no_load_speed" in out,
+        "the torque-speed envelope needs both stall_torque and no_load_speed",
+    )
     out["min_conditioning"] = sec.number(
         "min_conditioning", DEFAULT_MIN_CONDITIONING, minimum=0.0, maximum=1.0, strict_max=True
     )

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError
 from .geometry import LEG_NAMES
 from .schema import Section
 from .yamlio import load_yaml
@@ -103,18 +102,13 @@ def _fields(sec: Section, library: dict[str, dict]) -> dict:
 
 
 def _motor(fields: dict, sec: Section) -> Motor:
-    if ("stall_torque" in fields) != ("no_load_speed" in fields):
-        given = "stall_torque" if "stall_torque" in fields else "no_load_speed"
-        other = "no_load_speed" if given == "stall_torque" else "stall_torque"
-        raise ConfigError(
-            sec.key_path(other),
-            f"{other} with {given}",
-            None,
-            sec.line,
-            source=sec.source,
-            message=f"required key is missing: the torque-speed envelope needs "
-            f"{other} with {given}",
-        )
+    sec.require_pair(
+        "stall_torque",
+        "stall_torque" in fields,
+        "no_load_speed",
+        "no_load_speed" in fields,
+        "the torque-speed envelope needs both stall_torque and no_load_speed",
+    )
     return Motor(**fields)
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import LEG_NAMES, LimitsConfig
-from .feasibility import LimitSeries
+from .feasibility import LimitSeries, usage_series
 from .motors import MotorSet, ratings
 from .results import Trajectory, rms
 
@@ -207,40 +207,37 @@ def build_report(
     t = traj.t
     rate = ratings(motors, limits)
     dw = traj.ddphi[:, 0::3]
-    out, usage_all = [], []
+    shaft = [
+        entry.shaft(traj.tau[:, i], traj.motor_speed[:, i], dw[:, i])
+        if entry is not None
+        else (traj.tau[:, i].copy(), traj.motor_speed[:, i].copy())
+        for i, entry in enumerate(motors.entries)
+    ]
+    torque = np.column_stack([s[0] for s in shaft])
+    speed = np.column_stack([s[1] for s in shaft])
+    usage = usage_series(
+        torque,
+        speed,
+        traj.singularity_margin,
+        torque_limit=rate.peak_torque,
+        speed_limit=rate.max_speed,
+        stall_torque=rate.stall_torque,
+        no_load_speed=rate.no_load_speed,
+        min_conditioning=limits.min_conditioning,
+    )
+    by_key = {series.key: series for series in usage}
+    out = []
     for i, leg in enumerate(LEG_NAMES):
         entry = motors.entries[i]
-        if entry is not None:
-            torque, speed = entry.shaft(traj.tau[:, i], traj.motor_speed[:, i], dw[:, i])
-        else:
-            torque, speed = traj.tau[:, i].copy(), traj.motor_speed[:, i].copy()
-        a_t, a_w = np.abs(torque), np.abs(speed)
+        a_t = np.abs(torque[:, i])
         k = int(np.argmax(a_t))
-        peak_t, peak_w, torque_rms = float(a_t[k]), float(a_w.max()), float(rms(t, torque))
-        lim_t, lim_w, rated = rate.peak_torque[i], rate.max_speed[i], rate.rated_torque[i]
-        stall, nl = rate.stall_torque[i], rate.no_load_speed[i]
         violations, margins = [], {}
-        if np.isfinite(lim_t):
-            u = a_t / lim_t
-            usage_all.append(
-                LimitSeries(f"torque_{leg}", f"motor {leg} torque", "N m", a_t, lim_t, u)
-            )
-            violations += violation_intervals(t, u, a_t, "peak torque")
-            margins["torque"] = _pct(1 - peak_t / lim_t)
-        if np.isfinite(lim_w):
-            u = a_w / lim_w
-            usage_all.append(
-                LimitSeries(f"speed_{leg}", f"motor {leg} speed", "rad/s", a_w, lim_w, u)
-            )
-            violations += violation_intervals(t, u, a_w, "speed")
-            margins["speed"] = _pct(1 - peak_w / lim_w)
-        if np.isfinite(stall):
-            u = (a_t + stall / nl * a_w) / stall
-            usage_all.append(
-                LimitSeries(f"envelope_{leg}", f"motor {leg} torque-speed envelope", "", u, 1.0, u)
-            )
-            violations += violation_intervals(t, u, u, "torque-speed envelope")
-            margins["envelope"] = _pct(1 - float(u.max()))
+        for kind, label in _LIMIT_LABELS.items():
+            series = by_key.get(f"{kind}_{leg}")
+            if series is not None:
+                violations += violation_intervals(t, series.usage, series.value, label)
+                margins[kind] = _pct(1 - series.max_usage)
+        torque_rms, rated = float(rms(t, torque[:, i])), rate.rated_torque[i]
         rms_exceeded = False
         if np.isfinite(rated):
             margins["rms"] = _pct(1 - torque_rms / rated)
@@ -250,31 +247,27 @@ def build_report(
             MotorReport(
                 leg,
                 entry.name if entry is not None else None,
-                torque,
-                speed,
-                peak_t,
+                torque[:, i],
+                speed[:, i],
+                float(a_t[k]),
                 float(t[k]),
                 torque_rms,
-                peak_w,
-                _num(lim_t),
-                _num(lim_w),
+                float(np.abs(speed[:, i]).max()),
+                _num(rate.peak_torque[i]),
+                _num(rate.max_speed[i]),
                 _num(rated),
-                _num(stall),
-                _num(nl),
+                _num(rate.stall_torque[i]),
+                _num(rate.no_load_speed[i]),
                 entry.gear_ratio if entry is not None else 1.0,
                 margins,
                 violations,
                 rms_exceeded,
             )
         )
-    c = limits.min_conditioning
-    sing = []
-    if c > 0:
-        with np.errstate(divide="ignore"):
-            margin = traj.singularity_margin
-            u = np.where(margin > 0, c / margin, np.inf)
-        usage_all.append(LimitSeries("conditioning", "singularity margin", "", margin, c, u))
-        sing = violation_intervals(t, u, margin, "singularity margin")
+    sing = by_key.get("conditioning")
+    sing_violations = (
+        [] if sing is None else violation_intervals(t, sing.usage, sing.value, "singularity margin")
+    )
     basis = (
         "motor shaft: m10 / gear + rotor inertia, viscous and Coulomb friction"
         if motors.any and any(e is not None and e.adds_dynamics for e in motors.entries)
@@ -286,11 +279,14 @@ def build_report(
         out,
         basis,
         traj.singularity_margin,
-        c,
-        sing,
+        limits.min_conditioning,
+        sing_violations,
         float(traj.closure.max()),
-        usage_all,
+        usage,
     )
+
+
+_LIMIT_LABELS = {"torque": "peak torque", "speed": "speed", "envelope": "torque-speed envelope"}
 
 
 # -- HTML -------------------------------------------------------------------------------------

@@ -92,6 +92,20 @@ class Section:
                     message=f"unknown key; known keys here: {', '.join(known)}",
                 )
 
+    def require_pair(self, key_a: str, has_a: bool, key_b: str, has_b: bool, hint: str) -> None:
+        """Raise where exactly one of two keys that only make sense together is given."""
+        if has_a == has_b:
+            return
+        given, other = (key_a, key_b) if has_a else (key_b, key_a)
+        raise ConfigError(
+            self.key_path(other),
+            f"{other} together with {given}",
+            None,
+            self.line_of(given),
+            source=self.source,
+            message=f"{given} is given without {other}: {hint}",
+        )
+
     # -- typed accessors --------------------------------------------------------------------
     def number(
         self,
