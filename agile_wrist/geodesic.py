@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from .config import LimitsConfig
-from .nlp import check_points, ipopt_options, solve_opti
+from .nlp import check_points, energy_regularisation, ipopt_options, solve_opti
 from .plans import GeodesicPath, PathPlan
 from .task import Objective
 
@@ -183,7 +183,7 @@ def solve_geodesic(
         else:
             work = opti.variable(3, base)
             opti.subject_to(ca.vec(work) >= 0)
-            reg = _energy_regularisation(limits, duration)
+            reg = energy_regularisation(limits, duration)
             for i in range(3):
                 opti.subject_to(work[i, :].T >= tau[i][:base] * speed[i][:base])
             wsum = ca.sum1(work).T
@@ -204,11 +204,3 @@ def solve_geodesic(
         dt_sol = 2 * ds / (sq[:-1] + sq[1:])
     t = np.concatenate([[0.0], np.cumsum(dt_sol)])
     return PathPlan(path, s, b_sol, u_sol, t), outcome
-
-
-def _energy_regularisation(limits: LimitsConfig, duration: float) -> float:
-    """Weight eps of eps * integral(sum m10^2 dt) added to the positive work [1 / (N m s)]:
-    small (1e-3 of the work of a motor at its torque limit, or at 1 N m) and only there to
-    make the minimiser unique where positive work alone is flat."""
-    tau_ref = float(np.max(limits.torque)) if limits.torque is not None else 1.0
-    return 1e-3 / (tau_ref * duration)

@@ -81,3 +81,11 @@ def check_points(n_intervals: int, extra: dict[int, list[float]] | None):
             k.append(int(kk))
             theta.append(float(th))
     return np.array(k, int), np.array(theta, float)
+
+
+def energy_regularisation(limits, duration: float) -> float:
+    """Weight eps of eps * integral(sum m10^2 dt) added to the positive work [1 / (N m s)]:
+    small (1e-3 of the work of a motor at its torque limit, or at 1 N m) and only there to
+    make the minimiser unique where positive work alone is flat."""
+    tau_ref = float(np.max(limits.torque)) if limits.torque is not None else 1.0
+    return 1e-3 / (tau_ref * duration)

@@ -16,9 +16,8 @@ import casadi as ca
 import numpy as np
 
 from .config import LimitsConfig
-from .geodesic import _energy_regularisation
 from .geometry import platform_rotation
-from .nlp import check_points, ipopt_options, solve_opti
+from .nlp import check_points, energy_regularisation, ipopt_options, solve_opti
 from .plans import PiecewiseQuadratic
 from .rotations import orthonormal_complement
 from .task import Objective, Target
@@ -174,7 +173,7 @@ def solve_free(
             ws = ca.sum1(work)
             opti.minimize(
                 ca.dot(h, ws[:n] + ws[n:]) / 2
-                + _energy_regularisation(limits, duration) * integral_sq
+                + energy_regularisation(limits, duration) * integral_sq
             )
 
     opti.solver("ipopt", ipopt_options(solver, warm=warm))

@@ -42,12 +42,6 @@ class Target:
     def is_full(self) -> bool:
         return self.alpha is not None
 
-    def describe(self) -> str:
-        if self.direction is not None:
-            roll = "free roll" if self.roll is None else f"roll {math.degrees(self.roll):.4g} deg"
-            return f"camera pointing at {np.round(self.direction, 4).tolist()} ({roll})"
-        return f"orientation {np.round(np.degrees(self.alpha), 4).tolist()} deg"
-
 
 @dataclass(frozen=True)
 class TaskConfig:
