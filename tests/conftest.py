@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +52,18 @@ ASYMMETRIC = {
 
 def robot_from(data: dict):
     return parse_config(data).robot
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _compile_cache(tmp_path_factory):
+    """Compiled libraries go to a folder of this test session, not the user's cache."""
+    old = os.environ.get("AGILE_WRIST_CACHE")
+    os.environ["AGILE_WRIST_CACHE"] = str(tmp_path_factory.mktemp("compile-cache"))
+    yield
+    if old is None:
+        os.environ.pop("AGILE_WRIST_CACHE", None)
+    else:
+        os.environ["AGILE_WRIST_CACHE"] = old
 
 
 @pytest.fixture(scope="session")
