@@ -319,3 +319,19 @@ def test_too_short_duration_reports_the_shortest_that_works():
         ).duration,
         rel=1e-4,
     )
+
+
+def test_free_end_velocity_and_pointing_start():
+    """rest: false lets the motion end moving (no slower than rest-to-rest); a pointing start
+    leaves its roll to the optimiser and still points where it says."""
+    rest = solve(config(nodes=20))
+    moving = solve(config({"rest": False}, nodes=20))
+    assert rest.ok and moving.ok
+    assert moving.duration <= rest.duration * (1 + 1e-6)
+    assert np.abs(moving.trajectory.dalpha[-1]).max() > 1e-3  # it does end moving
+    start = solve(config({"start": {"point": [0.1, 0.0, 1.0]}}, nodes=20))
+    assert start.ok, start.message
+    model = Model(parse_config({"robot": {}}).robot)
+    cam0 = np.asarray(model.state_function()(start.trajectory.alpha[0], np.zeros(3))[3]).ravel()
+    assert np.abs(cam0 - np.array([0.1, 0, 1.0]) / np.linalg.norm([0.1, 0, 1.0])).max() < 1e-8
+    assert np.abs(start.trajectory.dalpha[0]).max() < 1e-9
