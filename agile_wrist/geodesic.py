@@ -194,7 +194,11 @@ def solve_geodesic(
             )
             opti.set_initial(work, 0)
 
-    opti.solver("ipopt", ipopt_options(solver, warm=warm is not None))
+    # b >= 0 as a true variable bound, never relaxed: the interior point then keeps every
+    # iterate at b > 0, where sqrt(b) in the duration is defined
+    opts = ipopt_options(solver, warm=warm is not None)
+    opts.update({"detect_simple_bounds": True, "ipopt.bound_relax_factor": 0.0})
+    opti.solver("ipopt", opts)
     value, outcome = solve_opti(opti, build_start)
     b_sol = np.maximum(np.asarray(value(b), float).ravel(), 0.0)
     b_sol[is_fixed] = 0.0
