@@ -23,6 +23,12 @@ from .rotations import orthonormal_complement
 from .task import Objective, Target
 
 
+def _serial_watch(state_fun, alpha, dalpha, level: float) -> set[int]:
+    """Nodes of the guess where some leg's serial measure is below `level`."""
+    serial = np.asarray(state_fun.map(alpha.shape[0])(alpha.T, dalpha.T)[4], float)
+    return {int(k) for k in np.flatnonzero(serial.min(axis=0) < level)}
+
+
 def phase_layout(nodes: int, n_phases: int) -> list[int]:
     per = max(2, int(round(nodes / n_phases)))
     return [per] * n_phases
@@ -145,7 +151,15 @@ def solve_free(
                     opti.subject_to((sign_t * t_at + sign_w * stall / nl * w_at) / stall <= 1)
     if limits.min_conditioning > 0:
         opti.subject_to(margin >= limits.min_conditioning)
-        opti.subject_to(ca.vec(serial) >= limits.min_conditioning)
+        # Each leg's serial measure (the Frobenius margin misses legs folding together):
+        # imposed where the guess comes near it and at every point the refinement adds;
+        # the dense re-check finds any other point. Imposed everywhere, these rows, though
+        # never active, cost Ipopt five times the iterations (140 against 28 at 50 nodes).
+        watch = _serial_watch(state_fun, a0, v0, 5 * limits.min_conditioning)
+        watch |= {int(k) for k, th in zip(pk[2 * n :], pth[2 * n :], strict=True) if th == 0}
+        cols = sorted(watch) + list(range(n + 1, n + 1 + xk.size))
+        if cols:
+            opti.subject_to(ca.vec(serial[:, cols]) >= limits.min_conditioning)
     opti.subject_to(ca.vec(reach) >= 0)
     if task.tilt_cone is not None:
         opti.subject_to(ca.mtimes(ca.DM(task.cone_axis).T, camera) >= np.cos(task.tilt_cone))

@@ -233,6 +233,50 @@ def evaluate_plan(model, task, limits, plan, factor: int):
     return traj, usage, k, theta, camera
 
 
+def hidden_margin_points(
+    model, plan, traj, k, theta, margin_limit: float, factor: int, zoom: int = 16
+) -> dict[int, list[float]]:
+    """Points between dense rows where the singularity margin dips below its limit.
+
+    A fold region can be narrower than the re-check grid when the platform crosses it fast;
+    around every local minimum of the sampled margin below twice the limit, the stretch to
+    the neighbouring rows is sampled `zoom` times finer and the points below the limit are
+    returned as (interval, fractions) for the refinement."""
+    margin = traj.singularity_margin
+    if margin_limit <= 0 or margin.size < 3:
+        return {}
+    inner = np.arange(1, margin.size - 1)
+    minima = inner[
+        (margin[inner] <= margin[inner - 1])
+        & (margin[inner] <= margin[inner + 1])
+        & (margin[inner] < 2 * margin_limit)
+    ]
+    if minima.size == 0:
+        return {}
+    ks, ths = [], []
+    step = 1.0 / factor
+    for i in minima:
+        for kk, lo, hi in ((k[i], theta[i] - step, theta[i] + step),):
+            for th in np.linspace(lo, hi, 2 * zoom + 1):
+                if th < 0:
+                    kk2, th2 = kk - 1, th + 1
+                elif th > 1:
+                    kk2, th2 = kk + 1, th - 1
+                else:
+                    kk2, th2 = kk, th
+                if 0 <= kk2 < plan.n_intervals:
+                    ks.append(int(kk2))
+                    ths.append(float(th2))
+    ks, ths = np.array(ks), np.array(ths)
+    t, alpha, dalpha, ddalpha = plan.at(ks, ths)
+    fine = model.evaluate(t, alpha, dalpha, ddalpha, min_conditioning=0.0)
+    out: dict[int, list[float]] = {}
+    for kk, th, m in zip(ks, ths, fine.singularity_margin, strict=True):
+        if m < margin_limit:
+            out.setdefault(int(kk), []).append(th)
+    return out
+
+
 def _violated_points(usage, k, theta, level):
     bad = np.zeros(k.size, bool)
     for series in usage:
@@ -349,7 +393,12 @@ def optimize(
             f"{outcome.solve_time_s:.3g} s; objective {outcome.objective:.6g}; worst limit "
             f"usage on the {solver.check_factor}x grid {worst:.6f}"
         )
-        more = _violated_points(usage, k, theta, refine_level)
+        more = _merge(
+            _violated_points(usage, k, theta, refine_level),
+            hidden_margin_points(
+                model, plan, traj, k, theta, limits.min_conditioning, solver.check_factor
+            ),
+        )
         if not more or round_ == solver.refinements:
             break
         extra = _merge(extra, more)
@@ -530,4 +579,10 @@ def _diagnose_failure(model, config, result, outcome, say):
         f"the solver found no motion within the limits (Ipopt: "
         f"{outcome.status}, {outcome.iterations} iterations)"
     )
+    if result.refinements:
+        result.message += (
+            f", after {result.refinements} refinement(s) adding points between nodes where a "
+            "limit or the singularity margin broke: the task may have to cross a singular "
+            "region (try a smaller limits.min_conditioning, more nodes or via targets)"
+        )
     return result

@@ -60,7 +60,7 @@ class TaskConfig:
 @dataclass(frozen=True)
 class SolverConfig:
     nodes: int = 60
-    max_iter: int = 3000
+    max_iter: int = 1000
     tol: float = 1e-8
     check_factor: int = 8
     refinements: int = 4
@@ -186,7 +186,7 @@ def read_solver(sec: Section | None) -> SolverConfig:
     if sec is None:
         return SolverConfig()
     nodes = sec.integer("nodes", 60, minimum=4)
-    max_iter = sec.integer("max_iter", 3000, minimum=1)
+    max_iter = sec.integer("max_iter", 1000, minimum=1)
     tol = sec.number("tol", 1e-8, minimum=0.0, strict_min=True)
     check_factor = sec.integer("check_factor", 8, minimum=1)
     refinements = sec.integer("refinements", 4, minimum=0)

@@ -170,10 +170,6 @@ def bench_optimisation(args) -> None:
         print(f"| {objective:<11} | {path:<9} | {cells} | {growth:>6.2f} |", flush=True)
 
 
-if __name__ == "__main__":
-    main()
-
-
 def stagewise_min_time(model, solver_name, nodes, tol):
     """Free-path minimum time written stage by stage (x_k = [alpha, dalpha, T], u_k = ddalpha,
     x_k+1 = F(x_k, u_k) first in each stage), the layout fatrop's structure detection needs;
@@ -255,3 +251,7 @@ def bench_fatrop(model, args) -> None:
                 wall, iters, value = stagewise_min_time(model, name, nodes, tol)
                 cells.append(f"{wall:6.2f} / {iters:4d} / {value:.6f}")
             print(f"| {nodes:5d} | {tol:.0e} | {cells[0]:<24} | {cells[1]:<24} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -335,3 +335,28 @@ def test_free_end_velocity_and_pointing_start():
     cam0 = np.asarray(model.state_function()(start.trajectory.alpha[0], np.zeros(3))[3]).ravel()
     assert np.abs(cam0 - np.array([0.1, 0, 1.0]) / np.linalg.norm([0.1, 0, 1.0])).max() < 1e-8
     assert np.abs(start.trajectory.dalpha[0]).max() < 1e-9
+
+
+def test_recheck_finds_a_margin_dip_between_rows():
+    """Turning about the vertical, the paper's legs nearly fold together near alpha3 = -35
+    deg (serial measure 0.092). Sampled every 10 deg the rows all clear 0.095; the zoom
+    around the sampled minimum finds the points below it."""
+    from agile_wrist.optimize import hidden_margin_points
+    from agile_wrist.plans import PiecewiseQuadratic
+
+    model = Model(parse_config({"robot": {}}).robot)
+    t = np.arange(7) * 0.1
+    alpha = np.column_stack([np.zeros(7), np.zeros(7), -np.radians(10) * np.arange(7)])
+    dalpha = np.tile([0.0, 0.0, -np.radians(100)], (7, 1))
+    plan = PiecewiseQuadratic(t, alpha, dalpha, np.zeros((6, 3)))
+    k, theta = np.append(np.arange(6), 5), np.append(np.zeros(6), 1.0)
+    rows = model.evaluate(*plan.at(k, theta), min_conditioning=0.0)
+    assert rows.singularity_margin.min() > 0.095
+    hidden = hidden_margin_points(model, plan, rows, k, theta, 0.095, factor=1)
+    assert hidden
+    kk = np.concatenate([[key] * len(v) for key, v in hidden.items()])
+    th = np.concatenate(list(hidden.values()))
+    fine = model.evaluate(*plan.at(kk.astype(int), th), min_conditioning=0.0)
+    assert fine.singularity_margin.max() < 0.095
+    alpha3 = np.degrees(plan.at(kk.astype(int), th)[1][:, 2])
+    assert np.all((alpha3 < -30) & (alpha3 > -40))
