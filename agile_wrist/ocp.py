@@ -156,7 +156,11 @@ def solve_free(
         # the dense re-check finds any other point. Imposed everywhere, these rows, though
         # never active, cost Ipopt five times the iterations (140 against 28 at 50 nodes).
         watch = _serial_watch(state_fun, a0, v0, 5 * limits.min_conditioning)
-        watch |= {int(k) for k, th in zip(pk[2 * n :], pth[2 * n :], strict=True) if th == 0}
+        watch |= {
+            int(k) + int(th)
+            for k, th in zip(pk[2 * n :], pth[2 * n :], strict=True)
+            if th in (0.0, 1.0)
+        }  # refined points that are nodes (k or k + 1)
         cols = sorted(watch) + list(range(n + 1, n + 1 + xk.size))
         if cols:
             opti.subject_to(ca.vec(serial[:, cols]) >= limits.min_conditioning)
