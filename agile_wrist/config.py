@@ -14,7 +14,7 @@ import numpy as np
 
 from . import geometry
 from .errors import ConfigError
-from .geometry import LEG_NAMES  # noqa: E402  (re-exported)
+from .geometry import LEG_NAMES  # re-exported: config.LEG_NAMES is the usual import
 from .inertia import Body, circular_arc, inertia_problem, triangular_plate
 from .motors import MotorSet, read_motors
 from .schema import Section

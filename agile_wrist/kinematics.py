@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .geometry import U3, platform_rotation, rx, ry, rz, rz_cs  # noqa: F401
+from .geometry import U3, rx, ry, rz_cs
 
 E1 = ca.DM([1.0, 0.0, 0.0])
 E2 = ca.DM([0.0, 1.0, 0.0])
