@@ -420,6 +420,36 @@ def cmd_workspace(args) -> int:
     return EXIT_OK
 
 
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {value}")
+        return value
+
+    return parse
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _tilt(text: str) -> float:
+    value = _finite(text)
+    if not 0 < value <= 180:
+        raise argparse.ArgumentTypeError(f"expected a tilt in (0, 180] degrees, got {value:g}")
+    return value
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(x) for x in text.lower().split("x"))
@@ -535,7 +565,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument(
         "--refine",
-        type=int,
+        type=_int_at_least(1),
         default=4,
         metavar="F",
         help="instants checked per sample interval (default 4; 1: the samples only)",
@@ -562,12 +592,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="YAML config with a `robot` section")
     group = p.add_mutually_exclusive_group(required=True)
     group.add_argument(
-        "--motors", nargs=3, type=float, metavar=("A", "B", "C"), help="motor angles phi10 [rad]"
+        "--motors", nargs=3, type=_finite, metavar=("A", "B", "C"), help="motor angles phi10 [rad]"
     )
     group.add_argument(
         "--motors-deg",
         nargs=3,
-        type=float,
+        type=_finite,
         metavar=("A", "B", "C"),
         help="motor angles phi10 [deg]",
     )
@@ -583,10 +613,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("config", help="YAML config with a `robot` section")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--tilt-max-deg", type=float, default=60.0)
-    p.add_argument("--tilt-steps", type=int, default=13)
-    p.add_argument("--azimuth-steps", type=int, default=36)
-    p.add_argument("--roll-deg", type=float, nargs="+", default=[-30.0, 0.0, 30.0])
+    p.add_argument("--tilt-max-deg", type=_tilt, default=60.0)
+    p.add_argument("--tilt-steps", type=_int_at_least(2), default=13)
+    p.add_argument("--azimuth-steps", type=_int_at_least(3), default=36)
+    p.add_argument("--roll-deg", type=_finite, nargs="+", default=[-30.0, 0.0, 30.0])
     p.set_defaults(run=cmd_workspace)
 
     p = sub.add_parser(
@@ -598,9 +628,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="YAML config with a `robot` section")
     p.add_argument("--out", required=True, metavar="FILE", help="FILE.gif, FILE.mp4 or FILE.png")
     p.add_argument("--trajectory", metavar="CSV")
-    p.add_argument("--pose-deg", type=float, nargs=3, metavar=("A1", "A2", "A3"))
-    p.add_argument("--frames", type=int, default=60)
-    p.add_argument("--fps", type=int, default=20)
+    p.add_argument("--pose-deg", type=_finite, nargs=3, metavar=("A1", "A2", "A3"))
+    p.add_argument("--frames", type=_int_at_least(1), default=60)
+    p.add_argument("--fps", type=_int_at_least(1), default=20)
     p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH")
     p.set_defaults(run=cmd_animate)
     return parser

@@ -169,3 +169,30 @@ def test_console_entry_point_runs_as_module(tmp_path):
         [sys.executable, "-m", "agile_wrist", "torques", str(cfg)], capture_output=True, text=True
     )
     assert proc.returncode == 2 and "--out" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["workspace", "{cfg}", "--out", "{out}", "--tilt-steps", "0"], "--tilt-steps"),
+        (["workspace", "{cfg}", "--out", "{out}", "--tilt-max-deg", "200"], "--tilt-max-deg"),
+        (["animate", "{cfg}", "--out", "{out}.gif", "--frames", "0"], "--frames"),
+        (["animate", "{cfg}", "--out", "{out}.gif", "--fps", "0"], "--fps"),
+        (["animate", "{cfg}", "--out", "{out}.gif", "--size", "10x10"], "--size"),
+        (["animate", "{cfg}", "--out", "{out}.txt", "--pose-deg", "1", "2", "3"], "--out"),
+        (["report", "{cfg}", "--out", "{out}", "--refine", "0"], "--refine"),
+        (["fk", "{cfg}", "--motors-deg", "nan", "0", "0"], "--motors-deg"),
+        (["fk", "{cfg}", "--motors", "1", "2"], "--motors"),
+    ],
+)
+def test_bad_command_line_values_exit_2(tmp_path, capsys, args, fragment):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(SMALL)
+    out = tmp_path / "out"
+    argv = [a.format(cfg=cfg, out=out) for a in args]
+    with pytest.raises(SystemExit) as info:
+        code = main(argv)
+        raise SystemExit(code)
+    assert info.value.code == 2
+    assert fragment in capsys.readouterr().err
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith("out")]
