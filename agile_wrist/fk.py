@@ -70,7 +70,30 @@ class ForwardKinematics:
         self._frame_inv = np.linalg.inv(frame)
         a = ca.SX.sym("a", 3)
         phi10 = model.inverse_kinematics_function()(a)[0][0::3]
-        self._track = ca.Function("fk_newton", [a], [phi10, ca.jacobian(phi10, a)])
+        track = ca.Function("fk_newton", [a], [phi10, ca.jacobian(phi10, a)])
+        self._newton = self._compiled_newton(track)
+
+    @staticmethod
+    def _compiled_newton(track: ca.Function):
+        """phi10(alpha) and its Jacobian as numpy, from compiled C where a compiler works
+        (about 10x less per call than the CasADi VM), else from the VM."""
+        from .compiled import CompiledFunction, CompilerUnavailable
+
+        try:
+            compiled = CompiledFunction(track)
+        except CompilerUnavailable:
+
+            def vm(alpha):
+                phi10, jac = track(alpha)
+                return np.asarray(phi10, float).ravel(), np.asarray(jac, float)
+
+            return vm
+
+        def fast(alpha):
+            phi10, jac = compiled.batch(np.asarray(alpha, float).reshape(1, 3))
+            return phi10[0], jac[0].reshape(3, 3, order="F")  # CasADi stores column-major
+
+        return fast
 
     def middle_axes(self, motors) -> np.ndarray:
         """z2 of each leg in base coordinates (rows), from the motor angles alone."""
@@ -226,8 +249,8 @@ class ForwardKinematics:
         alpha = np.asarray(alpha0, float).copy()
         motors = np.asarray(motors, float)
         for _ in range(iterations):
-            phi10, jac = (np.asarray(x, float) for x in self._track(alpha))
-            f = np.angle(np.exp(1j * (phi10.ravel() - motors)))
+            phi10, jac = self._newton(alpha)
+            f = np.angle(np.exp(1j * (phi10 - motors)))
             if np.abs(f).max() < tol:
                 return alpha
             try:
