@@ -20,6 +20,13 @@ from .inertia import combine
 from .kinematics import inverse_3x3_rows, leg_kinematics, platform_motion, wrist_jacobian
 from .results import Trajectory
 
+
+def split_mapped(block, n: int) -> np.ndarray:
+    """Per-sample 3x3 matrices (n, 3, 3) of a Function.map output, which CasADi concatenates
+    horizontally: [M_0 | M_1 | ...], shape (3, 3n)."""
+    return np.asarray(block, float).reshape(3, n, 3).transpose(1, 0, 2)
+
+
 SERIAL_ZERO = 1e-9  # |z1 . (z2 x z3)| below this: the leg is folded flat, K is undefined
 
 
@@ -283,8 +290,7 @@ class Model:
         axes = np.zeros((n, 3, 3, 3))
         for i, leg in enumerate(LEG_NAMES):
             for k in range(3):
-                mats = np.asarray(out[f"a{k + 1}0_{leg}"], float).reshape(3, n, 3)
-                axes[:, i, k, :] = mats[2]  # third row of each a_k0
+                axes[:, i, k, :] = split_mapped(out[f"a{k + 1}0_{leg}"], n)[:, 2, :]  # row 3
         return axes
 
     # -- numeric evaluation -------------------------------------------------------------------
@@ -306,8 +312,7 @@ class Model:
         val = {k: np.asarray(v, float) for k, v in zip(names, out, strict=True)}
         reach = val["reach"].T
         leg_det = val["leg_det"].T
-        # map() concatenates the 3x3 outputs horizontally: [K_0 | K_1 | ...], shape (3, 3n).
-        jac = val["jacobian"].reshape(3, n, 3).transpose(1, 0, 2)
+        jac = split_mapped(val["jacobian"], n)
         conditioning = inverse_condition_numbers(jac, leg_det)
         self._check_poses(
             t,

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .kinematics import euler_rate_matrix
-from .model import inverse_condition_numbers
+from .model import inverse_condition_numbers, split_mapped
 from .rotations import euler_from_matrix, pointing_matrix
 
 SINGULAR_BELOW = 1e-3
@@ -93,7 +93,7 @@ def workspace_map(
     )
     reach = val["reach"].T
     leg_det = np.abs(val["leg_det"].T)
-    jac = val["jacobian"].reshape(3, n, 3).transpose(1, 0, 2)
+    jac = split_mapped(val["jacobian"], n)
     finite = np.isfinite(jac).all(axis=(1, 2))
     jac_safe = np.where(finite[:, None, None], jac, 0.0)
     conditioning = inverse_condition_numbers(jac, leg_det)
