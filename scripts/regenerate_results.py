@@ -1,0 +1,55 @@
+"""Regenerate every result committed under results/ from the bundled configs.
+
+    python scripts/regenerate_results.py            # into results/
+    python scripts/regenerate_results.py --out DIR  # elsewhere, e.g. to compare with results/
+
+Each entry is the command line a user would type; a change that alters any committed file
+(other than the timings and iteration counts in solution.json) changes behaviour.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from agile_wrist.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def runs(out: Path) -> list[list[str]]:
+    cfg = Path("configs")  # relative, as a user types it: the JSON files record the path
+    reorient = out / "reorient_example"
+    return [
+        ["torques", str(cfg / "staicu_example.yaml"), "--out", str(out / "staicu_example")],
+        ["optimize", "-q", str(cfg / "reorient_example.yaml"), "--out", str(reorient)],
+        [
+            "animate",
+            str(cfg / "reorient_example.yaml"),
+            "--trajectory",
+            str(reorient / "trajectory.csv"),
+            "--out",
+            str(reorient / "wrist.gif"),
+        ],
+        ["report", str(cfg / "staicu_report.yaml"), "--out", str(out / "staicu_report")],
+        ["workspace", str(cfg / "reorient_example.yaml"), "--out", str(out / "workspace_example")],
+    ]
+
+
+def regenerate(out: Path) -> int:
+    out = out.absolute()
+    os.chdir(ROOT)
+    for argv in runs(out):
+        print("+ agile-wrist " + " ".join(argv), file=sys.stderr, flush=True)
+        code = main(argv)
+        if code not in (0, 1):  # the report example is meant to say "not feasible" (exit 1)
+            return code
+    return 0
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "results", help="target folder")
+    sys.exit(regenerate(parser.parse_args().out))
