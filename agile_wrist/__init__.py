@@ -1,5 +1,16 @@
-"""agile-wrist: inverse dynamics of spherical parallel wrists (the Agile Wrist / Agile Eye
-family of 3-RRR robots) after S. Staicu's recursive matrix method, as CasADi graphs."""
+"""agile-wrist: inverse dynamics, optimal reorientation and feasibility reports for spherical
+parallel wrists (the Agile Wrist / Agile Eye family of 3-RRR robots), after S. Staicu's
+recursive matrix method, as CasADi graphs.
+
+    import agile_wrist
+    model = agile_wrist.load("configs/staicu_example.yaml")
+    tau = model.inverse_dynamics_function()          # (alpha, dalpha, ddalpha) -> tau
+    config = agile_wrist.load_config("configs/reorient_example.yaml")
+    result = agile_wrist.optimize(agile_wrist.Model(config.robot), config)
+
+The subpackages follow the flow config -> model -> motion -> optimal -> report, with tools
+(forward kinematics, workspace maps) beside; see the README's Layout section.
+"""
 
 from __future__ import annotations
 
@@ -9,17 +20,28 @@ __version__ = "0.1.0"
 
 from .config import Config, RobotConfig, load_config  # noqa: E402
 from .errors import AgileWristError, ConfigError, MotionError  # noqa: E402
-from .model import Model  # noqa: E402
+from .model import Model, Trajectory  # noqa: E402
+from .optimal import OptimizationResult, SolveStatus, optimize  # noqa: E402
+from .report import ReportData, report  # noqa: E402
+from .tools import ForwardKinematics, workspace_map  # noqa: E402
 
 __all__ = [
     "AgileWristError",
     "Config",
     "ConfigError",
+    "ForwardKinematics",
     "Model",
     "MotionError",
+    "OptimizationResult",
+    "ReportData",
     "RobotConfig",
+    "SolveStatus",
+    "Trajectory",
     "load",
     "load_config",
+    "optimize",
+    "report",
+    "workspace_map",
 ]
 
 

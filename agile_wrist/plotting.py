@@ -10,19 +10,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .config import LEG_NAMES  # noqa: E402
-from .results import Trajectory  # noqa: E402
+from .model import LEG_NAMES, Trajectory  # noqa: E402
+from .publish import atomic_file  # noqa: E402
+from .tools.workspace import MapQuantity, PointKind, WorkspaceMap  # noqa: E402
 
 _COLOURS = {"A": "tab:blue", "B": "tab:orange", "C": "tab:green"}
 
 
-def _save(fig, path: Path) -> None:
+def _save(fig, path: Path, dpi: int = 120) -> None:
     """Save through a temporary file and a rename (no half-written image)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=dpi)
     plt.close(fig)
-    tmp.replace(path)
 
 
 def plot_torques(traj: Trajectory, path: Path, title: str = "", limits=None) -> None:
@@ -215,24 +214,17 @@ def write_pdf(figs, path: Path) -> None:
     """All figures into one PDF (through a temporary file and a rename)."""
     from matplotlib.backends.backend_pdf import PdfPages
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.pdf")
-    with PdfPages(tmp) as pdf:
+    with atomic_file(path) as tmp, PdfPages(tmp) as pdf:
         for _, fig in figs:
             pdf.savefig(fig)
-    tmp.replace(path)
 
 
 # -- workspace maps -----------------------------------------------------------------------------
-def plot_workspace(ws, quantity: str, path: Path, label: str, title: str = "") -> None:
+def plot_workspace(ws: WorkspaceMap, quantity: MapQuantity, path: Path, name: str = "") -> None:
     """A polar map (radius: tilt of the camera axis [deg], angle: its azimuth) per roll."""
-    values = {
-        "conditioning": ws.conditioning,
-        "max_acceleration": ws.max_acceleration,
-        "static_torque": None if ws.static_torque is None else ws.static_torque.max(axis=3),
-        "serial": ws.serial,
-        "parallel": ws.parallel,
-    }[quantity]
+    values = ws.values(quantity)
+    label = quantity.label
+    title = f"{quantity.title} - {name}" if name else quantity.title
     n = ws.roll.size
     fig, axes = plt.subplots(
         1,
@@ -251,17 +243,29 @@ def plot_workspace(ws, quantity: str, path: Path, label: str, title: str = "") -
         grid = np.concatenate([grid, grid[:, :1]], axis=1)
         mesh = ax.pcolormesh(az, tilt, grid, shading="gouraud", cmap="viridis", vmin=0, vmax=vmax)
         kind = ws.kind()[i]
-        for name, marker in (("serial", "x"), ("parallel", "+"), ("unreachable", ".")):
-            jj, kk = np.nonzero(kind == name)
+        for point, marker in (
+            (PointKind.SERIAL, "x"),
+            (PointKind.PARALLEL, "+"),
+            (PointKind.UNREACHABLE, "."),
+        ):
+            jj, kk = np.nonzero(kind == point.value)
             if jj.size:
-                ax.plot(ws.azimuth[kk], tilt[jj], marker, color="tab:red", ms=4, ls="", label=name)
+                ax.plot(
+                    ws.azimuth[kk],
+                    tilt[jj],
+                    marker,
+                    color="tab:red",
+                    ms=4,
+                    ls="",
+                    label=point.value,
+                )
         ax.set_title(f"roll {np.degrees(ws.roll[i]):+.0f} deg", fontsize=10)
         ax.set_rlabel_position(135)
     handles, labels = axes[0][0].get_legend_handles_labels()
     if handles:
         fig.legend(handles, labels, loc="lower left", fontsize=8)
     fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.8, label=label)
-    fig.suptitle(title or label)
+    fig.suptitle(title)
     _save(fig, path)
 
 
@@ -318,24 +322,18 @@ def figure_pixels(size: tuple[int, int], dpi: int = 100):
 
 
 def draw_pose(frames, radius: float, path: Path, size=(640, 480), title: str = "") -> None:
-    """A PNG of one pose; `frames` as for animate (one item)."""
+    """A PNG of the first pose of `frames` (tools.drawing.Frame)."""
     fig = figure_pixels(size)
     ax = _setup_3d(fig, radius)
-    legs, camera, _ = frames[0]
-    draw_wrist(ax, legs, radius, camera)
+    draw_wrist(ax, frames[0].legs, radius, frames[0].camera)
     ax.set_title(title)
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    tmp.replace(path)
+    _save(fig, path, dpi=100)
 
 
 def animate(
     frames, radius: float, path: Path, fps: int = 20, size=(640, 480), title: str = ""
 ) -> None:
-    """A GIF (Pillow) or MP4 (ffmpeg) of the poses in `frames`: a list of
-    (axes_by_leg, camera_axis_base, time)."""
+    """A GIF (Pillow) or MP4 (ffmpeg) of the poses in `frames` (tools.drawing.Frame)."""
     from matplotlib import animation
 
     path = Path(path)
@@ -351,16 +349,15 @@ def animate(
         for artist in drawn:
             artist.remove()
         drawn.clear()
-        legs, camera, t = frames[i]
-        drawn.extend(draw_wrist(ax, legs, radius, camera))
-        label.set_text(f"{title}  t = {t:.3f} s")
+        frame = frames[i]
+        drawn.extend(draw_wrist(ax, frame.legs, radius, frame.camera))
+        label.set_text(f"{title}  t = {frame.t:.3f} s")
         return drawn
 
     anim = animation.FuncAnimation(fig, update, frames=len(frames), blit=False)
     writer = (
         animation.PillowWriter(fps=fps) if suffix == ".gif" else animation.FFMpegWriter(fps=fps)
     )
-    tmp = path.with_name(f".{path.name}.tmp{suffix}")
-    anim.save(tmp, writer=writer, dpi=100)
+    with atomic_file(path) as tmp:
+        anim.save(tmp, writer=writer, dpi=100)
     plt.close(fig)
-    tmp.replace(path)

@@ -8,6 +8,7 @@ torques) per sample, by each evaluation path the package offers; the median of s
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import platform
 import statistics
 import time
@@ -16,11 +17,23 @@ from pathlib import Path
 import numpy as np
 
 import agile_wrist
-from agile_wrist.compiled import CompilerUnavailable
+from agile_wrist.model.compiled import CompilerUnavailable
 from agile_wrist.motion import cosine_law
-from agile_wrist.reference import NumpyWrist
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def _numpy_wrist():
+    """The plain-numpy reference model, a test oracle kept out of the package (tests/)."""
+    spec = importlib.util.spec_from_file_location(
+        "numpy_wrist", ROOT / "tests" / "oracles" / "numpy_wrist.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.NumpyWrist
+
+
+NumpyWrist = _numpy_wrist()
 
 
 def median_time(fn, repeats: int) -> float:
@@ -58,7 +71,7 @@ def main() -> None:
 
     batched = f.map(n)
     threaded = f.map(n, "thread", 2)
-    full = model.kinematics_function().map(n)
+    full = model.evaluation_function().map(n)
     reference = NumpyWrist(model.robot)
 
     def numpy_loop(k=200):
@@ -77,7 +90,7 @@ def main() -> None:
             "Model.evaluate (all outputs + checks)",
             timed(lambda: model.evaluate(m.t, m.alpha, m.dalpha, m.ddalpha), n),
         ),
-        ("kinematics Function (all outputs), map", timed(lambda: full(a, da, dda), n)),
+        ("evaluation Function (all outputs), map", timed(lambda: full(a, da, dda), n)),
     ]
     try:
         start = time.perf_counter()
@@ -123,7 +136,7 @@ def bench_optimisation(args) -> None:
     on the paper's robot turning to Euler angles (10, 20, 30) deg under 0.5 N m, 30 rad/s."""
     from agile_wrist.config import parse_config
     from agile_wrist.model import Model
-    from agile_wrist.optimize import optimize
+    from agile_wrist.optimal import optimize
 
     nodes = [int(n) for n in args.nodes.split(",")]
     cases = [(o, p) for p in ("geodesic", "free") for o in ("min_time", "min_torque", "min_energy")]
@@ -198,7 +211,7 @@ def stagewise_min_time(model, solver_name, nodes, tol):
             dt = theta * x[6] / nodes
             tau = tau_f(x[:3] + x[3:6] * dt + 0.5 * u * dt**2, x[3:6] + u * dt, u)
             opti.subject_to(opti.bounded(-1, tau / lim, 1))
-        opti.subject_to(state_f(x[:3], x[3:6])[1] >= 0.02)
+        opti.subject_to(state_f(alpha=x[:3], dalpha=x[3:6])["margin"] >= 0.02)
         opti.subject_to(x[6] >= 1e-3)
     opti.subject_to(xs[nodes][:3] == ca.DM(goal))
     opti.subject_to(xs[nodes][3:6] == 0)

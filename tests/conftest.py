@@ -1,7 +1,9 @@
-"""Shared fixtures: the paper's robot, an asymmetric robot, seeded random poses."""
+"""Shared fixtures: the paper's robot, an asymmetric robot, seeded random poses, and the
+helpers every test folder uses (as fixtures: a test names what it needs)."""
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from pathlib import Path
@@ -9,9 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agile_wrist.config import parse_config
+from agile_wrist.config import LineDict, parse_config
 from agile_wrist.model import Model
-from agile_wrist.yamlio import LineDict
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -50,7 +51,7 @@ ASYMMETRIC = {
 }
 
 
-def robot_from(data: dict):
+def _robot_from(data: dict):
     return parse_config(data).robot
 
 
@@ -68,7 +69,7 @@ def _compile_cache(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def paper_robot():
-    return robot_from({"robot": LineDict()})
+    return _robot_from({"robot": LineDict()})
 
 
 @pytest.fixture(scope="session")
@@ -78,7 +79,7 @@ def paper_model(paper_robot):
 
 @pytest.fixture(scope="session")
 def asym_robot():
-    return robot_from(ASYMMETRIC)
+    return _robot_from(ASYMMETRIC)
 
 
 @pytest.fixture(scope="session")
@@ -91,7 +92,7 @@ def rng():
     return np.random.default_rng(20261213)
 
 
-def cone_poses(rng, n, *, tilt_deg=30.0, roll_deg=30.0):
+def _cone_poses(rng, n, *, tilt_deg=30.0, roll_deg=30.0):
     """n Euler-angle triples whose platform z axis is within tilt_deg of the base z axis.
 
     With a = rz(a3) ry(a2) rx(a1), the platform z axis makes angle acos(cos a1 cos a2) with z.
@@ -105,26 +106,57 @@ def cone_poses(rng, n, *, tilt_deg=30.0, roll_deg=30.0):
     return np.array(out)
 
 
-def well_conditioned(model, alphas, min_conditioning=0.1):
+def _well_conditioned(model, alphas, min_conditioning=0.1):
     """The poses among `alphas` where the wrist Jacobian's inverse condition number and every
     leg's |z1 . (z2 x z3)| are at least `min_conditioning` (away from singularities)."""
-    kin = model.kinematics_function()
+    f = model.evaluation_function()
     keep = []
     for al in alphas:
-        out = kin(al, np.zeros(3), np.zeros(3))
-        sv = np.linalg.svd(np.asarray(out[7]), compute_uv=False)
+        out = f.call({"alpha": al, "dalpha": np.zeros(3), "ddalpha": np.zeros(3)})
+        sv = np.linalg.svd(np.asarray(out["jacobian"]), compute_uv=False)
         if (
-            np.asarray(out[5]).min() > 0
-            and np.abs(np.asarray(out[6])).min() >= min_conditioning
+            np.asarray(out["reach"]).min() > 0
+            and np.abs(np.asarray(out["leg_det"])).min() >= min_conditioning
             and sv[2] / sv[0] >= min_conditioning
         ):
             keep.append(al)
     return np.array(keep)
 
 
-def assert_close(got, ref, rtol, what=""):
+def _assert_close(got, ref, rtol, what=""):
     """|got - ref| <= rtol * max(1, max|ref|): relative to the size of the quantity."""
     got, ref = np.asarray(got, float).ravel(), np.asarray(ref, float).ravel()
     scale = max(1.0, float(np.abs(ref).max()))
     err = float(np.abs(got - ref).max())
     assert err <= rtol * scale, f"{what}: error {err:.3g} > {rtol:g} * {scale:.3g}"
+
+
+@pytest.fixture
+def asymmetric_data():
+    """The asymmetric robot's config mapping (a fresh copy: tests may change it)."""
+    return copy.deepcopy(ASYMMETRIC)
+
+
+@pytest.fixture(scope="session")
+def robot_from():
+    """robot_from(mapping) -> the RobotConfig of a config mapping."""
+    return _robot_from
+
+
+@pytest.fixture(scope="session")
+def cone_poses():
+    """cone_poses(rng, n, tilt_deg=30, roll_deg=30) -> (n, 3) Euler angles inside a cone."""
+    return _cone_poses
+
+
+@pytest.fixture(scope="session")
+def well_conditioned():
+    """well_conditioned(model, alphas, min_conditioning=0.1) -> the poses away from
+    singularities."""
+    return _well_conditioned
+
+
+@pytest.fixture(scope="session")
+def assert_close():
+    """assert_close(got, ref, rtol, what): |got - ref| <= rtol * max(1, max |ref|)."""
+    return _assert_close

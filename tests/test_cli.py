@@ -11,8 +11,7 @@ import pytest
 
 from agile_wrist import load
 from agile_wrist.cli import main
-from agile_wrist.motion import cosine_law
-from agile_wrist.results import CSV_COLUMNS
+from agile_wrist.motion import CSV_COLUMNS, cosine_law
 
 SMALL = """\
 robot:

@@ -1,0 +1,38 @@
+"""Config files: YAML with lines -> validated, frozen, SI-unit sections (robot, motion,
+limits, task, solver, motors). Imports nothing of the package but `errors`.
+"""
+
+from .limits import DEFAULT_MIN_CONDITIONING, LimitsConfig
+from .loader import Config, load_config, parse_config
+from .motion import MotionConfig, MotionLaw
+from .motors import Motor, MotorSet
+from .robot import LEG_NAMES, BodyData, LegConfig, RobotConfig
+from .solver import CompileMode, SolverConfig
+from .task import DEFAULT_CAMERA_AXIS, Objective, PathKind, Target, TargetKind, TaskConfig
+from .yamlio import LineDict, load_yaml
+
+__all__ = [
+    "DEFAULT_CAMERA_AXIS",
+    "DEFAULT_MIN_CONDITIONING",
+    "LEG_NAMES",
+    "BodyData",
+    "CompileMode",
+    "Config",
+    "LegConfig",
+    "LimitsConfig",
+    "LineDict",
+    "MotionConfig",
+    "MotionLaw",
+    "Motor",
+    "MotorSet",
+    "Objective",
+    "PathKind",
+    "RobotConfig",
+    "SolverConfig",
+    "Target",
+    "TargetKind",
+    "TaskConfig",
+    "load_config",
+    "load_yaml",
+    "parse_config",
+]

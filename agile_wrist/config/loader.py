@@ -1,0 +1,59 @@
+"""A whole config file: YAML with lines -> the section readers -> one frozen Config."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .limits import LimitsConfig, read_limits
+from .motion import MotionConfig, read_motion
+from .motors import MotorSet, read_motors
+from .robot import RobotConfig, read_robot
+from .schema import Section
+from .solver import SolverConfig, read_solver
+from .task import TaskConfig, read_task
+from .yamlio import load_yaml
+
+
+@dataclass(frozen=True)
+class Config:
+    robot: RobotConfig
+    motion: MotionConfig | None
+    limits: LimitsConfig
+    source: Path | None = None
+    task: TaskConfig | None = None
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    motors: MotorSet = field(default_factory=MotorSet)
+
+
+def parse_config(
+    data: dict,
+    *,
+    source: Path | None = None,
+    require_motion: bool = False,
+    require_task: bool = False,
+) -> Config:
+    """Validate a config mapping (as loaded from YAML) into a frozen Config."""
+    src = str(source) if source is not None else None
+    top = Section(data, "", source=src)
+    robot = read_robot(top.section("robot", required=True))
+    base_dir = source.parent if source is not None else Path.cwd()
+    motion_sec = top.section("motion", required=require_motion)
+    motion = read_motion(motion_sec, base_dir) if motion_sec is not None else None
+    limits = read_limits(top.section("limits"))
+    task_sec = top.section("task", required=require_task)
+    task = read_task(task_sec) if task_sec is not None else None
+    solver = read_solver(top.section("solver"))
+    motors = read_motors(top.section("motors"), base_dir)
+    top.finish()
+    return Config(robot, motion, limits, source, task, solver, motors)
+
+
+def load_config(
+    path: str | Path, *, require_motion: bool = False, require_task: bool = False
+) -> Config:
+    """Read and validate a YAML config file; ConfigError names the key path and line."""
+    path = Path(path)
+    return parse_config(
+        load_yaml(path), source=path, require_motion=require_motion, require_task=require_task
+    )

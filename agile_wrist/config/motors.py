@@ -1,0 +1,183 @@
+"""Motor data for feasibility reports: the `motors` config section and a motor library.
+
+With motor data, the torque a motor must deliver at its shaft is (gear ratio N: the motor
+turns N times per turn of the proximal link; friction and rotor inertia on the motor side)
+
+    tau_m = m10 / N + J_rotor N dw10/dt + b N w10 + tau_c sign(w10),   motor speed = N w10,
+
+and every rating of the entry (peak_torque, rated_torque, max_speed, stall_torque,
+no_load_speed) is at the motor shaft. Without an entry for a motor, its torque is the joint
+torque m10 and its ratings are the `limits` section's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .robot import LEG_NAMES
+from .schema import Section
+from .yamlio import load_yaml
+
+MOTOR_FIELDS = {
+    "model": None,
+    "gear_ratio": ("gear ratio N (motor turns per link turn)", 1.0),
+    "rotor_inertia": ("rotor inertia [kg m^2]", 0.0),
+    "viscous_friction": ("viscous friction b [N m s/rad], motor side", 0.0),
+    "coulomb_friction": ("Coulomb friction [N m], motor side", 0.0),
+    "peak_torque": ("peak torque [N m] at the motor shaft", None),
+    "rated_torque": ("continuous (RMS) torque rating [N m]", None),
+    "max_speed": ("maximum speed [rad/s] of the motor shaft", None),
+    "stall_torque": ("stall torque [N m] of the linear torque-speed envelope", None),
+    "no_load_speed": ("no-load speed [rad/s] of the linear torque-speed envelope", None),
+}
+
+
+@dataclass(frozen=True)
+class Motor:
+    """One motor (all at the motor shaft; None where not rated)."""
+
+    name: str | None = None
+    gear_ratio: float = 1.0
+    rotor_inertia: float = 0.0
+    viscous_friction: float = 0.0
+    coulomb_friction: float = 0.0
+    peak_torque: float | None = None
+    rated_torque: float | None = None
+    max_speed: float | None = None
+    stall_torque: float | None = None
+    no_load_speed: float | None = None
+
+    @property
+    def adds_dynamics(self) -> bool:
+        return (
+            self.gear_ratio != 1.0
+            or self.rotor_inertia > 0
+            or self.viscous_friction > 0
+            or self.coulomb_friction > 0
+        )
+
+    def shaft(self, m10: np.ndarray, w10: np.ndarray, dw10: np.ndarray):
+        """(torque the motor must deliver [N m], shaft speed [rad/s]) for joint m10, w10, dw10."""
+        n = self.gear_ratio
+        tau = (
+            m10 / n
+            + self.rotor_inertia * n * dw10
+            + self.viscous_friction * n * w10
+            + self.coulomb_friction * np.sign(w10)
+        )
+        return tau, n * w10
+
+
+@dataclass(frozen=True)
+class MotorSet:
+    """Per-motor data; `entries[i]` None where the config has no motor data for that motor."""
+
+    entries: tuple[Motor | None, Motor | None, Motor | None] = (None, None, None)
+
+    @property
+    def any(self) -> bool:
+        return any(e is not None for e in self.entries)
+
+
+def _fields(sec: Section, library: dict[str, dict]) -> dict:
+    """The fields an entry gives: those of its `model` in the library, then its own."""
+    fields: dict[str, object] = {}
+    if sec.has("model"):
+        name = sec.string("model")
+        if name not in library:
+            known = ", ".join(sorted(library)) or "none (no motors.library file given)"
+            raise sec.error("model", f"a motor of the library ({known})", name)
+        fields.update(library[name])
+        fields["name"] = name
+    for key, spec in MOTOR_FIELDS.items():
+        if spec is None or not sec.has(key):
+            continue
+        zero_ok = key in ("rotor_inertia", "viscous_friction", "coulomb_friction")
+        fields[key] = sec.number(key, minimum=0.0, strict_min=not zero_ok, unit=f" ({spec[0]})")
+    sec.finish()
+    return fields
+
+
+def _motor(fields: dict, sec: Section) -> Motor:
+    sec.require_pair(
+        "stall_torque",
+        "stall_torque" in fields,
+        "no_load_speed",
+        "no_load_speed" in fields,
+        "the torque-speed envelope needs both stall_torque and no_load_speed",
+    )
+    return Motor(**fields)
+
+
+def _read_library(path: Path) -> dict[str, dict]:
+    data = load_yaml(path)
+    top = Section(data, "", source=str(path))
+    library = {}
+    for name in list(data):
+        sec = top.section(str(name))
+        library[str(name)] = _fields(sec, {})
+        _motor(library[str(name)], sec)  # validates the envelope pair
+    top.finish()
+    return library
+
+
+def read_motors(sec: Section | None, base_dir: Path) -> MotorSet:
+    """`motors: {library: FILE, default: {...}, A: {...}, B: {...}, C: {...}}`: each entry has
+    inline fields and/or `model: NAME` from the library; a leg's entry adds to `default`'s."""
+    if sec is None:
+        return MotorSet()
+    library: dict[str, dict] = {}
+    if sec.has("library"):
+        name = sec.string("library")
+        path = Path(name) if Path(name).is_absolute() else base_dir / name
+        if not path.is_file():
+            raise sec.error(
+                "library", "an existing YAML file of motors (relative to the config's folder)", name
+            )
+        library = _read_library(path)
+    default_sec = sec.section("default")
+    default = _fields(default_sec, library) if default_sec is not None else None
+    entries = []
+    for leg in LEG_NAMES:
+        leg_sec = sec.section(leg)
+        if leg_sec is None:
+            entries.append(None if default is None else _motor(default, default_sec))
+        else:
+            entries.append(_motor({**(default or {}), **_fields(leg_sec, library)}, leg_sec))
+    sec.finish()
+    return MotorSet(tuple(entries))
+
+
+@dataclass(frozen=True)
+class MotorRatings:
+    """What the report checks for each motor (None where not rated)."""
+
+    peak_torque: np.ndarray  # (3,) or nan
+    rated_torque: np.ndarray
+    max_speed: np.ndarray
+    stall_torque: np.ndarray
+    no_load_speed: np.ndarray
+
+
+def ratings(motors: MotorSet, limits) -> MotorRatings:
+    """Per motor: the motor entry's ratings, else the limits section's."""
+
+    def pick(field, fallback):
+        out = np.full(3, np.nan)
+        for i, m in enumerate(motors.entries):
+            value = getattr(m, field) if m is not None else None
+            if value is None and fallback is not None:
+                value = fallback[i]
+            out[i] = np.nan if value is None else float(value)
+        return out
+
+    return MotorRatings(
+        pick("peak_torque", limits.torque),
+        pick("rated_torque", None),
+        pick("max_speed", limits.speed),
+        pick("stall_torque", limits.stall_torque),
+        pick("no_load_speed", limits.no_load_speed),
+    )

@@ -1,0 +1,236 @@
+"""A small validating reader over YAML mappings.
+
+Every accessor names the full key path and line in its error, and `finish()` rejects keys
+that nobody asked for, so a typo is never silently ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import ConfigError
+from .yamlio import LineDict
+
+_MISSING = object()
+
+
+def _is_number(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+class Section:
+    """A mapping at key path `path`, read key by key."""
+
+    def __init__(
+        self, data: object, path: str, *, line: int | None = None, source: str | None = None
+    ):
+        self.path = path
+        self.source = source
+        if data is None:
+            data = LineDict()
+        if not isinstance(data, dict):
+            raise ConfigError(path, "a mapping (key: value pairs)", data, line, source=source)
+        self.data = data
+        self.line = getattr(data, "line", None) or line
+        self._used: set[str] = set()
+
+    # -- plumbing ---------------------------------------------------------------------------
+    def key_path(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def line_of(self, key: str) -> int | None:
+        if isinstance(self.data, LineDict):
+            return self.data.line_of(key)
+        return self.line
+
+    def error(self, key: str, expected: str, got: object) -> ConfigError:
+        return ConfigError(self.key_path(key), expected, got, self.line_of(key), source=self.source)
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, default: object = _MISSING) -> object:
+        self._used.add(key)
+        if key in self.data:
+            return self.data[key]
+        if default is _MISSING:
+            raise ConfigError(
+                self.key_path(key),
+                "this key to be given",
+                None,
+                self.line,
+                source=self.source,
+                message="required key is missing",
+            )
+        return default
+
+    def section(self, key: str, *, required: bool = False) -> Section | None:
+        if not self.has(key):
+            if required:
+                self.raw(key)  # raises "required key is missing"
+            self._used.add(key)
+            return None
+        value = self.raw(key)
+        if value is None:
+            value = LineDict()
+        return Section(value, self.key_path(key), line=self.line_of(key), source=self.source)
+
+    def finish(self) -> None:
+        """Raise on the first key that was not read (unknown keys are errors, SPEC section 6)."""
+        for key in self.data:
+            if key not in self._used:
+                known = sorted(self._used)
+                raise ConfigError(
+                    self.key_path(str(key)),
+                    "a known key",
+                    key,
+                    self.line_of(key),
+                    source=self.source,
+                    message=f"unknown key; known keys here: {', '.join(known)}",
+                )
+
+    def require_pair(self, key_a: str, has_a: bool, key_b: str, has_b: bool, hint: str) -> None:
+        """Raise where exactly one of two keys that only make sense together is given."""
+        if has_a == has_b:
+            return
+        given, other = (key_a, key_b) if has_a else (key_b, key_a)
+        raise ConfigError(
+            self.key_path(other),
+            f"{other} together with {given}",
+            None,
+            self.line_of(given),
+            source=self.source,
+            message=f"{given} is given without {other}: {hint}",
+        )
+
+    # -- typed accessors --------------------------------------------------------------------
+    def number(
+        self,
+        key: str,
+        default: object = _MISSING,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        strict_min: bool = False,
+        strict_max: bool = False,
+        scale: float = 1.0,
+        unit: str = "",
+    ) -> float:
+        value = self.raw(key, default)
+        return self._check_number(key, value, minimum, maximum, strict_min, strict_max, scale, unit)
+
+    def _check_number(
+        self, key, value, minimum, maximum, strict_min, strict_max, scale, unit, shown=None
+    ):
+        shown = value if shown is None else shown
+        if not _is_number(value) or not math.isfinite(value):
+            raise self.error(key, f"a finite number{unit}", shown)
+        x = float(value) * scale
+        lo_bad = minimum is not None and (x <= minimum if strict_min else x < minimum)
+        hi_bad = maximum is not None and (x >= maximum if strict_max else x > maximum)
+        if lo_bad or hi_bad:
+            parts = []
+            if minimum is not None:
+                parts.append(f"{'>' if strict_min else '>='} {minimum / scale:g}")
+            if maximum is not None:
+                parts.append(f"{'<' if strict_max else '<='} {maximum / scale:g}")
+            raise self.error(key, f"a number {' and '.join(parts)}{unit}", value)
+        return x
+
+    def integer(self, key: str, default: object = _MISSING, *, minimum: int | None = None) -> int:
+        value = self.raw(key, default)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise self.error(key, "an integer", value)
+        if minimum is not None and value < minimum:
+            raise self.error(key, f"an integer >= {minimum}", value)
+        return int(value)
+
+    def string(
+        self, key: str, default: object = _MISSING, *, choices: Sequence[str] | None = None
+    ) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str):
+            raise self.error(key, "a string", value)
+        if choices is not None and value not in choices:
+            raise self.error(key, "one of " + " | ".join(choices), value)
+        return value
+
+    def vector(
+        self, key: str, n: int, default: object = _MISSING, *, scale: float = 1.0, unit: str = ""
+    ) -> np.ndarray:
+        value = self.raw(key, default)
+        return self._check_vector(key, value, n, scale, unit)
+
+    def _check_vector(self, key, value, n, scale, unit):
+        if isinstance(value, np.ndarray):
+            return value.astype(float) * scale
+        if not isinstance(value, (list, tuple)) or len(value) != n:
+            raise self.error(key, f"a list of {n} numbers{unit}", value)
+        if not all(_is_number(v) and math.isfinite(v) for v in value):
+            raise self.error(key, f"a list of {n} finite numbers{unit}", value)
+        return np.array(value, dtype=float) * scale
+
+    def matrix3(self, key: str) -> np.ndarray:
+        value = self.raw(key)
+        ok = (
+            isinstance(value, (list, tuple))
+            and len(value) == 3
+            and all(isinstance(row, (list, tuple)) and len(row) == 3 for row in value)
+            and all(_is_number(v) and math.isfinite(v) for row in value for v in row)
+        )
+        if not ok:
+            raise self.error(key, "a 3x3 matrix of finite numbers, [[..], [..], [..]]", value)
+        return np.array(value, dtype=float)
+
+    def angle(
+        self,
+        key: str,
+        default: object = _MISSING,
+        *,
+        n: int | None = None,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        strict: bool = False,
+    ) -> float | np.ndarray:
+        """An angle in radians from `key` (radians) or `key_deg` (degrees); both is an error."""
+        key_deg = key + "_deg"
+        if self.has(key) and self.has(key_deg):
+            self._used.update((key, key_deg))
+            raise ConfigError(
+                self.key_path(key_deg),
+                f"either {key} (rad) or {key_deg} (deg)",
+                None,
+                self.line_of(key_deg),
+                source=self.source,
+                message=f"give either {key} (radians) or {key_deg} (degrees), not both",
+            )
+        if not self.has(key) and not self.has(key_deg):
+            self._used.update((key, key_deg))
+            if default is _MISSING:
+                raise ConfigError(
+                    self.key_path(key_deg),
+                    "this key to be given",
+                    None,
+                    self.line,
+                    source=self.source,
+                    message=f"required key is missing ({key_deg} or {key})",
+                )
+            return default
+        if self.has(key_deg):
+            use, scale, unit, value = key_deg, math.pi / 180.0, " (degrees)", self.raw(key_deg)
+        else:
+            use, scale, unit, value = key, 1.0, " (radians)", self.raw(key)
+        if n is None:
+            return self._check_number(use, value, minimum, maximum, strict, strict, scale, unit)
+        vec = self._check_vector(use, value, n, scale, unit)
+        for x in vec:
+            lo_bad = minimum is not None and (x <= minimum if strict else x < minimum)
+            hi_bad = maximum is not None and (x >= maximum if strict else x > maximum)
+            if lo_bad or hi_bad:
+                raise self.error(
+                    use, f"values between {minimum / scale:g} and {maximum / scale:g}{unit}", value
+                )
+        return vec

@@ -1,0 +1,179 @@
+"""Compiled evaluation: CasADi-generated C, built with the system compiler and cached.
+
+- `generate_c(f)`: C source and header of a casadi.Function in CasADi's calling convention
+  (loadable with `casadi.external(name, library)`), plus `<name>_batch`, a loop over samples
+  stored row by row (numpy's (n, k) C layout), for callers outside CasADi.
+- `build(code, name)`: a shared library in the cache folder (AGILE_WRIST_CACHE, default
+  ~/.cache/agile-wrist), named by a hash of the code and flags, so each is compiled once.
+- `CompiledFunction`: the library as a casadi Function (`.function`) and as a batch call on
+  numpy arrays with no copies (`.batch`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..errors import AgileWristError
+from ..publish import atomic_file
+
+log = logging.getLogger(__name__)
+FLAGS = ("-O3", "-fPIC", "-shared")
+
+
+class CompilerUnavailable(AgileWristError):
+    """No working C compiler (set CC, or install gcc/clang)."""
+
+
+def _batch_source(f: ca.Function) -> str:
+    """C of `<name>_batch(n, in_0, ..., out_0, ...)`: f on n samples, each input and output a
+    row-major (n, size) array."""
+    name = f.name()
+    n_in, n_out = f.n_in(), f.n_out()
+    params = ", ".join(
+        [f"const casadi_real* in{i}" for i in range(n_in)]
+        + [f"casadi_real* out{i}" for i in range(n_out)]
+    )
+    sizes_in = [f.nnz_in(i) for i in range(n_in)]
+    sizes_out = [f.nnz_out(i) for i in range(n_out)]
+    set_args = "\n".join(f"    arg[{i}] = in{i} + k * {sizes_in[i]};" for i in range(n_in))
+    set_res = "\n".join(f"    res[{i}] = out{i} + k * {sizes_out[i]};" for i in range(n_out))
+    return f"""
+/* agile-wrist: {name} on n samples, row-major (n, size) arrays; returns 0 on success. */
+CASADI_SYMBOL_EXPORT int {name}_batch(casadi_int n, {params}) {{
+  casadi_int sz_arg, sz_res, sz_iw, sz_w, k;
+  const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
+  int flag = 0;
+  {name}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  arg = (const casadi_real**) malloc(sizeof(casadi_real*) * (sz_arg > 0 ? sz_arg : 1));
+  res = (casadi_real**) malloc(sizeof(casadi_real*) * (sz_res > 0 ? sz_res : 1));
+  iw = (casadi_int*) malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
+  w = (casadi_real*) malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
+  if (!arg || !res || !iw || !w) flag = 1;
+  for (k = 0; k < n && !flag; ++k) {{
+{set_args}
+{set_res}
+    if ({name}(arg, res, iw, w, 0)) flag = 1;
+  }}
+  free(arg); free(res); free(iw); free(w);
+  return flag;
+}}
+"""
+
+
+def generate_c(
+    functions: list[ca.Function], basename: str, *, batch: bool = True
+) -> tuple[str, str]:
+    """(C source, header) of `functions` in one file named `basename`.c, CasADi's calling
+    convention, with `<name>_batch` helpers for the first function when `batch`."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator(f"{basename}.c", {"with_header": True})
+        for f in functions:
+            cg.add(f)
+        cg.generate(tmp + os.sep)
+        code = Path(tmp, f"{basename}.c").read_text()
+        header = Path(tmp, f"{basename}.h").read_text()
+    if batch:
+        f = functions[0]
+        code += "\n#include <stdlib.h>\n" + _batch_source(f)
+        params = ", ".join(
+            [f"const casadi_real* in{i}" for i in range(f.n_in())]
+            + [f"casadi_real* out{i}" for i in range(f.n_out())]
+        )
+        decl = f"int {f.name()}_batch(casadi_int n, {params});\n"
+        marker = '#ifdef __cplusplus\n} /* extern "C" */'
+        header = header.replace(marker, decl + marker) if marker in header else header + decl
+    return code, header
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("AGILE_WRIST_CACHE", Path.home() / ".cache" / "agile-wrist"))
+
+
+def compiler() -> str:
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if not cc:
+        raise CompilerUnavailable("no C compiler found (set CC or install gcc)")
+    return cc
+
+
+def build(code: str, basename: str, flags=FLAGS) -> Path:
+    """The shared library of `code`, compiled once into the cache and reused after."""
+    cc = compiler()
+    key = hashlib.sha256("\0".join([code, cc, *flags]).encode()).hexdigest()[:20]
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    lib = folder / f"{basename}-{key}.so"
+    if lib.exists():
+        return lib
+    # atomic: concurrent builders race harmlessly, and a failed build leaves nothing
+    with tempfile.TemporaryDirectory(dir=folder) as tmp, atomic_file(lib, executable=True) as out:
+        src = Path(tmp, f"{basename}.c")
+        src.write_text(code)
+        proc = subprocess.run(
+            [cc, *flags, str(src), "-o", str(out), "-lm"], capture_output=True, text=True
+        )
+        if proc.returncode != 0:
+            raise CompilerUnavailable(f"{cc} failed on generated code: {proc.stderr[-2000:]}")
+    log.info("compiled %s", lib)
+    return lib
+
+
+DERIVATIVE_FLAGS = ("-O0", "-fPIC", "-shared")  # measured: -O1 builds 10x longer, runs 15 % faster
+
+
+def with_derivatives(f: ca.Function) -> ca.Function:
+    """`f` compiled with its Jacobian (jac_<name>, for the constraint Jacobian), its reverse
+    derivative (adj1_<name>) and that one's Jacobian (jac_adj1_<name>), which CasADi calls
+    for the Hessian of the Lagrangian: 39k instructions per point for the inverse dynamics,
+    against 71k for the Jacobian of the Jacobian (measured: Hessian 4.6 ms against 12 ms per
+    Ipopt iteration at 50 nodes)."""
+    adj = f.reverse(1)
+    code, _ = generate_c(
+        [f, f.jacobian(), adj, adj.jacobian()], f"{f.name()}_derivatives", batch=False
+    )
+    lib = build(code, f"{f.name()}_derivatives", DERIVATIVE_FLAGS)
+    return ca.external(f.name(), str(lib))
+
+
+class CompiledFunction:
+    """A casadi Function compiled to C: `.function` (casadi.external, same name and calling
+    convention) and `.batch(*arrays)` on row-major numpy arrays of n samples."""
+
+    def __init__(self, f: ca.Function, basename: str | None = None):
+        self.name = f.name()
+        self._sizes_in = [f.nnz_in(i) for i in range(f.n_in())]
+        self._sizes_out = [f.nnz_out(i) for i in range(f.n_out())]
+        code, _ = generate_c([f], basename or self.name)
+        self.library = build(code, basename or self.name)
+        self.function = ca.external(self.name, str(self.library))
+        lib = ctypes.CDLL(str(self.library))
+        self._batch = getattr(lib, f"{self.name}_batch")
+        pointer = ctypes.POINTER(ctypes.c_double)
+        self._batch.argtypes = [ctypes.c_longlong] + [pointer] * (
+            len(self._sizes_in) + len(self._sizes_out)
+        )
+        self._batch.restype = ctypes.c_int
+
+    def batch(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        """Evaluate on n samples: inputs of shape (n, size_in), outputs (n, size_out)."""
+        arrays = [np.ascontiguousarray(x, dtype=np.float64) for x in inputs]
+        n = arrays[0].shape[0]
+        for x, size in zip(arrays, self._sizes_in, strict=True):
+            if x.shape != (n, size):
+                raise ValueError(f"expected an array of shape ({n}, {size}), got {x.shape}")
+        outs = [np.empty((n, size)) for size in self._sizes_out]
+        pointer = ctypes.POINTER(ctypes.c_double)
+        flag = self._batch(n, *[x.ctypes.data_as(pointer) for x in arrays + outs])
+        if flag:
+            raise RuntimeError(f"{self.name}_batch failed")
+        return outs

@@ -1,0 +1,23 @@
+"""Platform motions: the prescribed laws, the spline, the optimiser's exact plans, and the
+trajectory tables (CSV in and out). Imports `config`, `model` and `errors`.
+"""
+
+from .laws import SampledMotion, cosine_law, refine_table, sample_motion
+from .plans import GeodesicPath, PathPlan, PiecewiseQuadratic, dense_fractions
+from .tables import CSV_COLUMNS, MotionTable, read_motion_csv, trajectory_csv, trajectory_rows
+
+__all__ = [
+    "CSV_COLUMNS",
+    "GeodesicPath",
+    "MotionTable",
+    "PathPlan",
+    "PiecewiseQuadratic",
+    "SampledMotion",
+    "cosine_law",
+    "dense_fractions",
+    "read_motion_csv",
+    "refine_table",
+    "sample_motion",
+    "trajectory_csv",
+    "trajectory_rows",
+]

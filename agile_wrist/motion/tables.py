@@ -1,0 +1,170 @@
+"""Trajectory tables: the CSV files `torques`, `optimize` and `report` write and read.
+
+A header row, then numbers at full float64 precision (`repr`, so they round-trip), SI units.
+Columns: t, alpha1..3, phi10_A, phi21_A, phi32_A, ..., phi32_C, w10_A..C, m10_A..C,
+dalpha1..3, ddalpha1..3, conditioning, kinetic_energy, potential_energy. A motion read back
+needs only t and alpha1..3 (rates and accelerations where given); other columns are ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..model import LEG_NAMES, Trajectory
+
+EULER = ["alpha1", "alpha2", "alpha3"]
+EULER_RATES = ["dalpha1", "dalpha2", "dalpha3"]
+EULER_ACCELERATIONS = ["ddalpha1", "ddalpha2", "ddalpha3"]
+JOINTS = [f"phi{k}_{leg}" for leg in LEG_NAMES for k in ("10", "21", "32")]
+MOTOR_SPEEDS = [f"w10_{leg}" for leg in LEG_NAMES]
+TORQUES = [f"m10_{leg}" for leg in LEG_NAMES]
+CSV_COLUMNS = (
+    ["t"]
+    + EULER
+    + JOINTS
+    + MOTOR_SPEEDS
+    + TORQUES
+    + EULER_RATES
+    + EULER_ACCELERATIONS
+    + ["conditioning", "kinetic_energy", "potential_energy"]
+)
+
+
+def trajectory_rows(traj: Trajectory) -> np.ndarray:
+    """The rows of the CSV file, columns CSV_COLUMNS."""
+    return np.column_stack(
+        [
+            traj.t,
+            traj.alpha,
+            traj.phi,
+            traj.motor_speed,
+            traj.tau,
+            traj.dalpha,
+            traj.ddalpha,
+            traj.conditioning,
+            traj.kinetic,
+            traj.potential,
+        ]
+    )
+
+
+def trajectory_csv(traj: Trajectory) -> str:
+    """The CSV text: header row, then numbers at full float64 precision (repr round-trips)."""
+    rows = trajectory_rows(traj)
+    if not np.all(np.isfinite(rows)):
+        raise ValueError("refusing to write non-finite numbers to a trajectory file")
+    lines = [",".join(CSV_COLUMNS)]
+    lines += [",".join(repr(float(x)) for x in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class MotionTable:
+    """Platform motion read from a CSV file; dalpha / ddalpha None where the file lacks them."""
+
+    t: np.ndarray
+    alpha: np.ndarray
+    dalpha: np.ndarray | None
+    ddalpha: np.ndarray | None
+
+
+def read_motion_csv(path: Path) -> MotionTable:
+    """Read `t, alpha1..3` (+ optional `dalpha1..3`, `ddalpha1..3`) from a CSV with a header.
+
+    Other columns (such as a whole trajectory file's) are ignored. Raises ConfigError naming
+    the file, column and line of a missing column, a non-number, a NaN or non-increasing time.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(
+            src, "a readable CSV file", None, message=f"cannot read it ({exc})"
+        ) from None
+    if not lines or not lines[0].strip():
+        raise ConfigError(src, "a header row", None, 1, message="empty file, no header row")
+    header = [h.strip() for h in lines[0].split(",")]
+    col = {name: i for i, name in enumerate(header)}
+    missing = [c for c in ["t"] + EULER if c not in col]
+    if missing:
+        raise ConfigError(
+            src,
+            "columns t, alpha1, alpha2, alpha3",
+            header,
+            1,
+            message=f"missing column(s) {', '.join(missing)} in the header {lines[0].strip()!r}",
+        )
+    groups = {}
+    for key, names in (("dalpha", EULER_RATES), ("ddalpha", EULER_ACCELERATIONS)):
+        present = [c in col for c in names]
+        if any(present) and not all(present):
+            absent = [c for c, p in zip(names, present, strict=True) if not p]
+            raise ConfigError(
+                src,
+                f"all of {', '.join(names)} or none",
+                header,
+                1,
+                message=f"column(s) {', '.join(absent)} missing: give all of "
+                f"{', '.join(names)} or none",
+            )
+        groups[key] = all(present)
+    wanted = (
+        ["t"]
+        + EULER
+        + (EULER_RATES if groups["dalpha"] else [])
+        + (EULER_ACCELERATIONS if groups["ddalpha"] else [])
+    )
+    rows = []
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        cells = line.split(",")
+        if len(cells) != len(header):
+            raise ConfigError(
+                src,
+                f"{len(header)} comma-separated values",
+                len(cells),
+                number,
+                message=f"{len(cells)} values where the header has {len(header)}",
+            )
+        row = []
+        for name in wanted:
+            text = cells[col[name]].strip()
+            try:
+                x = float(text)
+            except ValueError:
+                raise ConfigError(f"{src}: column {name}", "a number", text, number) from None
+            if not math.isfinite(x):
+                raise ConfigError(f"{src}: column {name}", "a finite number", text, number)
+            row.append(x)
+        rows.append((number, row))
+    if len(rows) < 2:
+        raise ConfigError(
+            src,
+            "at least 2 data rows",
+            len(rows),
+            message=f"{len(rows)} data row(s); a motion needs at least 2",
+        )
+    data = np.array([r for _, r in rows])
+    dt = np.diff(data[:, 0])
+    if np.any(dt <= 0):
+        k = int(np.flatnonzero(dt <= 0)[0]) + 1
+        raise ConfigError(
+            f"{src}: column t",
+            "strictly increasing times",
+            data[k, 0],
+            rows[k][0],
+            message=f"time {data[k, 0]!r} does not increase (previous row has {data[k - 1, 0]!r})",
+        )
+    t, alpha = data[:, 0], data[:, 1:4]
+    dalpha = data[:, 4:7] if groups["dalpha"] else None
+    ddalpha = (
+        data[:, 4 + 3 * groups["dalpha"] : 7 + 3 * groups["dalpha"]] if groups["ddalpha"] else None
+    )
+    return MotionTable(t, alpha, dalpha, ddalpha)

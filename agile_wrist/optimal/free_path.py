@@ -1,0 +1,220 @@
+"""Free-path optimal reorientation: direct transcription in the Euler angles of eq. (4).
+
+States alpha, dalpha at N+1 nodes; the control ddalpha = u_k is constant on each interval,
+so the double integrator is integrated exactly and the motion between nodes is known in
+closed form (motion.PiecewiseQuadratic). The inverse dynamics, motor speeds and singularity
+margin of the model (named Functions, mapped over all check points) are constrained at both
+ends of every interval and at any extra points the refinement adds. Via targets split the
+horizon into phases of equal node counts, each with its own duration.
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..config import LimitsConfig, Objective
+from ..model import call_mapped
+from ..model.frames import platform_rotation
+from ..model.orientation import orthonormal_complement
+from ..motion import PiecewiseQuadratic
+from .limits import LimitSet
+from .nlp import check_points, energy_regularisation, ipopt_options, solve_opti
+from .targets import Waypoint
+
+
+def _serial_watch(state_fun, alpha, dalpha, level: float) -> set[int]:
+    """Nodes of the guess where some leg's serial measure is below `level`."""
+    serial = call_mapped(state_fun, alpha, dalpha)["serial"]
+    return {int(k) for k in np.flatnonzero(serial.min(axis=0) < level)}
+
+
+def phase_layout(nodes: int, n_phases: int) -> list[int]:
+    """Nodes per phase (the stretches between waypoints): equal shares, at least 2 each."""
+    per = max(2, int(round(nodes / n_phases)))
+    return [per] * n_phases
+
+
+def plan_phase_durations(plan, n_phases: int, nodes: int) -> list[float]:
+    """The duration of each phase of a free-path plan."""
+    edges = np.concatenate([[0], np.cumsum(phase_layout(nodes, n_phases))])
+    return [float(plan.t[edges[i + 1]] - plan.t[edges[i]]) for i in range(n_phases)]
+
+
+def _waypoint_constraints(opti, alpha_col, waypoint: Waypoint, camera_axis):
+    """The orientation itself, or for a roll-free pointing the camera axis along the direction
+    (its components across the direction zero, along it positive)."""
+    if waypoint.is_full:
+        opti.subject_to(alpha_col == ca.DM(waypoint.alpha))
+        return
+    cam = platform_rotation(alpha_col).T @ ca.DM(camera_axis)
+    u, v = orthonormal_complement(waypoint.direction)
+    opti.subject_to(ca.dot(cam, ca.DM(u)) == 0)
+    opti.subject_to(ca.dot(cam, ca.DM(v)) == 0)
+    opti.subject_to(ca.dot(cam, ca.DM(waypoint.direction)) >= 0)
+
+
+def solve_free(
+    model,
+    task,
+    limits: LimitsConfig,
+    solver,
+    waypoints: list[Waypoint],
+    *,
+    objective: Objective,
+    duration: float | None,
+    guess,
+    phase_durations: list[float],
+    extra: dict[int, list[float]] | None = None,
+    warm: bool = False,
+    functions=None,
+):
+    """Optimal free-path motion through `waypoints` (start, vias..., goal); returns
+    (PiecewiseQuadratic, NlpOutcome). `guess` is any plan with `at_times`; the phases start
+    from `phase_durations`."""
+    build_start = time.perf_counter()
+    if functions is None:  # (inverse_dynamics, state) Functions, as Model.nlp_functions gives
+        functions = model.nlp_functions(task.camera_axis)
+    phases = phase_layout(solver.nodes, len(waypoints) - 1)
+    n = sum(phases)
+    phase_of = np.repeat(np.arange(len(phases)), phases)
+    junction = np.concatenate([[0], np.cumsum(phases)])
+
+    # initial guess on the node grid of the guessed phase durations
+    t_nodes = np.concatenate(
+        [[0.0]]
+        + [
+            t0 + np.linspace(0, d, p + 1)[1:]
+            for t0, d, p in zip(
+                np.concatenate([[0], np.cumsum(phase_durations)[:-1]]),
+                phase_durations,
+                phases,
+                strict=True,
+            )
+        ]
+    )
+    _, a0, v0, _ = guess.at_times(t_nodes)
+    h0 = np.diff(t_nodes)
+    u0 = np.diff(v0, axis=0) / h0[:, None]
+    v_scale = max(float(np.max(np.abs(v0))), 1e-3)
+    u_scale = max(float(np.max(np.abs(u0))), 1e-3)
+
+    opti = ca.Opti()
+    alpha = opti.variable(3, n + 1)
+    vel = opti.variable(3, n + 1)
+    acc = opti.variable(3, n)
+    v = v_scale * vel
+    u = u_scale * acc
+    opti.set_initial(alpha, a0.T)
+    opti.set_initial(vel, v0.T / v_scale)
+    opti.set_initial(acc, u0.T / u_scale)
+    if objective is Objective.MIN_TIME or len(phases) > 1:
+        t_phase = opti.variable(len(phases))
+        opti.set_initial(t_phase, phase_durations)
+        opti.subject_to(t_phase >= 1e-4)
+        if objective is not Objective.MIN_TIME:
+            opti.subject_to(ca.sum1(t_phase) == duration)
+    else:
+        t_phase = ca.DM([duration])
+    h = ca.horzcat(*[t_phase[phase_of[k]] / phases[phase_of[k]] for k in range(n)])
+
+    # exact integration of the double integrator
+    h3 = ca.repmat(h, 3, 1)
+    opti.subject_to((alpha[:, 1:] - alpha[:, :-1] - v[:, :-1] * h3 - 0.5 * u * h3**2) == 0)
+    opti.subject_to((v[:, 1:] - v[:, :-1] - u * h3) / v_scale == 0)
+
+    # boundary conditions and targets
+    for j, waypoint in zip(junction, waypoints, strict=True):
+        _waypoint_constraints(opti, alpha[:, int(j)], waypoint, task.camera_axis)
+    if task.rest:
+        opti.subject_to(vel[:, 0] == 0)
+        opti.subject_to(vel[:, n] == 0)
+
+    # torques at the check points (k, theta): both ends of every interval and the extras
+    pk, pth = check_points(n, extra)
+    tau_h = ca.repmat(ca.DM(pth).T, 3, 1) * h3[:, list(pk)]
+    a_pts = alpha[:, list(pk)] + v[:, list(pk)] * tau_h + 0.5 * u[:, list(pk)] * tau_h**2
+    v_pts = v[:, list(pk)] + u[:, list(pk)] * tau_h
+    tau_fun, state_fun = functions
+    tau = tau_fun.map(pk.size)(a_pts, v_pts, u[:, list(pk)])
+    # speeds and pose limits depend on the state only: the nodes and the extra points
+    xk = 2 * n + np.flatnonzero((pth[2 * n :] > 0) & (pth[2 * n :] < 1))  # inside intervals
+    s_alpha = ca.horzcat(alpha, a_pts[:, list(xk)]) if xk.size else alpha
+    s_vel = ca.horzcat(v, v_pts[:, list(xk)]) if xk.size else v
+    state = state_fun.map(n + 1 + xk.size).call({"alpha": s_alpha, "dalpha": s_vel})
+    w, margin, serial = state["w10"], state["margin"], state["serial"]
+    limit_set = LimitSet.from_config(limits, task)
+    for i, motor in enumerate(limit_set.motors):
+        if motor.torque is not None:
+            opti.subject_to(opti.bounded(-1, motor.torque.scaled(tau[i, :]), 1))
+        if motor.speed is not None:
+            opti.subject_to(opti.bounded(-1, motor.speed.scaled(w[i, :]), 1))
+        if motor.envelope is not None:
+            # the speed of each torque point: node k for (k, 0), node k+1 for (k, 1)
+            node_of = np.where(pth[: 2 * n] == 0, pk[: 2 * n], pk[: 2 * n] + 1)
+            w_at = (
+                ca.horzcat(w[i, list(node_of)], w[i, n + 1 :]) if xk.size else w[i, list(node_of)]
+            )
+            t_at = ca.horzcat(tau[i, : 2 * n], tau[i, list(xk)]) if xk.size else tau[i, : 2 * n]
+            for row in motor.envelope.rows(t_at, w_at):
+                opti.subject_to(row)
+    if limit_set.margin is not None:
+        for row in limit_set.margin.rows(margin):
+            opti.subject_to(row)
+        # Each leg's serial measure (the Frobenius margin misses legs folding together):
+        # imposed where the guess comes near it and at every point the refinement adds;
+        # the dense re-check finds any other point. Imposed everywhere, these rows, though
+        # never active, cost Ipopt five times the iterations (140 against 28 at 50 nodes).
+        watch = _serial_watch(state_fun, a0, v0, 5 * limits.min_conditioning)
+        watch |= {
+            int(k) + int(th)
+            for k, th in zip(pk[2 * n :], pth[2 * n :], strict=True)
+            if th in (0.0, 1.0)
+        }  # refined points that are nodes (k or k + 1)
+        cols = sorted(watch) + list(range(n + 1, n + 1 + xk.size))
+        if cols:
+            for row in limit_set.margin.rows(ca.vec(serial[:, cols])):
+                opti.subject_to(row)
+    opti.subject_to(ca.vec(state["reach"]) >= 0)
+    if limit_set.tilt is not None:
+        for row in limit_set.tilt.rows(state["camera"]):
+            opti.subject_to(row)
+
+    base = 2 * n
+    starts, ends = list(range(0, base, 2)), list(range(1, base, 2))
+    if objective is Objective.MIN_TIME:
+        # On singular arcs the duration does not decide the control; a tiny penalty on its
+        # changes (1e-6 of the guessed duration per unit scaled change) picks the smooth one.
+        smooth = 1e-6 * sum(phase_durations) * ca.sumsqr(acc[:, 1:] - acc[:, :-1])
+        opti.minimize(ca.sum1(t_phase) + smooth)
+    else:
+        sq = ca.sum1(tau[:, :base] ** 2)
+        integral_sq = ca.dot(h, sq[starts] + sq[ends]) / 2
+        if objective is Objective.MIN_TORQUE:
+            opti.minimize(integral_sq)
+        else:
+            # positive mechanical work: slack `work` >= max(0, m10 w10) at both interval ends
+            w_base = ca.horzcat(w[:, :n], w[:, 1 : n + 1])  # nodes k (starts), k+1 (ends)
+            t_base = ca.horzcat(tau[:, starts], tau[:, ends])
+            work = opti.variable(3, base)
+            opti.subject_to(ca.vec(work) >= 0)
+            opti.subject_to(ca.vec(work - t_base * w_base) >= 0)
+            opti.set_initial(work, 0)
+            ws = ca.sum1(work)
+            opti.minimize(
+                ca.dot(h, ws[:n] + ws[n:]) / 2
+                + energy_regularisation(limits, duration) * integral_sq
+            )
+
+    opti.solver("ipopt", ipopt_options(solver, warm=warm))
+    value, outcome = solve_opti(opti, build_start)
+    t_sol = np.concatenate([[0.0], np.cumsum(np.asarray(value(h), float).ravel())])
+    plan = PiecewiseQuadratic(
+        t_sol,
+        np.asarray(value(alpha), float).T,
+        np.asarray(value(v), float).T,
+        np.asarray(value(u), float).T,
+    )
+    return plan, outcome

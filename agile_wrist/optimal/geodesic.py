@@ -1,0 +1,230 @@
+"""Time scaling along a fixed geodesic path: the path-coordinate form with b = s_dot^2.
+
+Along alpha(s) the torques are affine in (s_ddot, b): tau = a(s) s_ddot + B(s) b + c(s), with
+c = f(alpha, 0, 0), a = f(alpha, 0, alpha') - c, B = f(alpha, alpha', alpha'') - c (f the
+inverse dynamics); the motor speeds are w = w_hat(s) sqrt(b). With s_ddot = u constant on
+each interval, b is linear in s there: b(k, theta) = (1 - theta) b_k + theta b_k+1 and
+b_k+1 - b_k = 2 u_k ds. Box torque and speed limits are then linear in (u, b), and the
+duration sum 2 ds / (sqrt(b_k) + sqrt(b_k+1)) is convex in b: minimum time is a convex
+problem (Verscheure et al. 2009; the reachability view of TOPP-RA, Pham & Pham 2018).
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..config import LimitsConfig, Objective
+from ..model import call_mapped
+from ..motion import GeodesicPath, PathPlan
+from .limits import LimitSet
+from .nlp import check_points, energy_regularisation, ipopt_options, solve_opti
+
+
+def path_coefficients(model, camera_axis, path: GeodesicPath, s: np.ndarray) -> dict:
+    """a, B, c (P, 3), w_hat (P, 3), margin (P,), reach, camera, serial (P, 3) along the path."""
+    f = model.inverse_dynamics_function()
+    alpha, d1, d2 = path.euler(s)
+    zero = np.zeros_like(alpha)
+    c = call_mapped(f, alpha, zero, zero)["tau"]
+    a = call_mapped(f, alpha, zero, d1)["tau"] - c
+    b = call_mapped(f, alpha, d1, d2)["tau"] - c
+    state = call_mapped(model.state_function(camera_axis), alpha, d1)
+    return {
+        "a": a.T,
+        "B": b.T,
+        "c": c.T,
+        "w_hat": state["w10"].T,
+        "margin": state["margin"].ravel(),
+        "reach": state["reach"].T,
+        "camera": state["camera"].T,
+        "serial": state["serial"].T,
+        "alpha": alpha,
+    }
+
+
+def path_problem(model, task, limits, path: GeodesicPath) -> str | None:
+    """Why the fixed geodesic path itself breaks a pose limit (reach, singularity margin,
+    tilt cone), or None: then only its timing is left to choose."""
+    s = np.linspace(0, path.n_segments, 40 * path.n_segments + 1)
+    coef = path_coefficients(model, task.camera_axis, path, s)
+    if coef["reach"].min() < 0:
+        i = int(np.argmin(coef["reach"].min(axis=1)))
+        return f"the geodesic path leaves the reach of the legs at s = {s[i]:.3g}"
+    bad = np.flatnonzero(
+        np.minimum(coef["margin"], coef["serial"].min(axis=1)) < limits.min_conditioning
+    )
+    if bad.size:
+        return (
+            f"the geodesic path passes within the singularity margin "
+            f"({limits.min_conditioning:g}) at s = {s[bad[0]]:.3g} of {path.n_segments}"
+        )
+    tilt = LimitSet.from_config(limits, task).tilt
+    if tilt is not None:
+        bad = np.flatnonzero(~tilt.contains(coef["camera"], slack=1e-12))
+        if bad.size:
+            return f"the geodesic path leaves the tilt cone at s = {s[bad[0]]:.3g}"
+    return None
+
+
+def knots(path: GeodesicPath, nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Path knots (about `nodes` intervals shared by the segments, at least 2 each) and the
+    indices of the segment junctions (where the motion stops)."""
+    per = max(2, int(round(nodes / path.n_segments)))
+    s = np.concatenate(
+        [
+            j + np.linspace(0, 1, per + 1)[: (None if j == path.n_segments - 1 else -1)]
+            for j in range(path.n_segments)
+        ]
+    )
+    return s, np.arange(0, s.size, per)
+
+
+def _guess_b(coef_knots, limits: LimitsConfig, s, junctions, objective, duration, angles):
+    """A starting profile b(s): a sin^2 bump per segment under a crude velocity bound, or the
+    cosine time law of the requested duration."""
+    seg_pos = s - np.floor(np.minimum(s, len(angles) - 1e-12))
+    shape = np.sin(np.pi * seg_pos) ** 2
+    shape[junctions] = 0.0
+    if objective is not Objective.MIN_TIME and duration is not None:
+        t_seg = duration / len(angles)
+        return (np.pi / t_seg) ** 2 * seg_pos * (1 - seg_pos)
+    bound = np.inf
+    if limits.torque is not None:
+        room = limits.torque - np.abs(coef_knots["c"])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = min(
+                bound, np.nanmin(np.where(room > 0, room / np.abs(coef_knots["B"]), np.inf))
+            )
+    if limits.speed is not None:
+        with np.errstate(divide="ignore"):
+            bound = min(
+                bound, np.min(limits.speed**2 / np.maximum(coef_knots["w_hat"] ** 2, 1e-300))
+            )
+    if not np.isfinite(bound):
+        bound = 1.0
+    return 0.5 * max(bound, 1e-8) * shape
+
+
+def solve_geodesic(
+    model,
+    task,
+    limits: LimitsConfig,
+    solver,
+    path: GeodesicPath,
+    *,
+    objective: Objective,
+    duration: float | None = None,
+    extra: dict[int, list[float]] | None = None,
+    warm: PathPlan | None = None,
+):
+    """Optimal timing of `path` under the limits; returns (PathPlan, NlpOutcome)."""
+    build_start = time.perf_counter()
+    s, junctions = knots(path, solver.nodes)
+    n = s.size - 1
+    ds = np.diff(s)
+    is_fixed = np.zeros(s.size, bool)
+    is_fixed[junctions] = True  # rest at the ends and at every via point
+    free_idx = np.flatnonzero(~is_fixed)
+    pk, pth = check_points(n, extra)
+    s_pts = s[pk] + pth * ds[pk]
+    coef = path_coefficients(model, task.camera_axis, path, s_pts)
+    coef_knots = path_coefficients(model, task.camera_axis, path, s)
+
+    if warm is not None:
+        b0 = warm.b.copy()
+    else:
+        b0 = _guess_b(coef_knots, limits, s, junctions, objective, duration, path.angles)
+    b_scale = max(float(np.max(b0)), 1e-12)
+    u0 = np.diff(b0) / (2 * ds)
+    u_scale = max(float(np.max(np.abs(u0))), b_scale)
+
+    opti = ca.Opti()
+    b_var = opti.variable(free_idx.size)
+    u_var = opti.variable(n)
+    opti.set_initial(b_var, b0[free_idx] / b_scale)
+    opti.set_initial(u_var, u0 / u_scale)
+    parts, j = [], 0
+    for i in range(s.size):
+        if is_fixed[i]:
+            parts.append(ca.MX(0))
+        else:
+            parts.append(b_scale * b_var[j])
+            j += 1
+    b = ca.vertcat(*parts)
+    u = u_scale * u_var
+    opti.subject_to(b_var >= 0)
+    opti.subject_to((b[1:] - b[:-1] - 2 * ca.DM(ds) * u) / b_scale == 0)
+
+    # b at the check points, linear in the knots; exactly 0 where both ends are rest points
+    b_pts = ca.vertcat(
+        *[
+            (1 - th) * b[k] + th * b[k + 1] if 0 < th < 1 else b[k + int(th)]
+            for k, th in zip(pk, pth, strict=True)
+        ]
+    )
+    zero_pts = np.array(
+        [
+            (th == 0 and is_fixed[k]) or (th == 1 and is_fixed[k + 1])
+            for k, th in zip(pk, pth, strict=True)
+        ]
+    )
+    u_pts = u[list(pk)]
+    tau = []
+    for i in range(3):
+        tau.append(
+            ca.DM(coef["a"][:, i]) * u_pts + ca.DM(coef["B"][:, i]) * b_pts + ca.DM(coef["c"][:, i])
+        )
+    sqrt_b = ca.vertcat(*[ca.MX(0) if z else ca.sqrt(b_pts[p]) for p, z in enumerate(zero_pts)])
+    speed = [ca.DM(coef["w_hat"][:, i]) * sqrt_b for i in range(3)]
+    for i, motor in enumerate(LimitSet.from_config(limits).motors):
+        if motor.torque is not None:
+            opti.subject_to(opti.bounded(-1, motor.torque.scaled(tau[i]), 1))
+        if motor.speed is not None:
+            opti.subject_to(motor.speed.path_rows(coef["w_hat"][:, i], b_pts) <= 1)
+        if motor.envelope is not None:
+            for row in motor.envelope.path_rows(tau[i], coef["w_hat"][:, i], sqrt_b):
+                opti.subject_to(row)
+
+    sb = ca.sqrt(b)
+    dt = 2 * ca.DM(ds) / (sb[:-1] + sb[1:])
+    total_time = ca.sum1(dt)
+    base = 2 * n  # check_points lists the interval ends first
+    start_pts, end_pts = np.arange(0, base, 2), np.arange(1, base, 2)
+    if objective is Objective.MIN_TIME:
+        opti.minimize(total_time)
+    else:
+        opti.subject_to(total_time == duration)
+        if objective is Objective.MIN_TORQUE:
+            sq = sum(tau[i] ** 2 for i in range(3))
+            opti.minimize(ca.dot(dt, sq[list(start_pts)] + sq[list(end_pts)]) / 2)
+        else:
+            work = opti.variable(3, base)
+            opti.subject_to(ca.vec(work) >= 0)
+            reg = energy_regularisation(limits, duration)
+            for i in range(3):
+                opti.subject_to(work[i, :].T >= tau[i][:base] * speed[i][:base])
+            wsum = ca.sum1(work).T
+            sq = sum(tau[i][:base] ** 2 for i in range(3))
+            opti.minimize(
+                ca.dot(dt, wsum[list(start_pts)] + wsum[list(end_pts)]) / 2
+                + reg * ca.dot(dt, sq[list(start_pts)] + sq[list(end_pts)]) / 2
+            )
+            opti.set_initial(work, 0)
+
+    # b >= 0 as a true variable bound, never relaxed: the interior point then keeps every
+    # iterate at b > 0, where sqrt(b) in the duration is defined
+    opts = ipopt_options(solver, warm=warm is not None)
+    opts.update({"detect_simple_bounds": True, "ipopt.bound_relax_factor": 0.0})
+    opti.solver("ipopt", opts)
+    value, outcome = solve_opti(opti, build_start)
+    b_sol = np.maximum(np.asarray(value(b), float).ravel(), 0.0)
+    b_sol[is_fixed] = 0.0
+    u_sol = np.asarray(value(u), float).ravel()
+    sq = np.sqrt(b_sol)
+    with np.errstate(divide="ignore"):
+        dt_sol = 2 * ds / (sq[:-1] + sq[1:])
+    t = np.concatenate([[0.0], np.cumsum(dt_sol)])
+    return PathPlan(path, s, b_sol, u_sol, t), outcome

@@ -1,0 +1,69 @@
+"""Initial guesses for the free path: the geodesic minimum-time motion where it exists, else
+the geodesic on a cosine time law."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..config import Objective
+from ..motion import GeodesicPath, PathPlan
+from .geodesic import solve_geodesic
+
+
+def free_guess(model, task, limits, solver, path, path_problem, say, result):
+    """Initial guess for the free path: the geodesic minimum-time motion where it exists,
+    else the geodesic (or a straight Euler-angle line) on a cosine time law."""
+    n_phases = path.n_segments
+    duration = task.duration
+    if task.objective is Objective.MIN_TIME and path_problem is None:
+        plan, outcome = solve_geodesic(
+            model,
+            task,
+            limits,
+            replace(solver, nodes=max(solver.nodes, 20)),
+            path,
+            objective=Objective.MIN_TIME,
+        )
+        result.solve_time_s += outcome.solve_time_s
+        result.build_time_s += outcome.build_time_s
+        if outcome.success:
+            say(
+                f"guess: geodesic minimum time {plan.duration:.6g} s "
+                f"({outcome.solve_time_s:.3g} s to solve)"
+            )
+            edges = np.flatnonzero(plan.b == 0)
+            durations = [float(plan.t[edges[i + 1]] - plan.t[edges[i]]) for i in range(n_phases)]
+            result.notes.append(f"geodesic minimum time {plan.duration:.9g} s")
+            return plan, durations
+        say(
+            f"guess: the geodesic minimum-time solve failed ({outcome.status}); "
+            "starting from a cosine time law"
+        )
+    if duration is None:
+        duration = 1.0
+    if path_problem:
+        result.notes.append(f"initial guess off the geodesic: {path_problem}")
+    durations = [duration / n_phases] * n_phases
+    return cosine_timing(path, durations), durations
+
+
+def cosine_timing(path: GeodesicPath, durations) -> PathPlan:
+    """The geodesic on the rest-to-rest law s = (1 - cos(pi t / T)) / 2 per segment."""
+    per = 64
+    s, b, t = [], [], []
+    t0 = 0.0
+    for j, d in enumerate(durations):
+        tt = np.linspace(0, d, per + 1)
+        if j:
+            tt = tt[1:]
+        sl = (1 - np.cos(np.pi * tt / d)) / 2
+        sd = np.pi / (2 * d) * np.sin(np.pi * tt / d)
+        s.append(j + sl)
+        b.append(sd**2)
+        t.append(t0 + tt)
+        t0 += d
+    s, b, t = (np.concatenate(x) for x in (s, b, t))
+    u = np.diff(b) / (2 * np.diff(s))
+    return PathPlan(path, s, b, u, t)

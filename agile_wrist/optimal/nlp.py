@@ -1,0 +1,92 @@
+"""Pieces shared by the transcriptions: Ipopt options, solve outcome, check points."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass(frozen=True)
+class NlpOutcome:
+    """What one NLP solve reported: success flag, Ipopt's return status, iterations, times."""
+
+    success: bool
+    status: str
+    iterations: int
+    solve_time_s: float
+    build_time_s: float
+    objective: float
+
+
+def ipopt_options(solver, warm: bool = False) -> dict:
+    opts = {
+        "print_time": False,
+        # keep the MX graph: it calls the model's mapped Functions (compiled to C with their
+        # derivatives where solver.compile allows) instead of expanding them into SX
+        "expand": False,
+        "ipopt.print_level": 5 if solver.verbose else 0,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": solver.max_iter,
+        "ipopt.tol": solver.tol,
+        "ipopt.constr_viol_tol": 1e-9,
+    }
+    if warm:
+        opts.update(
+            {
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.mu_init": 1e-6,
+                "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_mult_bound_push": 1e-9,
+            }
+        )
+    return opts
+
+
+def solve_opti(opti: ca.Opti, build_start: float):
+    """Solve; return (value function for variables/expressions, outcome). Never raises on a
+    solver failure: the last iterate and Ipopt's status are returned instead."""
+    build_time = time.perf_counter() - build_start
+    start = time.perf_counter()
+    try:
+        sol = opti.solve()
+        value = sol.value
+    except RuntimeError:
+        value = opti.debug.value
+    elapsed = time.perf_counter() - start
+    stats = opti.stats()
+    status = str(stats.get("return_status", "unknown"))
+    try:
+        objective = float(value(opti.f))
+    except RuntimeError:
+        objective = float("nan")
+    outcome = NlpOutcome(
+        bool(stats.get("success", False)),
+        status,
+        int(stats.get("iter_count", -1)),
+        elapsed,
+        build_time,
+        objective,
+    )
+    return value, outcome
+
+
+def check_points(n_intervals: int, extra: dict[int, list[float]] | None):
+    """(k, theta) of the constrained points: both ends of every interval plus `extra`."""
+    k = list(np.repeat(np.arange(n_intervals), 2))
+    theta = [0.0, 1.0] * n_intervals
+    for kk, thetas in sorted((extra or {}).items()):
+        for th in thetas:
+            k.append(int(kk))
+            theta.append(float(th))
+    return np.array(k, int), np.array(theta, float)
+
+
+def energy_regularisation(limits, duration: float) -> float:
+    """Weight eps of eps * integral(sum m10^2 dt) added to the positive work [1 / (N m s)]:
+    small (1e-3 of the work of a motor at its torque limit, or at 1 N m) and only there to
+    make the minimiser unique where positive work alone is flat."""
+    tau_ref = float(np.max(limits.torque)) if limits.torque is not None else 1.0
+    return 1e-3 / (tau_ref * duration)

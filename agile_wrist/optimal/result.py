@@ -1,0 +1,102 @@
+"""The outcome of an optimisation: a status, a message a person can act on, the motion and
+its re-checked limit usage, and the solver's statistics (`solution.json`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from ..config import Objective, PathKind
+from ..model import Trajectory
+from .limits import LimitSeries
+
+
+class SolveStatus(Enum):
+    SOLVED = "solved"
+    INFEASIBLE = "infeasible"  # the task cannot be done: the message says which limit
+    FAILED = "failed"  # the solver gave up: the message says how
+
+
+@dataclass
+class OptimizationResult:
+    status: SolveStatus
+    message: str
+    objective: Objective
+    path: PathKind
+    objective_value: float | None = None
+    duration: float | None = None
+    trajectory: Trajectory | None = None
+    plan: object | None = None
+    solve_time_s: float = 0.0
+    build_time_s: float = 0.0
+    iterations: int = 0
+    refinements: int = 0
+    nodes: int = 0
+    ipopt_status: str = ""
+    usage: list[LimitSeries] = field(default_factory=list)
+    camera: np.ndarray | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is SolveStatus.SOLVED
+
+    def binding(self, level: float = 0.99) -> list[dict]:
+        """Limits reached (usage >= level) along the result, with the share of time there."""
+        out = []
+        if self.trajectory is None:
+            return out
+        t = self.trajectory.t
+        for series in self.usage:
+            if series.max_usage >= level:
+                at = (series.usage >= level).astype(float)
+                share = float(np.trapezoid(at, t) / (t[-1] - t[0])) if t[-1] > t[0] else 1.0
+                out.append(
+                    {
+                        "limit": series.key,
+                        "label": series.label,
+                        "max_usage": series.max_usage,
+                        "time_share_at_limit": share,
+                    }
+                )
+        return out
+
+    def to_json(self) -> dict:
+        def num(x):
+            return None if x is None or not math.isfinite(x) else float(x)
+
+        return {
+            "status": self.status.value,
+            "message": self.message,
+            "objective": num(self.objective_value),
+            "objective_kind": self.objective.value,
+            "objective_units": {
+                "min_time": "s",
+                "min_torque": "N^2 m^2 s",
+                "min_energy": "J (positive mechanical work + regularisation)",
+            }[self.objective.value],
+            "path": self.path.value,
+            "duration": num(self.duration),
+            "solve_time_s": self.solve_time_s,
+            "build_time_s": self.build_time_s,
+            "iterations": self.iterations,
+            "refinements": self.refinements,
+            "nodes": self.nodes,
+            "solver_status": self.ipopt_status,
+            "binding_constraints": self.binding(),
+            "limits": {
+                s.key: {
+                    "label": s.label,
+                    "limit": s.limit,
+                    "max_usage": s.max_usage,
+                    "max_value": float(np.min(s.value))
+                    if s.is_lower_bound
+                    else float(np.max(s.value)),
+                }
+                for s in self.usage
+            },
+            "notes": self.notes,
+        }

@@ -1,0 +1,252 @@
+"""Optimal reorientation, the driver: targets -> pre-checks -> guess -> NLP -> dense re-check
+and refinement -> OptimizationResult.
+
+resolve the targets (targets.py) -> physical pre-checks (holding torque, singularity margin,
+tilt) -> geodesic timing (the answer for path: geodesic, the initial guess for path: free)
+-> free-path NLP -> re-check on a grid `check_factor` times finer, add the violated points as
+constraints, re-solve warm. Never raises for an infeasible or failed solve: the result says.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from ..config import CompileMode, Config, Objective, PathKind
+from ..model import Model
+from ..model.compiled import CompilerUnavailable
+from ..motion import GeodesicPath
+from .free_path import plan_phase_durations, solve_free
+from .geodesic import path_problem, solve_geodesic
+from .guess import free_guess
+from .recheck import evaluate_plan, hidden_margin_points, merge_points, violated_points
+from .result import OptimizationResult, SolveStatus
+from .targets import holding_problem, resolve_targets
+
+log = logging.getLogger(__name__)
+ACCEPT = 0.01  # a result breaking a limit by more than 1 % on the dense grid is a failure
+REFINE = 1e-3  # without back-off: points above 1 + REFINE of a limit become constraints
+
+
+def optimize(
+    model: Model, config: Config, progress: Callable[[str], None] | None = None
+) -> OptimizationResult:
+    """Solve the config's task under its limits; `progress` receives one line per step."""
+    say = progress or log.info
+    task, limits, solver = config.task, config.limits, config.solver
+    # The NLP sees limits tightened by solver.backoff, so that the motion between nodes keeps
+    # the true limits, which the dense re-check (and `agile-wrist report`) hold it to.
+    nlp_limits, nlp_task = backed_off(limits, task, solver.backoff)
+    refine_level = 1 - solver.backoff / 2 if solver.backoff > 0 else 1 + REFINE
+    result = OptimizationResult(
+        SolveStatus.FAILED, "", task.objective, task.path, nodes=solver.nodes
+    )
+    waypoints = resolve_targets(task)
+    reason = holding_problem(model, task, limits, waypoints)
+    if reason:
+        result.status, result.message = SolveStatus.INFEASIBLE, reason
+        return result
+    path = GeodesicPath([wp.orientation for wp in waypoints])
+    if path.angles.min() < 1e-9 and task.path is PathKind.GEODESIC:
+        result.status, result.message = (
+            SolveStatus.INFEASIBLE,
+            "start and goal are the same orientation: nothing to move along a geodesic",
+        )
+        return result
+    problem = path_problem(model, task, limits, path)
+
+    if task.path is PathKind.GEODESIC:
+        if problem:
+            result.status, result.message = SolveStatus.INFEASIBLE, problem
+            return result
+        say(
+            f"geodesic {task.objective.value}: {solver.nodes} nodes, rotation "
+            f"{np.degrees(path.angles.sum()):.4g} deg"
+        )
+
+        def solve(extra, warm):
+            return solve_geodesic(
+                model,
+                nlp_task,
+                nlp_limits,
+                solver,
+                path,
+                objective=task.objective,
+                duration=task.duration,
+                extra=extra,
+                warm=warm,
+            )
+    else:
+        guess, durations = free_guess(
+            model, nlp_task, nlp_limits, solver, path, problem, say, result
+        )
+        say(
+            f"free-path {task.objective.value}: {solver.nodes} nodes, {len(waypoints) - 1} "
+            f"phase(s), guess duration {sum(durations):.4g} s"
+        )
+        state = {"guess": guess, "durations": durations}
+        functions = nlp_functions(model, task, solver, result, say)
+
+        def solve(extra, warm):
+            return solve_free(
+                model,
+                nlp_task,
+                nlp_limits,
+                solver,
+                waypoints,
+                objective=task.objective,
+                duration=task.duration,
+                guess=state["guess"],
+                phase_durations=state["durations"],
+                extra=extra,
+                warm=warm is not None,
+                functions=functions,
+            )
+
+    extra: dict[int, list[float]] = {}
+    plan, warm = None, None
+    for round_ in range(solver.refinements + 1):
+        plan, outcome = solve(extra, warm)
+        result.solve_time_s += outcome.solve_time_s
+        result.build_time_s += outcome.build_time_s
+        result.iterations += outcome.iterations
+        result.ipopt_status = outcome.status
+        if not outcome.success:
+            return diagnose_failure(model, config, result, outcome, say)
+        traj, usage, k, theta, camera = evaluate_plan(
+            model, task, limits, plan, solver.check_factor
+        )
+        worst = max((s.max_usage for s in usage), default=0.0)
+        say(
+            f"  solve {round_}: {outcome.status}, {outcome.iterations} iterations, "
+            f"{outcome.solve_time_s:.3g} s; objective {outcome.objective:.6g}; worst limit "
+            f"usage on the {solver.check_factor}x grid {worst:.6f}"
+        )
+        more = merge_points(
+            violated_points(usage, k, theta, refine_level),
+            hidden_margin_points(
+                model, plan, traj, k, theta, limits.min_conditioning, solver.check_factor
+            ),
+        )
+        if not more or round_ == solver.refinements:
+            break
+        extra = merge_points(extra, more)
+        result.refinements += 1
+        warm = plan
+        if task.path is PathKind.FREE:
+            state["guess"] = plan
+            state["durations"] = plan_phase_durations(plan, len(waypoints) - 1, solver.nodes)
+        say(
+            f"  refinement {result.refinements}: {sum(len(v) for v in more.values())} "
+            f"points between nodes broke a limit; adding them"
+        )
+
+    result.plan, result.trajectory, result.usage, result.camera = plan, traj, usage, camera
+    result.duration = plan.duration
+    result.objective_value = outcome.objective
+    worst = max((s.max_usage for s in usage), default=0.0)
+    if worst > 1:
+        bad = max(usage, key=lambda s: s.max_usage)
+        result.notes.append(
+            f"{bad.label} reaches {100 * bad.max_usage:.3f} % of its limit "
+            "between nodes on the dense grid"
+        )
+    if worst > 1 + ACCEPT:
+        result.status = SolveStatus.FAILED
+        bad = max(usage, key=lambda s: s.max_usage)
+        result.message = (
+            f"after {result.refinements} refinements the dense re-check still "
+            f"finds {bad.label} at {100 * bad.max_usage:.2f} % of its limit"
+        )
+        return result
+    result.status = SolveStatus.SOLVED
+    result.message = (
+        f"{task.objective.value} over a {task.path.value} path: duration "
+        f"{plan.duration:.6g} s, objective {outcome.objective:.6g}"
+    )
+    return result
+
+
+def nlp_functions(model, task, solver, result, say):
+    """The model Functions the free-path NLP calls: compiled with their derivatives unless
+    solver.compile is false (or, for auto, no C compiler works)."""
+    if solver.compile is CompileMode.OFF:
+        return model.nlp_functions(task.camera_axis)
+    start = time.perf_counter()
+    try:
+        functions = model.nlp_functions(task.camera_axis, compiled=True)
+    except CompilerUnavailable as exc:
+        if solver.compile is CompileMode.ON:
+            raise
+        result.notes.append(f"NLP derivatives evaluated by the CasADi VM: {exc}")
+        return model.nlp_functions(task.camera_axis)
+    elapsed = time.perf_counter() - start
+    result.build_time_s += elapsed
+    if elapsed > 0.5:
+        say(f"compiled the model and its derivatives to C in {elapsed:.3g} s (cached)")
+    return functions
+
+
+def backed_off(limits, task, backoff: float):
+    """Limits and task with every bound tightened by the fraction `backoff`."""
+    if backoff == 0:
+        return limits, task
+    keep = 1 - backoff
+
+    def scale(x):
+        return None if x is None else x * keep
+
+    nlp_limits = replace(
+        limits,
+        torque=scale(limits.torque),
+        speed=scale(limits.speed),
+        stall_torque=scale(limits.stall_torque),
+        no_load_speed=scale(limits.no_load_speed),
+        min_conditioning=limits.min_conditioning * (1 + backoff),
+    )
+    nlp_task = replace(task, tilt_cone=scale(task.tilt_cone))
+    return nlp_limits, nlp_task
+
+
+def diagnose_failure(model, config, result, outcome, say):
+    """A failed solve in physical terms: for a fixed duration, the shortest that works."""
+    task = config.task
+    result.ipopt_status = outcome.status
+    infeasible = "Infeasible" in outcome.status or "infeasible" in outcome.status
+    if task.objective is not Objective.MIN_TIME:
+        say(
+            f"  {task.objective.value} failed ({outcome.status}); looking for the shortest "
+            "feasible duration"
+        )
+        fastest = optimize(
+            model,
+            replace(config, task=replace(task, objective=Objective.MIN_TIME)),
+            progress=lambda m: say("    " + m),
+        )
+        if fastest.ok and fastest.duration > task.duration:
+            result.status = SolveStatus.INFEASIBLE
+            result.message = (
+                f"duration {task.duration:.6g} s is too short: the shortest "
+                f"{task.path.value}-path motion within the limits takes "
+                f"{fastest.duration:.6g} s"
+            )
+            return result
+        if not fastest.ok:
+            result.status, result.message = fastest.status, fastest.message
+            return result
+    result.status = SolveStatus.INFEASIBLE if infeasible else SolveStatus.FAILED
+    result.message = (
+        f"the solver found no motion within the limits (Ipopt: "
+        f"{outcome.status}, {outcome.iterations} iterations)"
+    )
+    if result.refinements:
+        result.message += (
+            f", after {result.refinements} refinement(s) adding points between nodes where a "
+            "limit or the singularity margin broke: the task may have to cross a singular "
+            "region (try a smaller limits.min_conditioning, more nodes or via targets)"
+        )
+    return result

@@ -1,0 +1,53 @@
+"""The report's entry point: which motion to check, evaluated with the model and checked
+against the motors. A motion the model cannot evaluate gives a not-feasible report, not an
+exception."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..config import Config
+from ..errors import MotionError
+from ..model import Model
+from ..motion import SampledMotion, read_motion_csv, refine_table, sample_motion
+from .data import ReportData, build_report, placeholder_report
+
+DEFAULT_REFINE = 4
+
+
+def report_motion(
+    config: Config, trajectory: str | Path | None = None, refine: int = DEFAULT_REFINE
+) -> tuple[SampledMotion, dict]:
+    """The motion to check and a description of where it came from: a trajectory file
+    (cubic Hermite between its rows, `refine` instants per row interval) or else the config's
+    `motion` section (`refine` times its samples)."""
+    if trajectory is not None:
+        table = read_motion_csv(Path(trajectory))
+        source = {
+            "config": str(config.source),
+            "trajectory": str(trajectory),
+            "rows": int(table.t.size),
+            "refine": refine,
+        }
+        return refine_table(table, refine), source
+    motion = sample_motion(config.motion, refine=refine)
+    source = {"config": str(config.source), "motion": config.motion.law.value, "refine": refine}
+    return motion, source
+
+
+def report(
+    model: Model,
+    config: Config,
+    trajectory: str | Path | None = None,
+    refine: int = DEFAULT_REFINE,
+) -> ReportData:
+    """Can the config's motors drive this motion (a trajectory file, or the config's
+    `motion`)? Peaks, RMS, envelope, margins, where and when each limit breaks."""
+    motion, source = report_motion(config, trajectory, refine)
+    try:
+        traj = model.evaluate(
+            motion.t, motion.alpha, motion.dalpha, motion.ddalpha, min_conditioning=0.0
+        )
+    except MotionError as exc:
+        return placeholder_report(source, config.limits, str(exc))
+    return build_report(traj, config.limits, config.motors, source)

@@ -1,0 +1,91 @@
+"""The text tables the command line prints: one per kind of result, for a person to read."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Trajectory, rms
+from ..optimal import OptimizationResult
+from .data import ReportData
+
+
+def torques_summary(traj: Trajectory, source: str, elapsed: float, leg_names) -> str:
+    """Peak and RMS torque and peak speed per motor, the closure residual and conditioning."""
+    t = traj.t
+    peak_i = np.argmax(np.abs(traj.tau), axis=0)
+    tau_rms = rms(t, traj.tau)
+    speed = np.abs(traj.motor_speed)
+    lines = [
+        f"agile-wrist torques: {source}: {t.size} samples, t = {t[0]:g} .. {t[-1]:g} s "
+        f"(model evaluated in {elapsed * 1e3:.1f} ms)",
+        "",
+        f"{'motor':<6}{'peak |m10| [N m]':>18}{'at t [s]':>10}{'RMS m10 [N m]':>15}"
+        f"{'peak |w10| [rad/s]':>20}",
+    ]
+    for i, leg in enumerate(leg_names):
+        lines.append(
+            f"{leg:<6}{abs(traj.tau[peak_i[i], i]):>18.6g}{t[peak_i[i]]:>10.4g}"
+            f"{tau_rms[i]:>15.6g}{speed[:, i].max():>20.6g}"
+        )
+    j = int(np.argmin(traj.conditioning))
+    lines += [
+        "",
+        f"closure residual (eq. 5): max {traj.closure.max():.2g}; "
+        f"wrist conditioning: min {traj.conditioning[j]:.3g} at t = {t[j]:.4g} s",
+    ]
+    return "\n".join(lines)
+
+
+def optimize_summary(result: OptimizationResult, leg_names) -> str:
+    """Status and message, solve statistics, per-motor peaks and the binding limits."""
+    lines = [f"status: {result.status.value}: {result.message}"]
+    if result.trajectory is not None:
+        traj = result.trajectory
+        lines.append(
+            f"solve {result.solve_time_s:.3g} s (+ build {result.build_time_s:.3g} s), "
+            f"{result.iterations} Ipopt iterations, {result.refinements} refinement(s), "
+            f"{traj.t.size} rows re-checked"
+        )
+        lines.append("")
+        lines.append(
+            f"{'motor':<6}{'peak |m10| [N m]':>18}{'RMS m10 [N m]':>15}{'peak |w10| [rad/s]':>20}"
+        )
+        tau_rms = rms(traj.t, traj.tau)
+        for i, leg in enumerate(leg_names):
+            lines.append(
+                f"{leg:<6}{np.abs(traj.tau[:, i]).max():>18.6g}{tau_rms[i]:>15.6g}"
+                f"{np.abs(traj.motor_speed[:, i]).max():>20.6g}"
+            )
+        binding = result.binding()
+        if binding:
+            lines.append("")
+            lines.append(
+                "binding limits: "
+                + ", ".join(
+                    f"{b['label']} ({100 * b['time_share_at_limit']:.0f} % of the time)"
+                    for b in binding
+                )
+            )
+    return "\n".join(lines)
+
+
+def report_summary(data: ReportData) -> str:
+    """The verdict, then per motor: peak torque and speed against their limits, RMS against
+    the rating."""
+    lines = [data.verdict(), ""]
+    lines.append(
+        f"{'motor':<6}{'peak |torque|':>15}{'limit':>10}{'RMS':>12}{'rating':>10}"
+        f"{'peak |speed|':>14}{'limit':>10}  verdict"
+    )
+
+    def f(x):
+        return "-" if x is None else f"{x:.4g}"
+
+    for m in data.motors:
+        lines.append(
+            f"{m.name:<6}{m.peak_torque:>15.4g}{f(m.torque_limit):>10}"
+            f"{m.rms_torque:>12.4g}{f(m.rated_torque):>10}{m.peak_speed:>14.4g}"
+            f"{f(m.speed_limit):>10}  {'ok' if m.feasible else 'FAIL'}"
+        )
+    lines.append(f"torques: {data.torque_basis}; {data.t.size} instants checked")
+    return "\n".join(lines)

@@ -1,0 +1,21 @@
+"""Tools beside the main flow: forward kinematics, workspace and singularity maps, and what a
+drawing of the wrist shows. Import `config`, `model`, `motion` and `errors`.
+"""
+
+from .drawing import Frame, frames_at, poses
+from .fk import FkSolution, ForwardKinematics, solutions_table
+from .workspace import MapQuantity, PointKind, WorkspaceMap, workspace_csv, workspace_map
+
+__all__ = [
+    "FkSolution",
+    "ForwardKinematics",
+    "Frame",
+    "MapQuantity",
+    "PointKind",
+    "WorkspaceMap",
+    "frames_at",
+    "poses",
+    "solutions_table",
+    "workspace_csv",
+    "workspace_map",
+]

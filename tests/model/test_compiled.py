@@ -1,0 +1,178 @@
+"""Compiled inverse dynamics: generated C against the model, codegen that a C compiler builds,
+the numpy reference against the CasADi graph."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import casadi as ca
+import numpy as np
+import pytest
+from oracles.numpy_wrist import NumpyWrist
+
+from agile_wrist.cli import main
+
+CC = shutil.which("cc") or shutil.which("gcc")
+needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler")
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("AGILE_WRIST_CACHE", str(tmp_path / "cache"))
+
+
+@pytest.fixture
+def states(cone_poses, well_conditioned):
+    """(alpha, dalpha, ddalpha) arrays at n well-conditioned poses, random rates."""
+
+    def make(model, rng, n=20):
+        alpha = well_conditioned(model, cone_poses(rng, n, tilt_deg=20, roll_deg=20))
+        return alpha, rng.normal(size=alpha.shape), rng.normal(scale=10, size=alpha.shape)
+
+    return make
+
+
+@needs_cc
+def test_compiled_batch_and_external_equal_the_model(asym_model, rng, states):
+    alpha, dalpha, ddalpha = states(asym_model, rng)
+    compiled = asym_model.compiled_inverse_dynamics()
+    ref = np.asarray(
+        asym_model.inverse_dynamics_function().map(len(alpha))(alpha.T, dalpha.T, ddalpha.T)
+    ).T
+    (tau,) = compiled.batch(alpha, dalpha, ddalpha)
+    assert np.abs(tau - ref).max() <= 1e-15 * max(1, np.abs(ref).max())
+    f = compiled.function
+    assert f.name() == "inverse_dynamics" and f.name_in() == ["alpha", "dalpha", "ddalpha"]
+    assert np.abs(
+        np.asarray(f.map(len(alpha))(alpha.T, dalpha.T, ddalpha.T)).T - ref
+    ).max() <= 1e-15 * max(1, np.abs(ref).max())
+    with pytest.raises(ValueError, match="shape"):
+        compiled.batch(alpha[:, :2], dalpha, ddalpha)
+
+
+@needs_cc
+def test_codegen_builds_with_a_plain_c_compiler_and_loads_back(
+    tmp_path, paper_model, rng, assert_close, states
+):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("robot: {}\n")
+    assert main(["codegen", str(cfg), "--out", str(tmp_path / "gen")]) == 0
+    src, hdr = tmp_path / "gen" / "inverse_dynamics.c", tmp_path / "gen" / "inverse_dynamics.h"
+    assert sorted(p.name for p in (tmp_path / "gen").iterdir()) == [
+        "inverse_dynamics.c",
+        "inverse_dynamics.h",
+    ]
+    header = hdr.read_text()
+    assert "int inverse_dynamics(const casadi_real** arg" in header
+    assert "int inverse_dynamics_batch(casadi_int n" in header
+    lib = tmp_path / "libinverse_dynamics.so"
+    subprocess.run(
+        [CC, "-O2", "-fPIC", "-shared", "-Wall", str(src), "-o", str(lib), "-lm"],
+        check=True,
+        capture_output=True,
+    )
+    f = ca.external("inverse_dynamics", str(lib))
+    alpha, dalpha, ddalpha = states(paper_model, rng, 5)
+    model_f = paper_model.inverse_dynamics_function()
+    for i in range(len(alpha)):
+        assert_close(
+            f(alpha[i], dalpha[i], ddalpha[i]),
+            model_f(alpha[i], dalpha[i], ddalpha[i]),
+            1e-15,
+            "external",
+        )
+    # a controller-side C program using only the header and the file
+    main_c = tmp_path / "main.c"
+
+    def c_array(name, x):
+        return f"  double {name}[3] = {{{', '.join(repr(float(v)) for v in x)}}};\n"
+
+    main_c.write_text(
+        '#include <stdio.h>\n#include "inverse_dynamics.h"\n'
+        "int main(void) {\n"
+        + c_array("a", alpha[0])
+        + c_array("da", dalpha[0])
+        + c_array("dda", ddalpha[0])
+        + "  double tau[3];\n"
+        "  if (inverse_dynamics_batch(1, a, da, dda, tau)) return 1;\n"
+        '  printf("%.17g %.17g %.17g\\n", tau[0], tau[1], tau[2]);\n  return 0;\n}\n'
+    )
+    exe = tmp_path / "feedforward"
+    subprocess.run(
+        [CC, "-O2", f"-I{tmp_path / 'gen'}", str(main_c), str(src), "-o", str(exe), "-lm"],
+        check=True,
+        capture_output=True,
+    )
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    assert_close(
+        [float(x) for x in out.split()],
+        model_f(alpha[0], dalpha[0], ddalpha[0]),
+        1e-15,
+        "C program",
+    )
+
+
+@pytest.mark.parametrize("which", ["paper", "asymmetric"])
+def test_numpy_reference_equals_casadi_model(
+    which, paper_model, asym_model, rng, assert_close, states
+):
+    model = paper_model if which == "paper" else asym_model
+    ref = NumpyWrist(model.robot)
+    alpha, dalpha, ddalpha = states(model, rng, 10)
+    f = model.inverse_dynamics_function()
+    for i in range(len(alpha)):
+        assert_close(
+            ref.torques(alpha[i], dalpha[i], ddalpha[i]),
+            f(alpha[i], dalpha[i], ddalpha[i]),
+            1e-12,
+            "numpy",
+        )
+
+
+@needs_cc
+def test_compiled_derivatives_equal_the_vm(paper_model, rng, assert_close, states):
+    """The library's Jacobian and reverse-then-Jacobian (the Lagrangian Hessian) match AD of
+    the VM Function."""
+    from agile_wrist.model.compiled import with_derivatives
+
+    f = paper_model.inverse_dynamics_function()
+    g = with_derivatives(f)
+    x = [ca.MX.sym(n, 3) for n in ("a", "da", "dda")]
+    lam = ca.MX.sym("lam", 3)
+    xs = ca.vertcat(*x)
+
+    def derivs(fun):
+        out = fun(*x)
+        hess = ca.hessian(ca.dot(lam, out), xs)[0]
+        return ca.Function("d", [*x, lam], [ca.jacobian(out, xs), hess])
+
+    vm, cc = derivs(f), derivs(g)
+    alpha, dalpha, ddalpha = states(paper_model, rng, 4)
+    for i in range(len(alpha)):
+        args = (alpha[i], dalpha[i], ddalpha[i], rng.normal(size=3))
+        for a, b in zip(vm(*args), cc(*args), strict=True):
+            assert_close(b, a, 1e-13, "compiled derivative")
+
+
+@needs_cc
+def test_optimize_same_with_and_without_compilation():
+    from agile_wrist.config import parse_config
+    from agile_wrist.model import Model
+    from agile_wrist.optimal import optimize
+
+    results = []
+    for compile_ in (False, True):
+        cfg = parse_config(
+            {
+                "robot": {},
+                "task": {"objective": "min_time", "goal": {"euler_deg": [10, 20, 30]}},
+                "limits": {"torque": [0.5] * 3},
+                "solver": {"nodes": 20, "compile": compile_},
+            },
+            require_task=True,
+        )
+        results.append(optimize(Model(cfg.robot), cfg, progress=lambda m: None))
+    assert results[0].ok and results[1].ok
+    assert results[1].duration == pytest.approx(results[0].duration, rel=1e-8)
+    assert results[0].iterations == results[1].iterations

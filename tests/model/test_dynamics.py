@@ -1,0 +1,195 @@
+"""Inverse dynamics (15)-(16) by virtual power against Lagrange's equations, power balance,
+symmetry, zero and static cases (SPEC.md section 5)."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from oracles.lagrange import LagrangeWrist
+
+from agile_wrist.model import Model, robot_bodies
+from agile_wrist.motion import cosine_law
+
+
+@pytest.mark.parametrize("which", ["paper", "asymmetric"])
+def test_eq15_eq16_virtual_power_equals_lagrange(
+    which, paper_robot, asym_robot, rng, assert_close, cone_poses, well_conditioned
+):
+    robot = paper_robot if which == "paper" else asym_robot
+    model = Model(robot)
+    oracle = LagrangeWrist(robot, robot_bodies(robot))
+    f = model.inverse_dynamics_function()
+    poses = well_conditioned(model, cone_poses(rng, 40, tilt_deg=25, roll_deg=25))
+    assert len(poses) >= 20
+    for al in poses:
+        dal, ddal = rng.normal(scale=2.0, size=3), rng.normal(scale=20.0, size=3)
+        tau = np.asarray(f(al, dal, ddal)).ravel()
+        ref = np.asarray(oracle.torques(al, dal, ddal)).ravel()
+        assert_close(tau, ref, 1e-12, "tau vs Lagrange")
+        assert_close(
+            model.inverse_kinematics_function()(alpha=al)["phi"][0::3],
+            oracle.phi10(al),
+            1e-12,
+            "phi10",
+        )
+
+
+def test_energy_equals_independent_energy(
+    asym_model, asym_robot, rng, assert_close, cone_poses, well_conditioned
+):
+    oracle = LagrangeWrist(asym_robot, robot_bodies(asym_robot))
+    for al in well_conditioned(asym_model, cone_poses(rng, 10)):
+        dal = rng.normal(size=3)
+        ours = [float(x) for x in asym_model.energy_function()(al, dal)]
+        ref = [float(x) for x in oracle.energy(al, dal)]
+        assert_close(ours, ref, 1e-13, "kinetic, potential")
+
+
+def _exact_power_balance(model, t, alpha, dalpha, ddalpha):
+    """max |sum m10 w10 - dE/dt| with dE/dt by AD of the energy Function, and max |power|."""
+    a, da = ca.SX.sym("a", 3), ca.SX.sym("da", 3)
+    dda = ca.SX.sym("dda", 3)
+    kin, pot = model.energy_function()(a, da)
+    energy = kin + pot
+    de_dt = ca.Function("dE", [a, da, dda], [ca.jtimes(energy, a, da) + ca.jtimes(energy, da, dda)])
+    traj = model.evaluate(t, alpha, dalpha, ddalpha)
+    power = (traj.tau * traj.motor_speed).sum(axis=1)
+    ref = np.asarray(de_dt.map(t.size)(alpha.T, dalpha.T, ddalpha.T)).ravel()
+    return np.abs(power - ref).max(), np.abs(power).max(), traj
+
+
+def test_power_balance_along_paper_motion(paper_model):
+    m = cosine_law(np.linspace(0, 3, 301), np.radians([5, 10, 15]), 3.0)
+    err, scale, traj = _exact_power_balance(paper_model, m.t, m.alpha, m.dalpha, m.ddalpha)
+    assert err < 1e-14 + 1e-12 * scale
+    # and against finite differences of the energy written in the trajectory
+    energy = traj.kinetic + traj.potential
+    fd = np.gradient(energy, m.t, edge_order=2)
+    power = (traj.tau * traj.motor_speed).sum(axis=1)
+    assert np.abs(power - fd).max() < 1e-3 * scale
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_power_balance_along_random_motions(asym_model, seed):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 1, 101)
+    freq = rng.uniform(0.5, 2.0, 3)
+    amp = np.radians(rng.uniform(-6, 6, 3))
+    phase = rng.uniform(0, 2 * np.pi, 3)
+    arg = 2 * np.pi * freq * t[:, None] + phase
+    alpha = amp * np.sin(arg)
+    dalpha = amp * 2 * np.pi * freq * np.cos(arg)
+    ddalpha = -amp * (2 * np.pi * freq) ** 2 * np.sin(arg)
+    err, scale, _ = _exact_power_balance(asym_model, t, alpha, dalpha, ddalpha)
+    assert err < 1e-14 + 1e-12 * scale
+
+
+def test_paper_example_symmetric_about_t_1_5(paper_model):
+    m = cosine_law(np.linspace(0, 3, 301), np.radians([5, 10, 15]), 3.0)
+    traj = paper_model.evaluate(m.t, m.alpha, m.dalpha, m.ddalpha)
+    assert np.abs(traj.tau - traj.tau[::-1]).max() < 1e-14
+    assert np.abs(traj.motor_speed + traj.motor_speed[::-1]).max() < 1e-14
+    assert traj.closure.max() < 1e-10
+
+
+@pytest.mark.parametrize("which", ["paper", "asymmetric"])
+def test_zero_motion_without_gravity_gives_zero_torque(
+    which, rng, asymmetric_data, cone_poses, robot_from, well_conditioned
+):
+    data = {"robot": dict((asymmetric_data if which == "asymmetric" else {"robot": {}})["robot"])}
+    data["robot"]["gravity"] = [0, 0, 0]
+    model = Model(robot_from(data))
+    f = model.inverse_dynamics_function()
+    for al in well_conditioned(model, cone_poses(rng, 10)):
+        assert np.abs(np.asarray(f(al, np.zeros(3), np.zeros(3)))).max() < 1e-16
+
+
+def test_static_pose_gives_gravity_torque(
+    asym_model, rng, assert_close, cone_poses, well_conditioned
+):
+    """At rest, grad_alpha V = (d phi10 / d alpha)^T tau (virtual work of the motors)."""
+    pot = asym_model.energy_function()
+    ik = asym_model.inverse_kinematics_function()
+    f = asym_model.inverse_dynamics_function()
+    h = 1e-5
+    for al in well_conditioned(asym_model, cone_poses(rng, 10)):
+        grad = np.zeros(3)
+        jac = np.zeros((3, 3))
+        for i in range(3):
+            e = np.zeros(3)
+            e[i] = h
+            up = float(pot(alpha=al + e, dalpha=np.zeros(3))["potential"])
+            down = float(pot(alpha=al - e, dalpha=np.zeros(3))["potential"])
+            grad[i] = (up - down) / (2 * h)
+            jac[:, i] = (
+                np.asarray(ik(alpha=al + e)["phi"])[0::3]
+                - np.asarray(ik(alpha=al - e)["phi"])[0::3]
+            ).ravel() / (2 * h)
+        tau = np.asarray(f(al, np.zeros(3), np.zeros(3))).ravel()
+        assert_close(jac.T @ tau, grad, 1e-8, "static torque")
+
+
+def test_static_gravity_torque_paper_home_pose_is_zero(paper_model):
+    """At home every leg's plane holds the vertical and the platform's centre of mass is above
+    O: gravity has no moment about any motor axis."""
+    tau = np.asarray(paper_model.inverse_dynamics_function()(np.zeros(3), np.zeros(3), np.zeros(3)))
+    assert np.abs(tau).max() < 1e-15
+
+
+def test_payload_adds_to_platform(
+    rng, assert_close, asymmetric_data, cone_poses, robot_from, well_conditioned
+):
+    """A payload is the same as putting its mass into the platform body (combined inertia)."""
+    from agile_wrist.model.inertia import combine
+
+    base = robot_from(asymmetric_data)
+    bodies = robot_bodies(base)
+    merged = combine([bodies.platform, bodies.payload])
+    data = {"robot": dict(asymmetric_data["robot"])}
+    del data["robot"]["payload"]
+    data["robot"]["platform"] = {
+        "mass": merged.mass,
+        "com": merged.com.tolist(),
+        "inertia": merged.inertia.tolist(),
+    }
+    a, b = Model(base), Model(robot_from(data))
+    for al in well_conditioned(a, cone_poses(rng, 5)):
+        dal, ddal = rng.normal(size=3), rng.normal(size=3)
+        assert_close(
+            a.inverse_dynamics_function()(al, dal, ddal),
+            b.inverse_dynamics_function()(al, dal, ddal),
+            1e-13,
+            "payload",
+        )
+
+
+def test_120_degree_symmetry_of_torques(
+    paper_model, rng, assert_close, cone_poses, well_conditioned
+):
+    """Turning a motion by 120 deg about the base z axis (gravity along z) hands the torque of
+    motor A to motor B, B to C and C to A."""
+    from scipy.spatial.transform import Rotation
+
+    from agile_wrist.model import frames as geometry
+    from agile_wrist.model.kinematics import euler_rate_matrix, platform_motion
+
+    e_fun = ca.Function("E", [a := ca.SX.sym("a", 3)], [euler_rate_matrix(a)])
+    d, dd = ca.SX.sym("d", 3), ca.SX.sym("dd", 3)
+    motion = ca.Function("pm", [a, d, dd], list(platform_motion(a, d, dd)))
+    s = np.asarray(geometry.rz(2 * math.pi / 3), float).T
+    f = paper_model.inverse_dynamics_function()
+    for al in well_conditioned(paper_model, cone_poses(rng, 10, tilt_deg=20)):
+        dal, ddal = rng.normal(size=3), rng.normal(size=3)
+        omega, eps = (np.asarray(x).ravel() for x in motion(al, dal, ddal))
+        a_turned = s @ np.asarray(geometry.platform_rotation(ca.DM(al)), float) @ s.T
+        al_t = Rotation.from_matrix(a_turned.T).as_euler("XYZ")
+        e_t = np.asarray(e_fun(al_t))
+        dal_t = np.linalg.solve(e_t, s @ omega)
+        bias = np.asarray(motion(al_t, dal_t, np.zeros(3))[1]).ravel()
+        ddal_t = np.linalg.solve(e_t, s @ eps - bias)
+        tau = np.asarray(f(al, dal, ddal)).ravel()
+        tau_t = np.asarray(f(al_t, dal_t, ddal_t)).ravel()
+        assert_close(tau_t[[1, 2, 0]], tau, 1e-12, "120-degree symmetry")

@@ -1,0 +1,361 @@
+"""Optimal reorientation: analytic and independent references, structure, limits, convergence."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from agile_wrist.cli import main
+from agile_wrist.config import parse_config
+from agile_wrist.model import Model, rms
+from agile_wrist.model.orientation import euler_to_matrix
+from agile_wrist.motion import CSV_COLUMNS, GeodesicPath, SampledMotion
+from agile_wrist.optimal import SolveStatus, optimize
+
+ROBOT = {"robot": {}}
+TASK = {
+    "objective": "min_time",
+    "path": "free",
+    "start": {"euler_deg": [0, 0, 0]},
+    "goal": {"euler_deg": [10, 20, 30]},
+}
+LIMITS = {"torque": [0.5, 0.5, 0.5], "speed": [30, 30, 30]}
+
+
+def config(task=None, limits=None, nodes=30, robot=None, **solver):
+    data = {
+        "robot": robot if robot is not None else {},
+        "task": {**TASK, **(task or {})},
+        "limits": LIMITS if limits is None else limits,
+        "solver": {"nodes": nodes, **solver},
+    }
+    return parse_config(data, require_task=True)
+
+
+def solve(cfg):
+    return optimize(Model(cfg.robot), cfg, progress=lambda m: None)
+
+
+@pytest.fixture(scope="session")
+def free_min_time():
+    return solve(config())
+
+
+@pytest.fixture(scope="session")
+def geodesic_min_time():
+    return solve(config({"path": "geodesic"}))
+
+
+def motor_usage(result, limits=LIMITS):
+    return np.abs(result.trajectory.tau) / np.array(limits["torque"])
+
+
+# -- analytic case ----------------------------------------------------------------------------
+SPHERE = {
+    "gravity": [0, 0, 0],
+    "proximal": {"mass": 0},
+    "distal": {"mass": 0},
+    "platform": {
+        "mass": 1.0,
+        "com": [0, 0, 0],
+        "inertia": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]],
+    },
+}
+
+
+def _phase_plane_minimum_time(accel_bound, s):
+    """Exact minimum time of s_ddot in [-A(s), A(s)], rest to rest on [0, 1]: accelerate to the
+    switch s* where the accelerating and braking curves s_dot^2 = 2 int A meet, then brake."""
+    cum = np.concatenate([[0], np.cumsum(0.5 * (accel_bound[1:] + accel_bound[:-1]) * np.diff(s))])
+    up, down = 2 * cum, 2 * (cum[-1] - cum)
+    sdot = np.sqrt(np.minimum(up, down))
+    # integrate dt = ds / s_dot with the endpoint singularities handled by s_dot ~ sqrt(s)
+    mid = 0.5 * (sdot[1:] + sdot[:-1])
+    return float(np.sum(2 * np.diff(s) / (sdot[1:] + sdot[:-1] + (mid == 0))))
+
+
+def test_bang_bang_1dof_rotation_about_z_matches_analytic_minimum_time():
+    """A massless-leg wrist carrying an isotropic body (I = 0.01 kg m^2, centre at O) without
+    gravity, turning about the vertical: tau = I theta s_ddot K^-T e_z, a 1-DoF problem whose
+    minimum time is 2 sqrt(theta I k / tau_max) for constant k = max_i |(K^-T e_z)_i| and, in
+    general, the phase-plane integral of the bound A(s) = tau_max / (I theta k(s))."""
+    theta = math.radians(20)
+    cfg = config(
+        {"path": "geodesic", "goal": {"euler_deg": [0, 0, 20]}},
+        limits={"torque": [0.05, 0.05, 0.05]},
+        nodes=200,
+        robot=SPHERE,
+        backoff=0,
+    )
+    result = solve(cfg)
+    assert result.status is SolveStatus.SOLVED
+    model = Model(cfg.robot)
+    kin = model.evaluation_function()
+    s = np.linspace(0, 1, 4001)
+    k = []
+    for si in s:
+        out = kin(alpha=[0, 0, theta * si], dalpha=np.zeros(3), ddalpha=np.zeros(3))
+        jac = np.asarray(out["jacobian"])
+        k.append(np.abs(np.linalg.solve(jac.T, [0, 0, 1.0])).max())
+    k = np.array(k)
+    accel_bound = 0.05 / (0.01 * theta * k)
+    exact = _phase_plane_minimum_time(accel_bound, s)
+    assert result.duration == pytest.approx(exact, rel=2e-3)
+    # the closed form at the home value of k, as the variation of k along the path allows
+    closed = 2 * math.sqrt(theta * 0.01 * k[0] / 0.05)
+    spread = math.sqrt(k.max() / k.min()) - 1
+    assert abs(result.duration / closed - 1) <= spread + 2e-3
+
+
+# -- structure and limits ---------------------------------------------------------------------
+def test_min_time_is_bang_bang_and_keeps_limits_on_dense_grid(free_min_time):
+    r = free_min_time
+    assert r.status is SolveStatus.SOLVED
+    usage = motor_usage(r).max(axis=1)
+    # at almost every node (where the limits are imposed, backed off by 0.2 %) a motor is at
+    # its limit, and between nodes (ddalpha constant, the torque drifts) one is within 5 %
+    assert (usage[::8] >= 0.997).mean() >= 0.9
+    assert usage.min() >= 0.95
+    assert max(s.max_usage for s in r.usage) <= 1.0  # the back-off keeps the true limits
+    assert r.trajectory.t.size == r.nodes * 8 + 1
+
+
+def test_written_trajectory_keeps_limits_when_re_evaluated(tmp_path):
+    cfg_path = tmp_path / "task.yaml"
+    cfg_path.write_text(
+        json.dumps({"robot": {}, "task": TASK, "limits": LIMITS, "solver": {"nodes": 24}})
+    )
+    assert main(["optimize", str(cfg_path), "--out", str(tmp_path / "out"), "-q"]) == 0
+    rows = np.genfromtxt(tmp_path / "out" / "trajectory.csv", delimiter=",", names=True)
+    assert list(rows.dtype.names) == CSV_COLUMNS
+    alpha = np.column_stack([rows[f"alpha{i}"] for i in (1, 2, 3)])
+    dalpha = np.column_stack([rows[f"dalpha{i}"] for i in (1, 2, 3)])
+    ddalpha = np.column_stack([rows[f"ddalpha{i}"] for i in (1, 2, 3)])
+    model = Model(parse_config({"robot": {}}).robot)
+    traj = model.evaluate(rows["t"], alpha, dalpha, ddalpha)
+    assert np.abs(traj.tau).max() <= 0.5
+    assert np.abs(traj.motor_speed).max() <= 30
+    assert np.array_equal(traj.tau[:, 0], rows["m10_A"])
+    solution = json.loads((tmp_path / "out" / "solution.json").read_text())
+    for key in (
+        "status",
+        "objective",
+        "duration",
+        "solve_time_s",
+        "build_time_s",
+        "iterations",
+        "binding_constraints",
+    ):
+        assert key in solution
+    assert solution["status"] == "solved"
+    assert solution["duration"] == pytest.approx(rows["t"][-1], rel=1e-12)
+    for png in ("torques.png", "speeds.png", "motion.png", "limits.png"):
+        assert (tmp_path / "out" / png).stat().st_size > 10_000
+
+
+def test_free_path_no_slower_than_geodesic(free_min_time, geodesic_min_time):
+    assert geodesic_min_time.status is SolveStatus.SOLVED
+    assert free_min_time.duration <= geodesic_min_time.duration * (1 + 1e-6)
+
+
+def test_roll_free_pointing_no_slower_than_fixed_roll():
+    direction = [0.3, -0.2, 1.0]
+    free_roll = solve(config({"goal": {"point": direction}}, nodes=24))
+    fixed = solve(config({"goal": {"point": direction, "roll_deg": 25}}, nodes=24))
+    assert free_roll.ok and fixed.ok
+    assert free_roll.duration <= fixed.duration * (1 + 1e-6)
+    # the camera really points there at the end
+    model = Model(parse_config({"robot": {}}).robot)
+    end = model.camera_path(free_roll.trajectory.alpha[-1])[0]
+    d = np.array(direction) / np.linalg.norm(direction)
+    assert np.abs(np.asarray(end).ravel() - d).max() < 1e-8
+
+
+# -- independent reference: TOPP-RA -----------------------------------------------------------
+def test_geodesic_min_time_agrees_with_toppra(geodesic_min_time):
+    toppra = pytest.importorskip("toppra")
+    from toppra.interpolator import AbstractGeometricPath
+
+    model = Model(parse_config({"robot": {}}).robot)
+    path = GeodesicPath([euler_to_matrix([0, 0, 0]), euler_to_matrix(np.radians([10, 20, 30]))])
+    f = model.inverse_dynamics_function()
+
+    class EulerGeodesic(AbstractGeometricPath):
+        def __call__(self, ss, order=0):
+            out = path.euler(np.atleast_1d(ss))[order]
+            return out[0] if np.ndim(ss) == 0 else out
+
+        @property
+        def dof(self):
+            return 3
+
+        @property
+        def path_interval(self):
+            return np.array([0.0, 1.0])
+
+    def inv_dyn(q, qd, qdd):
+        return np.asarray(f(q, qd, qdd), float).ravel()
+
+    lim = np.array([[-0.5, 0.5]] * 3)
+    constraint = toppra.constraint.JointTorqueConstraint(inv_dyn, lim, np.zeros(3))
+    algo = toppra.algorithm.TOPPRA(
+        [constraint], EulerGeodesic(), gridpoints=np.linspace(0, 1, 801), solver_wrapper="seidel"
+    )
+    traj = algo.compute_trajectory(0, 0)
+    assert traj is not None
+    # the speed limits do not bind on this task (peak |w10| is well below 30 rad/s)
+    assert max(s.max_usage for s in geodesic_min_time.usage if s.key.startswith("speed")) < 0.9
+    ours = solve(config({"path": "geodesic"}, nodes=200, backoff=0)).duration
+    assert ours == pytest.approx(traj.duration, rel=2e-3)  # 4e-4 measured at 200 nodes
+
+
+# -- fixed-duration objectives ----------------------------------------------------------------
+def _quintic(duration, goal_deg, n=401):
+    t = np.linspace(0, duration, n)
+    x = t / duration
+    delta = np.radians(goal_deg)
+    p = 10 * x**3 - 15 * x**4 + 6 * x**5
+    dp = (30 * x**2 - 60 * x**3 + 30 * x**4) / duration
+    ddp = (60 * x - 180 * x**2 + 120 * x**3) / duration**2
+    return SampledMotion(t, np.outer(p, delta), np.outer(dp, delta), np.outer(ddp, delta))
+
+
+def _integral_sq(traj):
+    return float(np.trapezoid((traj.tau**2).sum(axis=1), traj.t))
+
+
+def _positive_work(traj):
+    return float(np.trapezoid(np.maximum(traj.tau * traj.motor_speed, 0).sum(axis=1), traj.t))
+
+
+@pytest.mark.parametrize("path", ["free", "geodesic"])
+@pytest.mark.parametrize(
+    "objective, measure", [("min_torque", _integral_sq), ("min_energy", _positive_work)]
+)
+def test_fixed_duration_objectives_beat_a_quintic(path, objective, measure):
+    cfg = config({"objective": objective, "path": path, "duration": 0.3}, nodes=30)
+    result = solve(cfg)
+    assert result.status is SolveStatus.SOLVED, result.message
+    assert result.duration == pytest.approx(0.3, rel=1e-9)
+    q = _quintic(0.3, [10, 20, 30])
+    quintic = Model(cfg.robot).evaluate(q.t, q.alpha, q.dalpha, q.ddalpha)
+    ours = measure(result.trajectory)
+    if objective == "min_energy":  # the regularisation eps * int(tau^2) may cost a little
+        slack = 1e-3 / (0.5 * 0.3) * _integral_sq(quintic)
+    else:
+        slack = 1e-9
+    assert ours <= measure(quintic) + slack
+    assert rms(result.trajectory.t, result.trajectory.tau).max() > 0
+
+
+# -- convergence, vias, cones, envelope ---------------------------------------------------------
+def test_min_time_converges_as_nodes_grow():
+    durations = [solve(config({"path": "geodesic"}, nodes=n)).duration for n in (25, 50, 100, 200)]
+    steps = np.abs(np.diff(durations))
+    assert steps[1] < steps[0] and steps[2] < steps[1]
+    assert steps[-1] / durations[-1] < 2e-3
+
+
+def test_via_target_is_visited():
+    via = [5, 0, 10]
+    r = solve(config({"via": [{"euler_deg": via}]}, nodes=30))
+    assert r.ok, r.message
+    hit = np.abs(r.trajectory.alpha - np.radians(via)).max(axis=1).min()
+    assert hit < 1e-8
+
+
+def test_tilt_cone_and_envelope_hold():
+    r = solve(
+        config(
+            {"goal": {"point": [0.4, 0.0, 1.0]}, "tilt_cone_deg": 25},
+            limits={
+                "torque": [0.5, 0.5, 0.5],
+                "stall_torque": [0.6, 0.6, 0.6],
+                "no_load_speed": [12, 12, 12],
+            },
+            nodes=24,
+        )
+    )
+    assert r.ok, r.message
+    keys = {s.key for s in r.usage}
+    assert {"envelope_A", "tilt"} <= keys
+    assert max(s.max_usage for s in r.usage) <= 1.0
+
+
+# -- infeasible tasks -------------------------------------------------------------------------
+def test_holding_torque_infeasible_names_motor_and_pose(tmp_path, capsys):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        json.dumps(
+            {
+                "robot": {},
+                "task": {**TASK, "goal": {"euler_deg": [20, 20, 0]}},
+                "limits": {"torque": [0.01, 0.01, 0.01]},
+            }
+        )
+    )
+    assert main(["optimize", str(cfg), "--out", str(tmp_path / "o"), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "torque limit 0.01 N m is below the" in err and "hold the goal pose" in err
+    solution = json.loads((tmp_path / "o" / "solution.json").read_text())
+    assert solution["status"] == "infeasible" and "hold the goal pose" in solution["message"]
+    assert not (tmp_path / "o" / "trajectory.csv").exists()
+
+
+def test_too_short_duration_reports_the_shortest_that_works():
+    cfg = config({"objective": "min_torque", "path": "geodesic", "duration": 0.05}, nodes=30)
+    r = solve(cfg)
+    assert r.status is SolveStatus.INFEASIBLE
+    assert "too short" in r.message and "takes" in r.message
+    shortest = float(r.message.split("takes ")[1].split(" s")[0])
+    assert shortest == pytest.approx(
+        solve(
+            replace(cfg, task=replace(cfg.task, objective=type(cfg.task.objective)("min_time")))
+        ).duration,
+        rel=1e-4,
+    )
+
+
+def test_free_end_velocity_and_pointing_start():
+    """rest: false lets the motion end moving (no slower than rest-to-rest); a pointing start
+    leaves its roll to the optimiser and still points where it says."""
+    rest = solve(config(nodes=20))
+    moving = solve(config({"rest": False}, nodes=20))
+    assert rest.ok and moving.ok
+    assert moving.duration <= rest.duration * (1 + 1e-6)
+    assert np.abs(moving.trajectory.dalpha[-1]).max() > 1e-3  # it does end moving
+    start = solve(config({"start": {"point": [0.1, 0.0, 1.0]}}, nodes=20))
+    assert start.ok, start.message
+    model = Model(parse_config({"robot": {}}).robot)
+    cam0 = model.camera_path(start.trajectory.alpha[0])[0]
+    assert np.abs(cam0 - np.array([0.1, 0, 1.0]) / np.linalg.norm([0.1, 0, 1.0])).max() < 1e-8
+    assert np.abs(start.trajectory.dalpha[0]).max() < 1e-9
+
+
+def test_recheck_finds_a_margin_dip_between_rows():
+    """Turning about the vertical, the paper's legs nearly fold together near alpha3 = -35
+    deg (serial measure 0.092). Sampled every 10 deg the rows all clear 0.095; the zoom
+    around the sampled minimum finds the points below it."""
+    from agile_wrist.motion import PiecewiseQuadratic
+    from agile_wrist.optimal.recheck import hidden_margin_points
+
+    model = Model(parse_config({"robot": {}}).robot)
+    t = np.arange(7) * 0.1
+    alpha = np.column_stack([np.zeros(7), np.zeros(7), -np.radians(10) * np.arange(7)])
+    dalpha = np.tile([0.0, 0.0, -np.radians(100)], (7, 1))
+    plan = PiecewiseQuadratic(t, alpha, dalpha, np.zeros((6, 3)))
+    k, theta = np.append(np.arange(6), 5), np.append(np.zeros(6), 1.0)
+    rows = model.evaluate(*plan.at(k, theta), min_conditioning=0.0)
+    assert rows.singularity_margin.min() > 0.095
+    hidden = hidden_margin_points(model, plan, rows, k, theta, 0.095, factor=1)
+    assert hidden
+    kk = np.concatenate([[key] * len(v) for key, v in hidden.items()])
+    th = np.concatenate(list(hidden.values()))
+    fine = model.evaluate(*plan.at(kk.astype(int), th), min_conditioning=0.0)
+    assert fine.singularity_margin.max() < 0.095
+    alpha3 = np.degrees(plan.at(kk.astype(int), th)[1][:, 2])
+    assert np.all((alpha3 < -30) & (alpha3 > -40))
