@@ -79,7 +79,8 @@ class Section:
         return Section(value, self.key_path(key), line=self.line_of(key), source=self.source)
 
     def finish(self) -> None:
-        """Raise on the first key that was not read (unknown keys are errors, SPEC section 6)."""
+        """Raise on the first key that was not read: unknown keys are errors, so a typo is
+        never silently ignored."""
         for key in self.data:
             if key not in self._used:
                 known = sorted(self._used)

@@ -87,8 +87,8 @@ def leg_inverse_kinematics(c1, c2, c3, beta: float, gamma: float, elbow: int, a)
     A cos(phi10) + B sin(phi10) = C, A = -sin(beta) w1, B = -sin(beta) w2,
     C = cos(gamma) - cos(beta) w3, so phi10 = atan2(B, A) + s atan2(sqrt(D), C) with
     D = A^2 + B^2 - C^2, written as one atan2. The branch s = -elbow gives the elbow angle
-    phi21 + delta the sign `elbow` (SPEC.md section 2); then phi21 puts z3 in the x-z plane of
-    frame 2 and phi32 is read off a32 = a30(0) a a20^T.
+    phi21 + delta the sign `elbow` (the working mode, docs/conventions.md); then phi21 puts z3
+    in the x-z plane of frame 2 and phi32 is read off a32 = a30(0) a a20^T.
     Returns phi10, phi21, phi32, reach (= D / (A^2 + B^2)), a10, a21, a32.
     """
     a30_home = c3 @ c2 @ c1

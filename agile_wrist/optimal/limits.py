@@ -49,14 +49,6 @@ class LimitSeries:
         """True where the limit bounds the value from below (the singularity margin)."""
         return self.key == SingularityMargin.key
 
-    def violations(self, tolerance: float = 0.0) -> list[tuple[int, int]]:
-        """Row index ranges [i0, i1] (inclusive) where usage > 1 + tolerance."""
-        bad = self.usage > 1.0 + tolerance
-        if not bad.any():
-            return []
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.view(np.int8), [0]])))
-        return [(int(a), int(b) - 1) for a, b in zip(edges[0::2], edges[1::2], strict=True)]
-
 
 @dataclass(frozen=True)
 class TorqueBox:

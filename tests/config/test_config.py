@@ -1,4 +1,4 @@
-"""Config validation (SPEC.md section 6): defaults, units, and every kind of bad input."""
+"""Config validation: defaults, units, and every kind of bad input."""
 
 from __future__ import annotations
 
@@ -187,7 +187,7 @@ def test_task_targets_in_every_form(tmp_path):
 
 
 def test_exponent_without_decimal_point_is_a_number(tmp_path):
-    """YAML 1.1 would read 2e-5 as a string; SPEC.md writes inertia that way."""
+    """YAML 1.1 would read 2e-5 as a string; engineers write inertia that way."""
     text = (
         "robot:\n  payload: {mass: 5e-2, com: [0, 0, 3E-2], "
         "inertia: [[2e-5, 0, 0], [0, 2e-5, 0], [0, 0, 1e-5]]}\n  radius: 7.4e-2\n"

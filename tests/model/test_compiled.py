@@ -130,6 +130,7 @@ def test_numpy_reference_equals_casadi_model(
         )
 
 
+@pytest.mark.slow
 @needs_cc
 def test_compiled_derivatives_equal_the_vm(paper_model, rng, assert_close, states):
     """The library's Jacobian and reverse-then-Jacobian (the Lagrangian Hessian) match AD of
@@ -155,6 +156,7 @@ def test_compiled_derivatives_equal_the_vm(paper_model, rng, assert_close, state
             assert_close(b, a, 1e-13, "compiled derivative")
 
 
+@pytest.mark.slow
 @needs_cc
 def test_optimize_same_with_and_without_compilation():
     from agile_wrist.config import parse_config

@@ -1,5 +1,5 @@
 """Inverse dynamics (15)-(16) by virtual power against Lagrange's equations, power balance,
-symmetry, zero and static cases (SPEC.md section 5)."""
+symmetry, zero and static cases."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The default inertia model of SPEC.md section 3 against numerical quadrature."""
+"""The default inertia model (thin arcs, triangular plate) against numerical quadrature."""
 
 from __future__ import annotations
 

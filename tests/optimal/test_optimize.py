@@ -78,6 +78,7 @@ def _phase_plane_minimum_time(accel_bound, s):
     return float(np.sum(2 * np.diff(s) / (sdot[1:] + sdot[:-1] + (mid == 0))))
 
 
+@pytest.mark.slow
 def test_bang_bang_1dof_rotation_about_z_matches_analytic_minimum_time():
     """A massless-leg wrist carrying an isotropic body (I = 0.01 kg m^2, centre at O) without
     gravity, turning about the vertical: tau = I theta s_ddot K^-T e_z, a 1-DoF problem whose
@@ -112,6 +113,7 @@ def test_bang_bang_1dof_rotation_about_z_matches_analytic_minimum_time():
 
 
 # -- structure and limits ---------------------------------------------------------------------
+@pytest.mark.slow
 def test_min_time_is_bang_bang_and_keeps_limits_on_dense_grid(free_min_time):
     r = free_min_time
     assert r.status is SolveStatus.SOLVED
@@ -124,6 +126,7 @@ def test_min_time_is_bang_bang_and_keeps_limits_on_dense_grid(free_min_time):
     assert r.trajectory.t.size == r.nodes * 8 + 1
 
 
+@pytest.mark.slow
 def test_written_trajectory_keeps_limits_when_re_evaluated(tmp_path):
     cfg_path = tmp_path / "task.yaml"
     cfg_path.write_text(
@@ -162,6 +165,7 @@ def test_free_path_no_slower_than_geodesic(free_min_time, geodesic_min_time):
     assert free_min_time.duration <= geodesic_min_time.duration * (1 + 1e-6)
 
 
+@pytest.mark.slow
 def test_roll_free_pointing_no_slower_than_fixed_roll():
     direction = [0.3, -0.2, 1.0]
     free_roll = solve(config({"goal": {"point": direction}}, nodes=24))
@@ -236,6 +240,7 @@ def _positive_work(traj):
 @pytest.mark.parametrize(
     "objective, measure", [("min_torque", _integral_sq), ("min_energy", _positive_work)]
 )
+@pytest.mark.slow
 def test_fixed_duration_objectives_beat_a_quintic(path, objective, measure):
     cfg = config({"objective": objective, "path": path, "duration": 0.3}, nodes=30)
     result = solve(cfg)
@@ -253,6 +258,7 @@ def test_fixed_duration_objectives_beat_a_quintic(path, objective, measure):
 
 
 # -- convergence, vias, cones, envelope ---------------------------------------------------------
+@pytest.mark.slow
 def test_min_time_converges_as_nodes_grow():
     durations = [solve(config({"path": "geodesic"}, nodes=n)).duration for n in (25, 50, 100, 200)]
     steps = np.abs(np.diff(durations))
@@ -260,6 +266,7 @@ def test_min_time_converges_as_nodes_grow():
     assert steps[-1] / durations[-1] < 2e-3
 
 
+@pytest.mark.slow
 def test_via_target_is_visited():
     via = [5, 0, 10]
     r = solve(config({"via": [{"euler_deg": via}]}, nodes=30))
@@ -268,6 +275,7 @@ def test_via_target_is_visited():
     assert hit < 1e-8
 
 
+@pytest.mark.slow
 def test_tilt_cone_and_envelope_hold():
     r = solve(
         config(
@@ -320,6 +328,7 @@ def test_too_short_duration_reports_the_shortest_that_works():
     )
 
 
+@pytest.mark.slow
 def test_free_end_velocity_and_pointing_start():
     """rest: false lets the motion end moving (no slower than rest-to-rest); a pointing start
     leaves its roll to the optimiser and still points where it says."""
