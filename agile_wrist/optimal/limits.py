@@ -51,48 +51,48 @@ class LimitSeries:
 
 
 @dataclass(frozen=True)
-class TorqueBox:
-    """|m10| <= limit [N m] for motor `leg`."""
+class _MotorBox:
+    """|value| <= limit for one motor `leg`; the subclasses say which value."""
 
     leg: str
     limit: float
+    quantity = ""
+    unit = ""
 
-    def scaled(self, tau):
-        """m10 / limit, to be kept within [-1, 1] (any expression affine in the torque)."""
-        return tau / self.limit
+    def scaled(self, value):
+        """value / limit, to be kept within [-1, 1] (any expression affine in the value)."""
+        return value / self.limit
 
-    def series(self, tau: np.ndarray) -> LimitSeries:
-        tau = np.abs(tau)
+    def series(self, value: np.ndarray) -> LimitSeries:
+        value = np.abs(value)
         return LimitSeries(
-            f"torque_{self.leg}",
-            f"motor {self.leg} torque",
-            "N m",
-            tau,
+            f"{self.quantity}_{self.leg}",
+            f"motor {self.leg} {self.quantity}",
+            self.unit,
+            value,
             self.limit,
-            tau / self.limit,
+            value / self.limit,
         )
 
 
 @dataclass(frozen=True)
-class SpeedBox:
+class TorqueBox(_MotorBox):
+    """|m10| <= limit [N m] for motor `leg`."""
+
+    quantity = "torque"
+    unit = "N m"
+
+
+@dataclass(frozen=True)
+class SpeedBox(_MotorBox):
     """|w10| <= limit [rad/s] for motor `leg`."""
 
-    leg: str
-    limit: float
-
-    def scaled(self, w):
-        """w10 / limit, to be kept within [-1, 1]."""
-        return w / self.limit
+    quantity = "speed"
+    unit = "rad/s"
 
     def path_rows(self, w_hat: np.ndarray, b):
         """Path form: w10 = w_hat sqrt(b), so w_hat^2 b / limit^2 <= 1, linear in b."""
         return ca.DM(w_hat**2) * b / self.limit**2
-
-    def series(self, w: np.ndarray) -> LimitSeries:
-        w = np.abs(w)
-        return LimitSeries(
-            f"speed_{self.leg}", f"motor {self.leg} speed", "rad/s", w, self.limit, w / self.limit
-        )
 
 
 @dataclass(frozen=True)
