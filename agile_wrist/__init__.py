@@ -8,8 +8,11 @@ recursive matrix method, as CasADi graphs.
     config = agile_wrist.load_config("configs/reorient_example.yaml")
     result = agile_wrist.optimize(agile_wrist.Model(config.robot), config)
 
-The subpackages follow the flow config -> model -> motion -> optimal -> report, with tools
-(forward kinematics, workspace maps) beside; see the README's Layout section.
+    result = agile_wrist.simulate(config)            # the closed loop on the plant as built
+
+The subpackages follow the flow config -> model -> motion -> optimal -> simulate -> report,
+with tools (forward kinematics, workspace maps, MuJoCo export) beside; see the README's
+Layout section.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from .errors import AgileWristError, ConfigError, MotionError  # noqa: E402
 from .model import Model, Trajectory  # noqa: E402
 from .optimal import OptimizationResult, SolveStatus, optimize  # noqa: E402
 from .report import ReportData, report  # noqa: E402
+from .simulate import SimulationResult, SimulationStatus, simulate  # noqa: E402
 from .tools import ForwardKinematics, workspace_map  # noqa: E402
 
 __all__ = [
@@ -35,12 +39,15 @@ __all__ = [
     "OptimizationResult",
     "ReportData",
     "RobotConfig",
+    "SimulationResult",
+    "SimulationStatus",
     "SolveStatus",
     "Trajectory",
     "load",
     "load_config",
     "optimize",
     "report",
+    "simulate",
     "workspace_map",
 ]
 

@@ -18,7 +18,7 @@ from . import __version__
 from .config import load_config
 from .errors import AgileWristError, ConfigError, MotionError
 from .model import Model, near_singular_warning
-from .motion import sample_motion, trajectory_csv, trajectory_rows
+from .motion import csv_text, sample_motion, trajectory_csv, trajectory_rows
 from .publish import atomic_write_text, output_folder
 from .report.feasibility import DEFAULT_REFINE
 
@@ -205,6 +205,80 @@ def cmd_workspace(args) -> int:
     return EXIT_OK
 
 
+def cmd_simulate(args) -> int:
+    from .report import simulate_summary
+    from .simulate import simulate
+
+    config = load_config(args.config, require_motion=args.trajectory is None)
+    quiet, started = args.quiet, time.perf_counter()
+
+    def progress(done: int, total: int) -> None:  # only for runs longer than a second
+        if not quiet and time.perf_counter() - started > 1.0:
+            print(f"agile-wrist: simulated {done} / {total} control periods", file=sys.stderr)
+
+    result = simulate(config, args.trajectory, progress=progress)
+    columns, rows = result.table()
+    with output_folder(args.out) as out:
+        atomic_write_text(out.path / "simulation.csv", csv_text(columns, rows))
+        summary = result.to_json()
+        summary["config"] = str(args.config)
+        atomic_write_text(out.path / "simulation.json", _json(summary))
+        if not args.no_plots:
+            from . import plotting
+
+            plotting.plot_simulation(
+                result, out.path, Path(args.config).name, config.simulate.max_pointing_error
+            )
+    print(simulate_summary(result))
+    _wrote(out.files)
+    if not result.ok:
+        print(f"agile-wrist: {result.status.value}: {result.message}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def cmd_export(args) -> int:
+    from .config import DEFAULT_CAMERA_AXIS
+    from .publish import atomic_file
+    from .tools.mujoco import mjcf
+
+    out = Path(args.mjcf)
+    if out.suffix.lower() != ".xml" or not out.name or out.name == ".xml":
+        raise ConfigError("--mjcf", "a FILE.xml path", str(out))
+    config = load_config(args.config)
+    robot, motors = (
+        (config.plant_robot, config.plant_motors) if args.plant else (config.robot, config.motors)
+    )
+    camera = config.task.camera_axis if config.task is not None else DEFAULT_CAMERA_AXIS
+    text = mjcf(
+        robot,
+        config.limits,
+        motors if motors.any else None,
+        timestep=config.simulate.step,
+        camera_axis=camera,
+        name=Path(args.config).stem,
+    )
+    if out.is_dir():
+        raise ConfigError("--mjcf", "a file path", str(out), message=f"{out} is a folder")
+    try:
+        out.absolute().parent.mkdir(parents=True, exist_ok=True)
+        with atomic_file(out) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(
+            "--mjcf",
+            "a file that can be written",
+            str(out),
+            message=f"cannot write {out} ({exc.strerror})",
+        ) from None
+    print(
+        f"wrote {out}: the {'plant' if args.plant else 'robot'} of {args.config} as MJCF "
+        "(leg A in the tree, legs B and C closed by connect equalities; joint angle 0 is the "
+        "home pose); load it with mujoco.MjModel.from_xml_path"
+    )
+    return EXIT_OK
+
+
 def _int_at_least(low: int):
     def parse(text: str) -> int:
         try:
@@ -327,6 +401,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pdf", action="store_true", help="also write DIR/report.pdf")
     p.add_argument("--no-plots", action="store_true", help="no figures in the report")
     p.set_defaults(run=cmd_report)
+    p = sub.add_parser(
+        "simulate",
+        help="closed loop: does the plant as built follow the motion? (exit 0 yes, 1 no)",
+        description="Drive the plant of the `simulate` section (the robot and motors as "
+        "built) along the config's `motion` or a trajectory file, with its controller at "
+        "its rate; write DIR/simulation.csv, DIR/simulation.json and plots.",
+    )
+    p.add_argument("config", help="YAML config with `robot`, `simulate` (and `motion`)")
+    p.add_argument("--trajectory", metavar="CSV", help="a trajectory file to follow")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(run=cmd_simulate)
+    p = sub.add_parser(
+        "export",
+        help="the robot as a MuJoCo model (MJCF)",
+        description="Write the robot as MJCF: leg A in the tree up to the platform, legs B "
+        "and C closed by connect equalities, motors on the phi10 joints.",
+    )
+    p.add_argument("config", help="YAML config with a `robot` section")
+    p.add_argument("--mjcf", required=True, metavar="FILE.xml", help="the MJCF file to write")
+    p.add_argument(
+        "--plant", action="store_true", help="export simulate.plant (the robot as built)"
+    )
+    p.set_defaults(run=cmd_export)
     p = sub.add_parser(
         "codegen",
         help="the inverse dynamics as a self-contained C file (feed-forward of a controller)",

@@ -361,3 +361,81 @@ def animate(
     with atomic_file(path) as tmp:
         anim.save(tmp, writer=writer, dpi=100)
     plt.close(fig)
+
+
+# -- closed-loop simulation ---------------------------------------------------------------------
+def _shade_true(ax, t, flags, color="tab:red", alpha=0.15, label=None):
+    """Shade the stretches of time where `flags` holds."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], flags.astype(np.int8), [0]])))
+    for i, (a, b) in enumerate(zip(edges[0::2], edges[1::2], strict=True)):
+        ax.axvspan(
+            t[a],
+            t[min(b, t.size - 1)],
+            color=color,
+            alpha=alpha,
+            lw=0,
+            label=label if i == 0 else None,
+        )
+
+
+def plot_simulation(result, folder: Path, title: str = "", bound: float | None = None) -> None:
+    """tracking_error.png, torques.png (limits shaded, saturation marked) and
+    motor_angles.png (plant against reference) of a SimulationResult."""
+    folder = Path(folder)
+    t = result.t
+
+    fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
+    ax.plot(t, np.degrees(result.pointing_error), color="tab:purple", label="camera pointing")
+    ax.plot(t, np.degrees(result.orientation_error), color="0.4", lw=1, label="orientation")
+    if bound is not None:
+        ax.axhline(np.degrees(bound), color="tab:red", ls="--", lw=1, label="allowed pointing")
+    if result.info.get("reference_duration_s") is not None:
+        ax.axvline(
+            result.info["reference_duration_s"], color="0.6", ls=":", lw=1, label="reference ends"
+        )
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("error [deg]")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{title}: tracking error ({result.status.value})" if title else "Tracking error")
+    _save(fig, folder / "tracking_error.png")
+
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7), constrained_layout=True)
+    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES, strict=True)):
+        lim = float(result.torque_limit[i])
+        if np.isfinite(lim):
+            ax.axhspan(-lim, lim, color="tab:green", alpha=0.07, lw=0, label="within the limit")
+            for sign in (1, -1):
+                ax.axhline(sign * lim, color="tab:red", ls="--", lw=0.8)
+        _shade_true(ax, t, result.saturated[:, i], label="saturated")
+        ax.plot(t, result.tau_cmd[:, i], color="0.5", ls="--", lw=1, label="command")
+        ax.plot(t, result.tau[:, i], color=_COLOURS[leg], lw=1.2, label="on the link")
+        ax.set_ylabel(f"motor {leg} [N m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=4, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"Motor torques (joint side) - {title}" if title else "Motor torques")
+    _save(fig, folder / "torques.png")
+
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7), constrained_layout=True)
+    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES, strict=True)):
+        ax.plot(
+            t, np.degrees(result.phi10_ref[:, i]), color="0.5", ls="--", lw=1.2, label="reference"
+        )
+        ax.plot(t, np.degrees(result.phi10[:, i]), color=_COLOURS[leg], lw=1.2, label="plant")
+        ax.set_ylabel(f"$\\varphi_{{10}}^{leg}$ [deg]")
+        ax.grid(alpha=0.3)
+        err = ax.twinx()
+        err.plot(
+            t,
+            1e3 * np.degrees(result.phi10[:, i] - result.phi10_ref[:, i]),
+            color="tab:red",
+            lw=0.8,
+            alpha=0.7,
+        )
+        err.set_ylabel("plant - reference [mdeg]", color="tab:red", fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper left")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"Motor angles - {title}" if title else "Motor angles")
+    _save(fig, folder / "motor_angles.png")

@@ -123,12 +123,59 @@ def main() -> None:
     print(f"|{'-' * 46}|{'-' * 12}|{'-' * 11}|")
     for name, seconds in rows:
         print(f"| {name:<44} | {seconds * 1e6:>10.3f} | {numpy_time / seconds:>8.0f}x |")
+    print()
+    bench_simulation(args)
     if args.skip_optimisation:
         return
     print()
     bench_optimisation(args)
     print()
     bench_fatrop(model, args)
+
+
+def bench_simulation(args) -> None:
+    """Closed loop on the paper's 3 s motion: wall time per configuration (median), the
+    simulator's period Function compiled (its build is cached, so the first run pays it)."""
+    from agile_wrist.config import parse_config
+    from agile_wrist.simulate import simulate
+
+    base = {
+        "robot": {},
+        "motion": {"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0},
+    }
+    cases = [
+        ("1 kHz, 1e-4 s RK4 steps, PD + feed-forward", {"control_rate": 1000}),
+        (
+            "1 kHz, + encoder, motors, heavier payload",
+            {
+                "control_rate": 1000,
+                "encoder_counts": 4096,
+                "plant": {
+                    "robot": {"platform": {"mass": 0.9}},
+                    "motors": {"default": {"gear_ratio": 14, "coulomb_friction": 1e-3}},
+                },
+            },
+        ),
+        ("2 kHz control, 5e-5 s steps", {"control_rate": 2000}),
+        ("1 kHz control, 2e-4 s steps", {"control_rate": 1000, "step": 2e-4}),
+    ]
+    print(
+        f"| {'closed loop, paper motion 3 s + 0.1 s settle':<48} | {'build [s]':>9} "
+        f"| {'wall [s]':>8} | {'x real time':>11} |"
+    )
+    print(f"|{'-' * 50}|{'-' * 11}|{'-' * 10}|{'-' * 13}|")
+    for name, section in cases:
+        cfg = parse_config({**base, "simulate": section}, require_motion=True)
+        first = simulate(cfg)
+        walls = [first.info["wall_time_s"]] + [
+            simulate(cfg).info["wall_time_s"] for _ in range(max(args.repeats // 2, 2))
+        ]
+        wall = statistics.median(walls)
+        print(
+            f"| {name:<48} | {first.info['build_time_s']:>9.2f} | {wall:>8.3f} "
+            f"| {first.t[-1] / wall:>10.1f}x |",
+            flush=True,
+        )
 
 
 def bench_optimisation(args) -> None:

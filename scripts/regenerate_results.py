@@ -35,6 +35,19 @@ def runs(out: Path) -> list[list[str]]:
         ],
         ["report", str(cfg / "staicu_report.yaml"), "--out", str(out / "staicu_report")],
         ["workspace", str(cfg / "reorient_example.yaml"), "--out", str(out / "workspace_example")],
+        [
+            "simulate",
+            "-q",
+            str(cfg / "simulate_example.yaml"),
+            "--out",
+            str(out / "simulate_example"),
+        ],
+        [
+            "export",
+            str(cfg / "simulate_example.yaml"),
+            "--mjcf",
+            str(out / "simulate_example" / "wrist.xml"),
+        ],
     ]
 
 

@@ -1,5 +1,5 @@
 """Config files: YAML with lines -> validated, frozen, SI-unit sections (robot, motion,
-limits, task, solver, motors). Imports nothing of the package but `errors`.
+limits, task, solver, motors, simulate). Imports nothing of the package but `errors`.
 """
 
 from .limits import DEFAULT_MIN_CONDITIONING, LimitsConfig
@@ -7,6 +7,7 @@ from .loader import Config, load_config, parse_config
 from .motion import MotionConfig, MotionLaw
 from .motors import Motor, MotorSet
 from .robot import LEG_NAMES, BodyData, LegConfig, RobotConfig
+from .simulate import ControllerConfig, SimulateConfig
 from .solver import CompileMode, SolverConfig
 from .task import DEFAULT_CAMERA_AXIS, Objective, PathKind, Target, TargetKind, TaskConfig
 from .yamlio import LineDict, load_yaml
@@ -17,6 +18,7 @@ __all__ = [
     "LEG_NAMES",
     "BodyData",
     "CompileMode",
+    "ControllerConfig",
     "Config",
     "LegConfig",
     "LimitsConfig",
@@ -28,6 +30,7 @@ __all__ = [
     "Objective",
     "PathKind",
     "RobotConfig",
+    "SimulateConfig",
     "SolverConfig",
     "Target",
     "TargetKind",

@@ -10,6 +10,7 @@ from .motion import MotionConfig, read_motion
 from .motors import MotorSet, read_motors
 from .robot import RobotConfig, read_robot
 from .schema import Section
+from .simulate import SimulateConfig, read_simulate
 from .solver import SolverConfig, read_solver
 from .task import TaskConfig, read_task
 from .yamlio import load_yaml
@@ -24,6 +25,17 @@ class Config:
     task: TaskConfig | None = None
     solver: SolverConfig = field(default_factory=SolverConfig)
     motors: MotorSet = field(default_factory=MotorSet)
+    simulate: SimulateConfig = field(default_factory=SimulateConfig)
+
+    @property
+    def plant_robot(self) -> RobotConfig:
+        """The robot as built (simulate.plant.robot merged over robot)."""
+        return self.simulate.plant_robot or self.robot
+
+    @property
+    def plant_motors(self) -> MotorSet:
+        """The motors as built (simulate.plant.motors merged over motors)."""
+        return self.simulate.plant_motors or self.motors
 
 
 def parse_config(
@@ -45,8 +57,11 @@ def parse_config(
     task = read_task(task_sec) if task_sec is not None else None
     solver = read_solver(top.section("solver"))
     motors = read_motors(top.section("motors"), base_dir)
+    simulate = read_simulate(
+        top.section("simulate"), data.get("robot"), data.get("motors"), robot, motors, base_dir
+    )
     top.finish()
-    return Config(robot, motion, limits, source, task, solver, motors)
+    return Config(robot, motion, limits, source, task, solver, motors, simulate)
 
 
 def load_config(

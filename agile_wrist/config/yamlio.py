@@ -115,3 +115,29 @@ def load_yaml(path: str | Path) -> LineDict:
             source=str(path),
         )
     return data
+
+
+def merge_over(base: dict | None, over: dict) -> LineDict:
+    """`over` merged into `base`, recursively for mappings: the keys `over` gives replace
+    those of `base` (a key `k` also replaces `k_deg` and the other way round, so a plant
+    may give an angle in either unit), and each key keeps the line it was written on."""
+    out = LineDict()
+    base = base if isinstance(base, dict) else LineDict()
+    out.line = getattr(over, "line", None) or getattr(base, "line", None)
+
+    def twin(key):
+        key = str(key)
+        return key[: -len("_deg")] if key.endswith("_deg") else key + "_deg"
+
+    replaced = {twin(k) for k in over}
+    for key, value in base.items():
+        if key in replaced and key not in over:
+            continue
+        out[key] = value
+        out.key_lines[key] = base.line_of(key) if isinstance(base, LineDict) else None
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            value = merge_over(out[key], value)
+        out[key] = value
+        out.key_lines[key] = over.line_of(key) if isinstance(over, LineDict) else None
+    return out

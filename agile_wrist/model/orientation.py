@@ -109,3 +109,20 @@ def orthonormal_complement(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     u = np.cross(d, helper)
     u /= np.linalg.norm(u)
     return u, np.cross(d, u)
+
+
+def euler_to_matrices(alpha: np.ndarray) -> np.ndarray:
+    """The passive matrices a = rz(alpha3) ry(alpha2) rx(alpha1) of eq. (4) for Euler angles
+    (n, 3), as an array (n, 3, 3) (numpy, vectorised)."""
+    alpha = np.atleast_2d(np.asarray(alpha, float))
+    c, s = np.cos(alpha), np.sin(alpha)
+    n = alpha.shape[0]
+    one, zero = np.ones(n), np.zeros(n)
+
+    def stack(rows):
+        return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+    rx = stack([[one, zero, zero], [zero, c[:, 0], s[:, 0]], [zero, -s[:, 0], c[:, 0]]])
+    ry = stack([[c[:, 1], zero, -s[:, 1]], [zero, one, zero], [s[:, 1], zero, c[:, 1]]])
+    rz = stack([[c[:, 2], s[:, 2], zero], [-s[:, 2], c[:, 2], zero], [zero, zero, one]])
+    return rz @ ry @ rx

@@ -120,12 +120,26 @@ class Model:
 
     def _function(self, name, inputs, outputs):
         g = self._graph
-        sym = {"alpha": g.alpha, "dalpha": g.dalpha, "ddalpha": g.ddalpha}
+        sym = {"alpha": g.alpha, "dalpha": g.dalpha, "ddalpha": g.ddalpha, "tau": self._tau_in}
         # common subexpression elimination: about a fifth fewer instructions
         exprs = ca.cse([ca.SX(o[1]) for o in outputs])
         return ca.Function(
             name, [sym[n] for n in inputs], exprs, list(inputs), [o[0] for o in outputs]
         )
+
+    @cached_property
+    def _tau_in(self) -> ca.SX:
+        return ca.SX.sym("tau", 3)
+
+    @cached_property
+    def _affine(self) -> tuple[ca.SX, ca.SX]:
+        """(M, h) with tau = M(alpha) ddalpha + h(alpha, dalpha): the torques are affine in the
+        accelerations, so M is their exact Jacobian and h their value at ddalpha = 0."""
+        g = self._graph
+        zero = ca.SX.zeros(3)
+        m = ca.substitute(ca.jacobian(g.tau, g.ddalpha), g.dalpha, zero)
+        h = ca.substitute(g.tau, g.ddalpha, zero)
+        return m, h
 
     # -- public Functions ---------------------------------------------------------------------
     @cached_property
@@ -170,6 +184,32 @@ class Model:
         grow without bound; Model.evaluate checks the pose first.
         """
         return self._inverse_dynamics
+
+    @cached_property
+    def _mass_matrix(self) -> ca.Function:
+        return self._function("mass_matrix", ("alpha",), [("M", self._affine[0])])
+
+    def mass_matrix_function(self) -> ca.Function:
+        """casadi.Function "mass_matrix": alpha[3] -> M[3x3], tau = M(alpha) ddalpha + h: the
+        motor torques per unit Euler-angle acceleration (the inverse dynamics' Jacobian in
+        ddalpha; not symmetric, since tau are motor torques and ddalpha Euler accelerations).
+        Ill-conditioned near a singular pose."""
+        return self._mass_matrix
+
+    @cached_property
+    def _forward_dynamics(self) -> ca.Function:
+        m, h = self._affine
+        ddalpha = inverse_3x3_rows(m) @ (self._tau_in - h)
+        return self._function(
+            "forward_dynamics", ("alpha", "dalpha", "tau"), [("ddalpha", ddalpha)]
+        )
+
+    def forward_dynamics_function(self) -> ca.Function:
+        """casadi.Function "forward_dynamics": (alpha[3], dalpha[3], tau[3]) -> ddalpha[3]:
+        the Euler-angle accelerations the motor torques tau [N m] produce, M^-1 (tau - h) of
+        the same graph as the inverse dynamics (so FD(alpha, dalpha, ID(alpha, dalpha, a)) = a).
+        Unbounded near a singular pose: check the pose (evaluate) before trusting it."""
+        return self._forward_dynamics
 
     @cached_property
     def _inverse_kinematics(self) -> ca.Function:

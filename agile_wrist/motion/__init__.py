@@ -2,9 +2,16 @@
 trajectory tables (CSV in and out). Imports `config`, `model` and `errors`.
 """
 
-from .laws import SampledMotion, cosine_law, refine_table, sample_motion
+from .laws import SampledMotion, cosine_law, refine_table, sample_motion, table_at
 from .plans import GeodesicPath, PathPlan, PiecewiseQuadratic, dense_fractions
-from .tables import CSV_COLUMNS, MotionTable, read_motion_csv, trajectory_csv, trajectory_rows
+from .tables import (
+    CSV_COLUMNS,
+    MotionTable,
+    csv_text,
+    read_motion_csv,
+    trajectory_csv,
+    trajectory_rows,
+)
 
 __all__ = [
     "CSV_COLUMNS",
@@ -14,10 +21,12 @@ __all__ = [
     "PiecewiseQuadratic",
     "SampledMotion",
     "cosine_law",
+    "csv_text",
     "dense_fractions",
     "read_motion_csv",
     "refine_table",
     "sample_motion",
+    "table_at",
     "trajectory_csv",
     "trajectory_rows",
 ]

@@ -58,15 +58,11 @@ def sample_motion(motion: MotionConfig, refine: int = 1) -> SampledMotion:
     return SampledMotion(table.t, table.alpha, dalpha, ddalpha)
 
 
-def refine_table(table: MotionTable, refine: int) -> SampledMotion:
-    """A tabulated motion with refine - 1 instants between rows: cubic Hermite interpolation
-    of (alpha, dalpha) where the file has rates (exact where alpha is piecewise quadratic
-    with breaks at rows, as in `optimize` output), else the not-a-knot spline; the rows keep
-    their own values."""
+def _interpolate(table: MotionTable, k: np.ndarray, theta: np.ndarray) -> SampledMotion:
+    """The motion at fractions `theta` of row intervals `k`: cubic Hermite interpolation of
+    (alpha, dalpha) where the file has rates (exact where alpha is piecewise quadratic with
+    breaks at rows, as in `optimize` output), else the not-a-knot spline."""
     t = table.t
-    frac = np.arange(refine) / refine
-    k = np.append(np.repeat(np.arange(t.size - 1), refine), t.size - 2)
-    theta = np.append(np.tile(frac, t.size - 1), 1.0)
     tq = t[k] + theta * (t[k + 1] - t[k])
     if table.dalpha is None:
         alpha, dalpha, ddalpha = cubic_spline(t, table.alpha, tq)
@@ -79,9 +75,32 @@ def refine_table(table: MotionTable, refine: int) -> SampledMotion:
         (t[k + 1] - t[k])[:, None],
         theta[:, None],
     )
-    rows = np.append(np.flatnonzero(theta == 0), tq.size - 1)  # positions of the file's rows
+    return SampledMotion(tq, alpha, dalpha, ddalpha)
+
+
+def table_at(table: MotionTable, times) -> SampledMotion:
+    """A tabulated motion at arbitrary `times` within its rows (see _interpolate)."""
+    t = table.t
+    times = np.clip(np.asarray(times, float), t[0], t[-1])
+    k = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 2)
+    theta = (times - t[k]) / (t[k + 1] - t[k])
+    return _interpolate(table, k, theta)
+
+
+def refine_table(table: MotionTable, refine: int) -> SampledMotion:
+    """A tabulated motion with refine - 1 instants between rows (see _interpolate); the rows
+    keep their own values."""
+    t = table.t
+    frac = np.arange(refine) / refine
+    k = np.append(np.repeat(np.arange(t.size - 1), refine), t.size - 2)
+    theta = np.append(np.tile(frac, t.size - 1), 1.0)
+    out = _interpolate(table, k, theta)
+    if table.dalpha is None:
+        return out
+    alpha, dalpha, ddalpha = out.alpha, out.dalpha, out.ddalpha
+    rows = np.append(np.flatnonzero(theta == 0), theta.size - 1)  # positions of the file's rows
     idx = np.append(k[theta == 0], t.size - 1)
     alpha[rows], dalpha[rows] = table.alpha[idx], table.dalpha[idx]
     if table.ddalpha is not None:
         ddalpha[rows] = table.ddalpha[idx]
-    return SampledMotion(tq, alpha, dalpha, ddalpha)
+    return SampledMotion(out.t, alpha, dalpha, ddalpha)

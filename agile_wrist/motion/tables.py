@@ -53,14 +53,19 @@ def trajectory_rows(traj: Trajectory) -> np.ndarray:
     )
 
 
-def trajectory_csv(traj: Trajectory) -> str:
-    """The CSV text: header row, then numbers at full float64 precision (repr round-trips)."""
-    rows = trajectory_rows(traj)
+def csv_text(columns: list[str], rows: np.ndarray) -> str:
+    """A header row, then numbers at full float64 precision (repr round-trips). Refuses
+    non-finite numbers: a file never carries a NaN or an infinity."""
     if not np.all(np.isfinite(rows)):
-        raise ValueError("refusing to write non-finite numbers to a trajectory file")
-    lines = [",".join(CSV_COLUMNS)]
+        raise ValueError("refusing to write non-finite numbers to a table")
+    lines = [",".join(columns)]
     lines += [",".join(repr(float(x)) for x in row) for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def trajectory_csv(traj: Trajectory) -> str:
+    """The trajectory table, columns CSV_COLUMNS."""
+    return csv_text(CSV_COLUMNS, trajectory_rows(traj))
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,12 @@
 """Feasibility reports: can these motors drive this motion? The checks and the report data,
 the standalone HTML, the text summaries. Imports `config`, `model`, `motion`, `optimal`
-(the limits) and `errors`; never matplotlib (the figures come from plotting.py).
+(the limits), `simulate` and `errors`; never matplotlib (the figures come from plotting.py).
 """
 
 from .data import SCHEMA_ID, MotorReport, ReportData, Violation, build_report
 from .feasibility import DEFAULT_REFINE, report, report_motion
 from .html import report_html
-from .summaries import optimize_summary, report_summary, torques_summary
+from .summaries import optimize_summary, report_summary, simulate_summary, torques_summary
 
 __all__ = [
     "DEFAULT_REFINE",
@@ -20,5 +20,6 @@ __all__ = [
     "report_html",
     "report_motion",
     "report_summary",
+    "simulate_summary",
     "torques_summary",
 ]

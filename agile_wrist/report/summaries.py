@@ -89,3 +89,28 @@ def report_summary(data: ReportData) -> str:
         )
     lines.append(f"torques: {data.torque_basis}; {data.t.size} instants checked")
     return "\n".join(lines)
+
+
+def simulate_summary(result) -> str:
+    """Status and message, the tracking errors, and per motor peak command, peak torque and
+    time saturated."""
+    j = result.to_json()
+    lines = [
+        f"status: {result.status.value}: {result.message}",
+        f"simulated {j['sim_time_s']:.4g} s in {j['wall_time_s']:.3g} s "
+        f"({j['realtime_factor']:.3g}x real time; {j['substeps']} RK4 steps per "
+        f"{1e3 / j['control_rate']:.4g} ms control period)",
+        f"pointing error: max {j['max_pointing_error_deg']:.4g} deg, RMS "
+        f"{j['rms_pointing_error_deg']:.4g} deg; orientation error: max "
+        f"{j['max_orientation_error_deg']:.4g} deg, final "
+        f"{j['final_orientation_error_deg']:.4g} deg",
+        "",
+        f"{'motor':<6}{'peak |command| [N m]':>22}{'peak |torque| [N m]':>21}{'saturated [s]':>15}",
+    ]
+    sat = j["saturated_time_s"]
+    for i, leg in enumerate(sat):
+        lines.append(
+            f"{leg:<6}{np.abs(result.tau_cmd[:, i]).max():>22.6g}"
+            f"{np.abs(result.tau[:, i]).max():>21.6g}{sat[leg]:>15.4g}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,240 @@
+"""The closed loop: the controller at its rate, the plant integrated between its samples.
+
+Each control period k (length T = 1 / control_rate) is one CasADi Function, `period`:
+
+1. the controller reads the plant's motor angles phi10, quantised to the encoder's
+   resolution 2 pi / (counts N) at the joint, and computes the PD command on the error
+   e = phi10_ref - phi10_meas, u = kp e + kd d, held over the period (ZOH), with d the
+   difference (e - e_prev) / T, or with derivative_cutoff_hz f_c that difference low-passed,
+   d = a d_prev + (1 - a) (e - e_prev) / T, a = exp(-2 pi f_c T);
+2. the plant is integrated over the period by `substeps` fixed RK4 steps of length `step`
+   under the joint torque command u + tau_ff(t). The feed-forward tau_ff of the nominal
+   model is evaluated along the reference at every RK4 stage, as a trajectory generator
+   running beside the current loop would play it back: held for a whole period, it would bias
+   the torque by about tau_ff' T / 2, which the open-loop unstable wrist turns into degrees
+   of error within half a second.
+
+`period` is compiled to C once per plant, controller and rates (cached, like the model's
+compiled code), and `Function.mapaccum` runs it over a stretch of periods in one call: no
+Python loop over integration steps.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+
+from ..config import Config, SimulateConfig
+from ..model import Model
+from ..model.compiled import CompilerUnavailable, build, generate_c
+from .plant import MotorParameters, Plant, feedforward_function, motor_side_inertia
+
+log = logging.getLogger(__name__)
+CHUNK = 500  # periods per mapaccum call: a progress report at least every 500 periods
+PERIOD_FLAGS = ("-O1", "-fPIC", "-shared")
+
+
+def gains(config: Config, model: Model, params: MotorParameters, alpha0) -> tuple:
+    """(kp, kd) per motor: as given, or from simulate.controller.bandwidth_hz, critically
+    damped on the nominal motor-side inertia I at the start pose: kp = I w^2, kd = 2 I w."""
+    ctrl = config.simulate.controller
+    if ctrl.kp is not None:
+        return ctrl.kp, ctrl.kd
+    omega = 2 * np.pi * ctrl.bandwidth_hz
+    inertia = motor_side_inertia(model, params, alpha0)
+    return inertia * omega**2, 2 * inertia * omega
+
+
+def encoder_quantum(sim: SimulateConfig, params: MotorParameters) -> np.ndarray | None:
+    """The joint-side angle of one encoder count per motor [rad], or None (exact angles)."""
+    if sim.encoder_counts is None:
+        return None
+    return 2 * np.pi / (sim.encoder_counts * params.gear)
+
+
+def _quantise(phi, quantum):
+    if quantum is None:
+        return phi
+    q = ca.DM(quantum)
+    return q * ca.floor(phi / q + 0.5)
+
+
+OUTPUTS = (
+    ("x", 6),
+    ("phi10", 3),
+    ("phi10_ref", 3),
+    ("w10", 3),
+    ("tau_cmd", 3),
+    ("tau", 3),
+    ("saturated", 3),
+)
+
+
+def period_function(
+    plant: Plant, ff: ca.Function, sim: SimulateConfig, kp, kd, quantum, feedforward: bool
+) -> ca.Function:
+    """casadi.Function "period": (s[12] = (alpha, dalpha, e_prev, d_prev), R[9 x 3 n]: the reference
+    (alpha, dalpha, ddalpha) at the start (limit from the right), middle and end (limit from
+    the left) of each step) -> (s_next, y), y the samples at the period's start, stacked in
+    the order of OUTPUTS."""
+    n, h, period = sim.substeps, sim.step, sim.period
+
+    def tau_ff(r):
+        if not feedforward:
+            return ca.MX.zeros(3)
+        return ff(r[0:3], r[3:6], r[6:9])[0]
+
+    def f(x, tau):
+        return plant.dynamics(x, tau)[0]
+
+    x = ca.MX.sym("x", 6)
+    u = ca.MX.sym("u", 3)
+    r_start, r_mid, r_end = (ca.MX.sym(name, 9) for name in ("r_start", "r_mid", "r_end"))
+    ff_start, ff_mid, ff_end = tau_ff(r_start), tau_ff(r_mid), tau_ff(r_end)
+    k1 = f(x, u + ff_start)
+    k2 = f(x + h / 2 * k1, u + ff_mid)
+    k3 = f(x + h / 2 * k2, u + ff_mid)
+    k4 = f(x + h * k3, u + ff_end)
+    step = ca.Function(
+        "rk4_step",
+        [x, u, r_start, r_mid, r_end],
+        [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+        ["x", "u", "r_start", "r_mid", "r_end"],
+        ["x_next"],
+    )
+    substeps = step.mapaccum("substeps", n)
+
+    s = ca.MX.sym("s", 12)
+    refs = ca.MX.sym("R", 9, 3 * n)
+    x0, e_prev, d_prev = s[0:6], s[6:9], s[9:12]
+    phi = plant.motor_angles(x0[0:3])
+    r0 = refs[:, 0]
+    ff0, phi_ref = ff(r0[0:3], r0[3:6], r0[6:9])
+    e = phi_ref - _quantise(phi, quantum)
+    cutoff = sim.controller.derivative_cutoff_hz
+    a = 0.0 if cutoff is None else float(np.exp(-2 * np.pi * cutoff * period))
+    d = a * d_prev + (1 - a) * (e - e_prev) / period
+    u_pd = ca.DM(kp) * e + ca.DM(kd) * d
+    tau_cmd = u_pd + (ff0 if feedforward else 0)
+    _, m10, saturated, w10 = plant.dynamics(x0, tau_cmd)
+    xs = substeps(
+        x0,
+        ca.repmat(u_pd, 1, n),
+        refs[:, list(range(0, 3 * n, 3))],
+        refs[:, list(range(1, 3 * n, 3))],
+        refs[:, list(range(2, 3 * n, 3))],
+    )
+    y = ca.vertcat(x0, phi, phi_ref, w10, tau_cmd, m10, saturated)
+    return ca.Function(
+        "period", [s, refs], [ca.vertcat(xs[:, -1], e, d), y], ["s", "R"], ["s_next", "y"]
+    )
+
+
+def compiled(f: ca.Function) -> ca.Function:
+    """`f` compiled to C (cached by its code), or `f` itself where no compiler works."""
+    try:
+        code, _ = generate_c([f], f"{f.name()}_sim", batch=False)
+        return ca.external(f.name(), str(build(code, f"{f.name()}_sim", PERIOD_FLAGS)))
+    except CompilerUnavailable as exc:
+        log.warning("simulating on the CasADi virtual machine (slower): %s", exc)
+        return f
+
+
+def run_periods(
+    period: ca.Function,
+    s0: np.ndarray,
+    refs: np.ndarray,
+    n_periods: int,
+    width: int,
+    progress: Callable[[int, int], None] | None = None,
+) -> np.ndarray:
+    """y of every period (24, n_periods): `period` mapped over stretches of CHUNK periods,
+    the state carried from one stretch to the next."""
+    out = np.empty((sum(size for _, size in OUTPUTS), n_periods))
+    maps: dict[int, ca.Function] = {}
+    s = s0
+    for start in range(0, n_periods, CHUNK):
+        size = min(CHUNK, n_periods - start)
+        if size not in maps:
+            maps[size] = period.mapaccum("simulation", size)
+        block = refs[:, start * width : (start + size) * width]
+        states, y = maps[size](s, block)
+        out[:, start : start + size] = np.asarray(y, float)
+        s = np.asarray(states, float)[:, -1]
+        if progress is not None:
+            progress(start + size, n_periods)
+    return out
+
+
+def simulate_loop(
+    config: Config,
+    reference,
+    *,
+    camera_axis,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Run the closed loop along `reference`; the raw samples and what was built, as a dict."""
+    sim = config.simulate
+    build_start = time.perf_counter()
+    nominal = Model(config.robot)
+    plant_model = Model(config.plant_robot)
+    nominal_params = MotorParameters.of(config.motors, config.limits)
+    plant_params = MotorParameters.of(config.plant_motors, config.limits)
+    end = reference.duration + sim.settle
+    n_periods = int(round(end * sim.control_rate)) + 1
+    n = sim.substeps
+    width = 3 * n
+    # the reference at the start (from the right), middle and end (from the left) of each step
+    steps = np.arange(n_periods * n) * sim.step
+    samples_at = [
+        reference.at(steps, "right"),
+        reference.at(steps + sim.step / 2),
+        reference.at(steps + sim.step, "left"),
+    ]
+    refs = np.empty((9, width * n_periods))
+    for j, r in enumerate(samples_at):
+        refs[:, j::3] = np.vstack([r.alpha.T, r.dalpha.T, r.ddalpha.T])
+    ref = samples_at[0]
+
+    kp, kd = gains(config, nominal, nominal_params, ref.alpha[0])
+    quantum = encoder_quantum(sim, plant_params)
+    plant = Plant(plant_model, plant_params, sim.coulomb_speed)
+    ff = feedforward_function(nominal, nominal_params, sim.coulomb_speed)
+    period = compiled(period_function(plant, ff, sim, kp, kd, quantum, sim.controller.feedforward))
+    build_time = time.perf_counter() - build_start
+
+    alpha0 = ref.alpha[0] + sim.initial_error
+    x0 = np.concatenate([alpha0, ref.dalpha[0]])
+    phi0 = np.asarray(plant.motor_angles(alpha0), float).ravel()
+    phi_ref0 = np.asarray(ff(ref.alpha[0], ref.dalpha[0], ref.ddalpha[0])[1], float).ravel()
+    meas0 = phi0 if quantum is None else quantum * np.floor(phi0 / quantum + 0.5)
+    # no derivative kick at the first sample
+    s0 = np.concatenate([x0, phi_ref0 - meas0, np.zeros(3)])
+
+    start = time.perf_counter()
+    with np.errstate(all="ignore"):
+        y = run_periods(period, s0, refs, n_periods, width, progress)
+    wall = time.perf_counter() - start
+    samples, row = {}, 0
+    for name, size in OUTPUTS:
+        samples[name] = y[row : row + size].T
+        row += size
+    samples["t"] = np.arange(n_periods) / sim.control_rate
+    ref_rows = reference.at(samples["t"])
+    return {
+        "samples": samples,
+        "reference": ref_rows,
+        "plant_model": plant_model,
+        "nominal_model": nominal,
+        "plant_params": plant_params,
+        "kp": np.asarray(kp, float),
+        "kd": np.asarray(kd, float),
+        "quantum": quantum,
+        "build_time_s": build_time,
+        "wall_time_s": wall,
+        "camera_axis": camera_axis,
+    }

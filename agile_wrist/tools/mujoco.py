@@ -1,0 +1,210 @@
+"""The robot as a MuJoCo model (MJCF), for users who simulate in MuJoCo.
+
+The closed chain as a tree plus two loop closures:
+
+- leg A is in the tree up to the platform: proximal_A (joint phi10_A) -> distal_A (phi21_A)
+  -> platform (phi32_A) -> payload (welded);
+- legs B and C stop at their distal links (joints phi10_X, phi21_X); a `connect` equality
+  joins each distal link to the platform at the point r z3_X. All axes pass through O, so
+  that point alone leaves only the rotation about z3_X, the joint phi32_X.
+
+Every body starts in the home pose, so joint angle 0 is the home pose and a positive angle
+turns the body about +z_k, as in the model. Each link's frame is its link frame (origin O,
+orientation a_k0 at home), the platform's the platform frame; inertias are full tensors about
+the centre of mass in those frames (model.inertia's defaults where the config gives a mass
+alone). The motors `motor_X` act on the phi10_X joints, torque at the joint (gear 1), with
+`ctrlrange` from limits.torque; motor data, where given, add the reflected rotor inertia
+N^2 J (armature), viscous N^2 b (damping) and Coulomb N c (frictionloss) friction to phi10_X.
+Geoms only draw the wrist (no mass, no contacts).
+"""
+
+from __future__ import annotations
+
+import math
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from ..config import LimitsConfig, MotorSet, RobotConfig
+from ..model import LEG_NAMES, Body, robot_bodies
+from ..model.frames import leg_constants
+
+DEFAULT_TIMESTEP = 1e-4
+# Loop closures nearly rigid: a time constant of twice the step, full impedance.
+CONNECT_SOLREF = (2e-4, 1.0)
+CONNECT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+def _vec(v) -> str:
+    return " ".join(_num(x) for x in np.asarray(v, float).ravel())
+
+
+def _xyaxes(rotation: np.ndarray) -> str:
+    """MuJoCo's xyaxes of a child frame whose axes are the columns of `rotation` (parent)."""
+    return _vec(np.concatenate([rotation[:, 0], rotation[:, 1]]))
+
+
+def _on_the_triangle(j: np.ndarray) -> np.ndarray:
+    """The tensor, its two smaller principal moments lifted by round-off where a flat body
+    (an arc, a plate: I1 + I2 = I3 exactly) falls below MuJoCo's strict I1 + I2 >= I3."""
+    eig, vec = np.linalg.eigh(0.5 * (j + j.T))
+    short = eig[2] - eig[0] - eig[1]
+    if short <= -1e-13 * eig[2]:
+        return j
+    lift = (short + 1e-13 * eig[2]) / 2
+    eig = eig + np.array([lift, lift, 0.0])
+    return vec @ np.diag(eig) @ vec.T
+
+
+def _inertial(body: Body) -> str:
+    j = _on_the_triangle(body.inertia)
+    full = (j[0, 0], j[1, 1], j[2, 2], j[0, 1], j[0, 2], j[1, 2])
+    return f'<inertial pos="{_vec(body.com)}" mass="{_num(body.mass)}" fullinertia="{_vec(full)}"/>'
+
+
+def _arc(start: np.ndarray, end: np.ndarray, radius: float, pieces: int = 4) -> list[str]:
+    """Capsules along the shorter great-circle arc from radius*start to radius*end."""
+    cos_phi = float(np.clip(start @ end, -1, 1))
+    phi = math.acos(cos_phi)
+    normal = end - cos_phi * start
+    e2 = normal / np.linalg.norm(normal) if np.linalg.norm(normal) > 1e-12 else normal
+    points = [
+        radius * (math.cos(s) * start + math.sin(s) * e2) for s in np.linspace(0, phi, pieces + 1)
+    ]
+    return [
+        f'<geom type="capsule" material="link" size="{_num(0.04 * radius)}" '
+        f'fromto="{_vec(a)} {_vec(b)}"/>'
+        for a, b in zip(points[:-1], points[1:], strict=True)
+    ]
+
+
+def mjcf(
+    robot: RobotConfig,
+    limits: LimitsConfig | None = None,
+    motors: MotorSet | None = None,
+    *,
+    timestep: float = DEFAULT_TIMESTEP,
+    camera_axis=(0.0, 0.0, 1.0),
+    name: str = "agile_wrist",
+) -> str:
+    """The MJCF text of `robot` (see the module docstring)."""
+    bodies = robot_bodies(robot)
+    r = robot.radius
+    sb, cb = math.sin(robot.beta), math.cos(robot.beta)
+    sg, cg = math.sin(robot.gamma), math.cos(robot.gamma)
+    z2_in_1 = np.array([-sb, 0.0, cb])
+    z3_in_2 = np.array([sg, 0.0, cg])
+    e3 = np.array([0.0, 0.0, 1.0])
+    homes = []
+    for leg in robot.legs:
+        c1, c2, c3 = (
+            np.asarray(c, float)
+            for c in leg_constants(robot.theta, robot.delta, robot.beta, robot.gamma, leg.azimuth)
+        )
+        homes.append((c1, c2 @ c1, c3 @ c2 @ c1))  # a10, a20, a30 at home
+    motor_entries = motors.entries if motors is not None else (None, None, None)
+
+    def motor_joint(i, leg_name):
+        extra = ""
+        entry = motor_entries[i]
+        if entry is not None:
+            n = entry.gear_ratio
+            extra = (
+                f' armature="{_num(n**2 * entry.rotor_inertia)}"'
+                f' damping="{_num(n**2 * entry.viscous_friction)}"'
+                f' frictionloss="{_num(n * entry.coulomb_friction)}"'
+            )
+        return f'<joint name="phi10_{leg_name}" type="hinge" axis="0 0 1"{extra}/>'
+
+    def leg_bodies(i, indent, inner):
+        leg = LEG_NAMES[i]
+        a10, a20, _ = homes[i]
+        prox, dist = bodies.links[i]
+        pad = " " * indent
+        lines = [
+            f'{pad}<body name="proximal_{leg}" xyaxes="{_xyaxes(a10.T)}">',
+            f"{pad}  {motor_joint(i, leg)}",
+            f"{pad}  {_inertial(prox)}",
+            *(f"{pad}  {g}" for g in _arc(e3, z2_in_1, r)),
+            f'{pad}  <body name="distal_{leg}" xyaxes="{_xyaxes(a10 @ a20.T)}">',
+            f'{pad}    <joint name="phi21_{leg}" type="hinge" axis="0 0 1"/>',
+            f"{pad}    {_inertial(dist)}",
+            *(f"{pad}    {g}" for g in _arc(e3, z3_in_2, r)),
+            *inner,
+            f"{pad}  </body>",
+            f"{pad}</body>",
+        ]
+        return lines
+
+    # platform in the tree of leg A: its frame is the base frame at home
+    a20_a, a30_a = homes[0][1], homes[0][2]
+    corners = [r * h[2][2] for h in homes]  # r z3 of each leg at home (platform coordinates)
+    cam = np.asarray(camera_axis, float) / np.linalg.norm(camera_axis)
+    platform = [
+        f'      <body name="platform" xyaxes="{_xyaxes(a20_a)}">',
+        f'        <joint name="phi32_A" type="hinge" axis="{_vec(a30_a[2])}"/>',
+        f"        {_inertial(bodies.platform)}",
+        *(
+            f'        <geom type="capsule" material="platform" size="{_num(0.05 * r)}" '
+            f'fromto="{_vec(corners[i])} {_vec(corners[(i + 1) % 3])}"/>'
+            for i in range(3)
+        ),
+        f'        <geom type="capsule" material="camera" size="{_num(0.03 * r)}" '
+        f'fromto="0 0 0 {_vec(1.4 * r * cam)}"/>',
+    ]
+    if bodies.payload is not None:
+        platform += [
+            '        <body name="payload">',
+            f"          {_inertial(bodies.payload)}",
+            "        </body>",
+        ]
+    platform.append("      </body>")
+
+    limits = limits or LimitsConfig()
+    actuators = []
+    for i, leg in enumerate(LEG_NAMES):
+        if limits.torque is not None:
+            lim = _num(limits.torque[i])
+            rng = f' ctrllimited="true" ctrlrange="-{lim} {lim}"'
+        else:
+            rng = ' ctrllimited="false"'
+        actuators.append(f'    <motor name="motor_{leg}" joint="phi10_{leg}" gear="1"{rng}/>')
+    solref, solimp = _vec(CONNECT_SOLREF), _vec(CONNECT_SOLIMP)
+    equality = [
+        f'    <connect name="close_{leg}" body1="distal_{leg}" body2="platform" '
+        f'anchor="{_vec(r * z3_in_2)}" solref="{solref}" solimp="{solimp}"/>'
+        for leg in LEG_NAMES[1:]
+    ]
+    lines = [
+        f"<mujoco model={quoteattr(name)}>",
+        "  <!-- agile-wrist export: the closed chain as a tree (leg A) and two connect",
+        "       equalities (legs B, C). Joint angle 0 is the home pose. -->",
+        '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
+        f'  <option timestep="{_num(timestep)}" gravity="{_vec(robot.gravity)}" integrator="RK4"/>',
+        "  <default>",
+        '    <geom contype="0" conaffinity="0" density="0"/>',
+        "  </default>",
+        "  <asset>",
+        '    <material name="link" rgba="0.25 0.45 0.8 1"/>',
+        '    <material name="platform" rgba="0.85 0.55 0.2 1"/>',
+        '    <material name="camera" rgba="0.6 0.2 0.7 1"/>',
+        "  </asset>",
+        "  <worldbody>",
+        '    <light pos="0 0 1" dir="0 0 -1"/>',
+        *leg_bodies(0, 4, platform),
+        *leg_bodies(1, 4, []),
+        *leg_bodies(2, 4, []),
+        "  </worldbody>",
+        "  <equality>",
+        *equality,
+        "  </equality>",
+        "  <actuator>",
+        *actuators,
+        "  </actuator>",
+        "</mujoco>",
+    ]
+    return "\n".join(lines) + "\n"
