@@ -10,9 +10,10 @@ recursive matrix method, as CasADi graphs.
 
     result = agile_wrist.simulate(config)            # the closed loop on the plant as built
 
-The subpackages follow the flow config -> model -> motion -> optimal -> simulate -> report,
-with tools (forward kinematics, workspace maps, MuJoCo export) beside; see the README's
-Layout section.
+The subpackages follow the flow config -> model -> motion -> optimal -> simulation ->
+tracker -> reports, with tools (forward kinematics, workspace maps, MuJoCo export) beside; the
+public functions (simulate, track, report) are named apart from the subpackages that hold
+them. See the README's Layout section.
 """
 
 from __future__ import annotations
@@ -25,9 +26,10 @@ from .config import Config, RobotConfig, load_config  # noqa: E402
 from .errors import AgileWristError, ConfigError, MotionError  # noqa: E402
 from .model import Model, Trajectory  # noqa: E402
 from .optimal import OptimizationResult, SolveStatus, optimize  # noqa: E402
-from .report import ReportData, report  # noqa: E402
-from .simulate import SimulationResult, SimulationStatus, simulate  # noqa: E402
+from .reports import ReportData, report  # noqa: E402
+from .simulation import SimulationResult, SimulationStatus, simulate  # noqa: E402
 from .tools import ForwardKinematics, workspace_map  # noqa: E402
+from .tracker import TrackResult, track  # noqa: E402
 
 __all__ = [
     "AgileWristError",
@@ -42,12 +44,14 @@ __all__ = [
     "SimulationResult",
     "SimulationStatus",
     "SolveStatus",
+    "TrackResult",
     "Trajectory",
     "load",
     "load_config",
     "optimize",
     "report",
     "simulate",
+    "track",
     "workspace_map",
 ]
 

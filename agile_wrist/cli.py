@@ -20,7 +20,7 @@ from .errors import AgileWristError, ConfigError, MotionError
 from .model import Model, near_singular_warning
 from .motion import csv_text, sample_motion, trajectory_csv, trajectory_rows
 from .publish import atomic_write_text, output_folder
-from .report.feasibility import DEFAULT_REFINE
+from .reports.feasibility import DEFAULT_REFINE
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
 log = logging.getLogger("agile_wrist")
@@ -35,7 +35,7 @@ def _wrote(files) -> None:
 
 
 def cmd_torques(args) -> int:
-    from .report import torques_summary
+    from .reports import torques_summary
 
     config = load_config(args.config, require_motion=True)
     motion = sample_motion(config.motion)
@@ -73,7 +73,7 @@ def cmd_torques(args) -> int:
 
 def cmd_optimize(args) -> int:
     from .optimal import optimize
-    from .report import optimize_summary
+    from .reports import optimize_summary
 
     config = load_config(args.config, require_task=True)
     model = Model(config.robot)
@@ -91,7 +91,11 @@ def cmd_optimize(args) -> int:
         atomic_write_text(out.path / "solution.json", _json(solution))
         traj = result.trajectory
         if traj is not None:
-            atomic_write_text(out.path / "trajectory.csv", trajectory_csv(traj))
+            extra = {}
+            if result.target is not None:
+                extra = {f"target_{c}": result.target[:, i] for i, c in enumerate("xyz")}
+                extra["pointing_error_deg"] = np.degrees(result.pointing_error)
+            atomic_write_text(out.path / "trajectory.csv", trajectory_csv(traj, extra))
         if traj is not None and not args.no_plots:
             from . import plotting
 
@@ -114,11 +118,18 @@ def cmd_optimize(args) -> int:
     if not result.ok:
         print(f"agile-wrist: no solution: {result.message}", file=sys.stderr)
         return EXIT_INFEASIBLE
+    if result.tracking is not None and result.tracking.get("exceeded"):
+        print(
+            f"agile-wrist: the pointing error exceeds tracking.max_pointing_error_deg "
+            f"{result.tracking['max_pointing_error_bound_deg']:g} deg: {result.message}",
+            file=sys.stderr,
+        )
+        return EXIT_INFEASIBLE
     return EXIT_OK
 
 
 def cmd_report(args) -> int:
-    from .report import report, report_html, report_summary
+    from .reports import report, report_html, report_summary
 
     config = load_config(args.config, require_motion=args.trajectory is None)
     data = report(Model(config.robot), config, args.trajectory, args.refine)
@@ -206,8 +217,8 @@ def cmd_workspace(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from .report import simulate_summary
-    from .simulate import simulate
+    from .reports import simulate_summary
+    from .simulation import simulate
 
     config = load_config(args.config, require_motion=args.trajectory is None)
     quiet, started = args.quiet, time.perf_counter()
@@ -233,6 +244,42 @@ def cmd_simulate(args) -> int:
     _wrote(out.files)
     if not result.ok:
         print(f"agile-wrist: {result.status.value}: {result.message}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def cmd_track(args) -> int:
+    from .reports import track_summary
+    from .tracker import track
+
+    config = load_config(args.config, require_task=True)
+    if config.task.objective.value != "min_tracking":
+        raise ConfigError(
+            "task.objective",
+            "min_tracking (agile-wrist track follows a moving task.target)",
+            config.task.objective.value,
+        )
+    quiet, started = args.quiet, time.perf_counter()
+
+    def progress(done: int, total: int) -> None:  # only for runs longer than a second
+        if not quiet and time.perf_counter() - started > 1.0 and done % 50 == 0:
+            print(f"agile-wrist: re-planned {done} / {total} times", file=sys.stderr)
+
+    result = track(config, progress=progress)
+    columns, rows = result.table()
+    summary = result.to_json()
+    summary["config"] = str(args.config)
+    with output_folder(args.out) as out:
+        atomic_write_text(out.path / "track.csv", csv_text(columns, rows))
+        atomic_write_text(out.path / "track.json", _json(summary))
+        if not args.no_plots:
+            from . import plotting
+
+            plotting.plot_track(result, out.path, Path(args.config).name)
+    print(track_summary(result))
+    _wrote(out.files)
+    if not result.ok:
+        print(f"agile-wrist: {result.message}", file=sys.stderr)
         return EXIT_INFEASIBLE
     return EXIT_OK
 
@@ -414,6 +461,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     p.set_defaults(run=cmd_simulate)
+    p = sub.add_parser(
+        "track",
+        help="receding-horizon tracking of a moving target on the simulated plant",
+        description="Keep the camera on task.target (objective: min_tracking), re-planning "
+        "every tracking.interval over tracking.horizon nodes, on the plant and controller of "
+        "the `simulate` section; write DIR/track.csv, DIR/track.json and plots.",
+    )
+    p.add_argument("config", help="YAML config with `robot`, `task` (min_tracking), `tracking`")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(run=cmd_track)
     p = sub.add_parser(
         "export",
         help="the robot as a MuJoCo model (MJCF)",

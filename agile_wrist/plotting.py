@@ -439,3 +439,44 @@ def plot_simulation(result, folder: Path, title: str = "", bound: float | None =
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"Motor angles - {title}" if title else "Motor angles")
     _save(fig, folder / "motor_angles.png")
+
+
+# -- tracking -----------------------------------------------------------------------------------
+def plot_track(result, folder: Path, title: str = "") -> None:
+    """tracking_error.png (log scale, acquisition marked), sphere.png (the camera axis against
+    the target: tilt from base z and azimuth) and solve_times.png (against the deadline)."""
+    folder = Path(folder)
+    t = result.t
+    fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
+    err = np.maximum(np.degrees(result.pointing_error), 1e-12)
+    ax.semilogy(t, err, color="tab:purple", lw=1.2, label="pointing error")
+    tol = result.metrics["tolerance_deg"]
+    ax.axhline(tol, color="tab:green", ls="--", lw=1, label=f"tolerance {tol:g} deg")
+    if result.metrics["acquisition_time_s"] is not None:
+        ax.axvline(result.metrics["acquisition_time_s"], color="0.5", ls=":", label="acquired")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("error [deg]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(f"Tracking error - {title}" if title else "Tracking error")
+    _save(fig, folder / "tracking_error.png")
+
+    fig = plt.figure(figsize=(5.5, 5.2), constrained_layout=True)
+    polar = fig.add_subplot(1, 1, 1, projection="polar")
+    for vec, style, label in ((result.target, "--", "target"), (result.camera, "-", "camera")):
+        tilt = np.degrees(np.arccos(np.clip(vec[:, 2], -1, 1)))
+        polar.plot(np.arctan2(vec[:, 1], vec[:, 0]), tilt, style, lw=1.2, label=label)
+    polar.legend(loc="lower left", fontsize=8)
+    polar.set_title("camera axis and target: tilt from base z [deg] / azimuth", fontsize=9)
+    _save(fig, folder / "sphere.png")
+
+    fig, ax = plt.subplots(figsize=(8, 3.4), constrained_layout=True)
+    ax.plot(result.replan_t[1:], 1e3 * result.replan_solve_time[1:], ".", ms=3, color="tab:blue")
+    ax.axhline(1e3 * result.interval, color="tab:red", ls="--", lw=1, label="deadline")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("re-plan time [ms]")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Re-planning time (the start-up solve left out)")
+    _save(fig, folder / "solve_times.png")

@@ -125,6 +125,8 @@ def main() -> None:
         print(f"| {name:<44} | {seconds * 1e6:>10.3f} | {numpy_time / seconds:>8.0f}x |")
     print()
     bench_simulation(args)
+    print()
+    bench_tracking(args)
     if args.skip_optimisation:
         return
     print()
@@ -137,7 +139,7 @@ def bench_simulation(args) -> None:
     """Closed loop on the paper's 3 s motion: wall time per configuration (median), the
     simulator's period Function compiled (its build is cached, so the first run pays it)."""
     from agile_wrist.config import parse_config
-    from agile_wrist.simulate import simulate
+    from agile_wrist.simulation import simulate
 
     base = {
         "robot": {},
@@ -174,6 +176,46 @@ def bench_simulation(args) -> None:
         print(
             f"| {name:<48} | {first.info['build_time_s']:>9.2f} | {wall:>8.3f} "
             f"| {first.t[-1] / wall:>10.1f}x |",
+            flush=True,
+        )
+
+
+def bench_tracking(args) -> None:
+    """The receding-horizon tracker: horizon 20, interval 10 ms, the paper's robot with the
+    reorientation example's limits, a target turning at 60 deg/s; re-planning times (the
+    start-up solve left out) and the iterations, per max_iterations and preview."""
+    from agile_wrist.config import parse_config
+    from agile_wrist.tracker import track
+
+    print(
+        f"| {'tracker (horizon 20, 10 ms)':<34} | {'p50 [ms]':>8} | {'p95 [ms]':>8} "
+        f"| {'max [ms]':>8} | {'iter':>4} | {'misses':>6} | {'RMS err [deg]':>13} |"
+    )
+    print(f"|{'-' * 36}|{'-' * 10}|{'-' * 10}|{'-' * 10}|{'-' * 6}|{'-' * 8}|{'-' * 15}|")
+    for preview, iterations in (("full", 3), ("full", 2), ("full", 1), ("constant_velocity", 3)):
+        data = {
+            "robot": {},
+            "task": {
+                "objective": "min_tracking",
+                "duration": 2.0,
+                "target": {
+                    "law": "constant_rate",
+                    "start": {"point": [0.3, 0, 1]},
+                    "axis": [0, 0, 1],
+                    "rate_deg": 60,
+                },
+            },
+            "limits": {"torque": [0.5] * 3, "speed": [30] * 3, "min_conditioning": 0.05},
+            "tracking": {"tolerance_deg": 0.01, "preview": preview, "max_iterations": iterations},
+        }
+        result = track(parse_config(data, require_task=True))
+        j = result.to_json()
+        st = j["solve_time_s"]
+        print(
+            f"| {preview + ', max_iterations ' + str(iterations):<34} | {1e3 * st['p50']:>8.2f} "
+            f"| {1e3 * st['p95']:>8.2f} | {1e3 * st['max']:>8.2f} "
+            f"| {j['iterations']['mean']:>4.2f} | {j['deadline_misses']:>6d} "
+            f"| {j['rms_pointing_error_deg']:>13.3g} |",
             flush=True,
         )
 

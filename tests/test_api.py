@@ -17,11 +17,25 @@ REPORT = "configs/staicu_report.yaml"
 
 def test_public_names_are_the_functions_and_types():
     import agile_wrist.optimal.solve  # noqa: F401  (importing submodules must not shadow them)
-    import agile_wrist.report.html  # noqa: F401
+    import agile_wrist.reports.html  # noqa: F401
 
     assert callable(agile_wrist.report) and callable(agile_wrist.optimize)
     for name in agile_wrist.__all__:
         assert hasattr(agile_wrist, name), name
+
+
+def test_no_public_name_hides_a_subpackage():
+    """`import agile_wrist.simulation.run as r` must work: a function named like a subpackage
+    would replace it on the package (agile_wrist.simulate is the function, .simulation the room)."""
+    import importlib
+    import pkgutil
+    import types
+
+    for info in pkgutil.iter_modules(agile_wrist.__path__):
+        if info.ispkg:
+            importlib.import_module(f"agile_wrist.{info.name}")
+            assert isinstance(getattr(agile_wrist, info.name), types.ModuleType), info.name
+    import agile_wrist.simulation.run as run  # noqa: F401
 
 
 def test_torques_through_the_api_equal_the_command_line(tmp_path):

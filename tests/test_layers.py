@@ -1,6 +1,6 @@
 """The package's rooms and the direction of their imports.
 
-Data flows config -> model -> motion -> optimal -> simulate -> track -> report, with tools
+Data flows config -> model -> motion -> optimal -> simulation -> tracker -> reports, with tools
 and sweeps beside, plotting and the command line at the end. A module may import from its
 own room and from the rooms before it, never from one after it, and no modules import each
 other in a circle. Every import counts, those inside functions too.
@@ -22,9 +22,9 @@ LAYERS = [
     ("model",),
     ("motion",),
     ("optimal",),
-    ("simulate",),
-    ("track",),
-    ("report",),
+    ("simulation",),
+    ("tracker",),
+    ("reports",),
     ("tools",),
     ("sweep",),
     ("plotting",),
@@ -135,7 +135,7 @@ def test_every_room_says_what_it_owns_and_may_import():
     ("files", "expected"),
     [
         ({"model/a.py": "from ..optimal import b\n", "optimal/b.py": ""}, "comes after"),
-        ({"config/a.py": "import pkg.report.c\n", "report/c.py": ""}, "comes after"),
+        ({"config/a.py": "import pkg.reports.c\n", "reports/c.py": ""}, "comes after"),
         ({"model/a.py": "def f():\n    from ..tools import x\n", "tools/x.py": ""}, "after"),
         ({"model/a.py": "from . import b\n", "model/b.py": "from .a import f\n"}, "circle"),
         ({"kitchen/a.py": ""}, "not in the layer list"),

@@ -1,5 +1,5 @@
 """Config files: YAML with lines -> validated, frozen, SI-unit sections (robot, motion,
-limits, task, solver, motors, simulate). Imports nothing of the package but `errors`.
+limits, task, solver, motors, simulate, tracking). Imports nothing of the package but `errors`.
 """
 
 from .limits import DEFAULT_MIN_CONDITIONING, LimitsConfig
@@ -9,7 +9,19 @@ from .motors import Motor, MotorSet
 from .robot import LEG_NAMES, BodyData, LegConfig, RobotConfig
 from .simulate import ControllerConfig, SimulateConfig
 from .solver import CompileMode, SolverConfig
-from .task import DEFAULT_CAMERA_AXIS, Objective, PathKind, Target, TargetKind, TaskConfig
+from .task import (
+    DEFAULT_CAMERA_AXIS,
+    Objective,
+    PathKind,
+    RollMode,
+    Target,
+    TargetKind,
+    TargetLaw,
+    TargetMotion,
+    TaskConfig,
+    TrackingWeights,
+)
+from .tracking import Preview, TrackingConfig
 from .yamlio import LineDict, load_yaml
 
 __all__ = [
@@ -29,12 +41,18 @@ __all__ = [
     "MotorSet",
     "Objective",
     "PathKind",
+    "Preview",
+    "RollMode",
     "RobotConfig",
     "SimulateConfig",
     "SolverConfig",
     "Target",
     "TargetKind",
+    "TargetLaw",
+    "TargetMotion",
     "TaskConfig",
+    "TrackingConfig",
+    "TrackingWeights",
     "load_config",
     "load_yaml",
     "parse_config",

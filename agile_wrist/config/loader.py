@@ -13,6 +13,7 @@ from .schema import Section
 from .simulate import SimulateConfig, read_simulate
 from .solver import SolverConfig, read_solver
 from .task import TaskConfig, read_task
+from .tracking import TrackingConfig, read_tracking
 from .yamlio import load_yaml
 
 
@@ -26,6 +27,7 @@ class Config:
     solver: SolverConfig = field(default_factory=SolverConfig)
     motors: MotorSet = field(default_factory=MotorSet)
     simulate: SimulateConfig = field(default_factory=SimulateConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
 
     @property
     def plant_robot(self) -> RobotConfig:
@@ -54,14 +56,15 @@ def parse_config(
     motion = read_motion(motion_sec, base_dir) if motion_sec is not None else None
     limits = read_limits(top.section("limits"))
     task_sec = top.section("task", required=require_task)
-    task = read_task(task_sec) if task_sec is not None else None
+    task = read_task(task_sec, base_dir) if task_sec is not None else None
     solver = read_solver(top.section("solver"))
     motors = read_motors(top.section("motors"), base_dir)
     simulate = read_simulate(
         top.section("simulate"), data.get("robot"), data.get("motors"), robot, motors, base_dir
     )
+    tracking = read_tracking(top.section("tracking"))
     top.finish()
-    return Config(robot, motion, limits, source, task, solver, motors, simulate)
+    return Config(robot, motion, limits, source, task, solver, motors, simulate, tracking)
 
 
 def load_config(

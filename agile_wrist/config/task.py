@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
+from pathlib import Path
 
 import numpy as np
 
@@ -21,6 +22,51 @@ class Objective(Enum):
     MIN_TIME = "min_time"
     MIN_TORQUE = "min_torque"
     MIN_ENERGY = "min_energy"
+    MIN_TRACKING = "min_tracking"  # keep the camera on a moving target (task.target)
+
+
+class TargetLaw(Enum):
+    CONSTANT_RATE = "constant_rate"  # the direction turns about a fixed axis at a fixed rate
+    SINUSOID = "sinusoid"  # about two axes normal to a centre direction, sinusoidally
+    TABLE = "table"  # directions (or points) against time from a CSV file
+
+
+class RollMode(Enum):
+    FREE = "free"  # the roll about the camera axis is whatever the optimum makes it
+    MIN_RATE = "min_rate"  # penalise the roll rate about the camera axis (weights.roll_rate)
+
+
+@dataclass(frozen=True)
+class TargetMotion:
+    """Where the camera must look against time (base frame, unit directions).
+
+    CONSTANT_RATE: `start` turning about `axis` at `rate` [rad/s];
+    SINUSOID: `center` tilted by amplitude_i sin(2 pi frequency_i t + phase_i) about two axes
+    normal to it (amplitude [rad], frequency [Hz], phase [rad], two each);
+    TABLE: `file` (t, x, y, z: directions or points seen from O, normalised)."""
+
+    law: TargetLaw
+    start: np.ndarray | None = None
+    axis: np.ndarray | None = None
+    rate: float = 0.0
+    center: np.ndarray | None = None
+    amplitude: np.ndarray | None = None
+    frequency: np.ndarray | None = None
+    phase: np.ndarray | None = None
+    file: Path | None = None
+    key: str = "task.target"
+
+
+@dataclass(frozen=True)
+class TrackingWeights:
+    """The tracking objective: integral of pointing e^2 [rad^2] + torque sum (m10 / limit)^2
+    + roll_rate (omega . camera)^2 [rad^2/s^2], each times its weight. Pointing 1e4 against
+    torque 1e-5 tracks a reachable target to about 1e-5 deg: holding the camera against gravity
+    costs torque, so the ratio sets the steady error (about 0.015 deg at 1e3)."""
+
+    pointing: float = 1e4
+    torque: float = 1e-5
+    roll_rate: float = 1e-5
 
 
 class PathKind(Enum):
@@ -69,6 +115,9 @@ class TaskConfig:
     rest: bool
     tilt_cone: float | None
     cone_axis: np.ndarray
+    target: TargetMotion | None = None
+    roll: RollMode = RollMode.FREE
+    weights: TrackingWeights = TrackingWeights()
 
     @property
     def targets(self) -> tuple[Target, ...]:
@@ -133,13 +182,17 @@ def read_target(sec: Section, camera_axis: np.ndarray) -> Target:
     return Target(TargetKind.POINT, direction=direction, roll=roll, **where)
 
 
-def read_task(sec: Section) -> TaskConfig:
+def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
     objective = Objective(sec.string("objective", choices=[o.value for o in Objective]))
     path = PathKind(sec.string("path", PathKind.FREE.value, choices=[p.value for p in PathKind]))
     camera_axis = unit_vector(sec, "camera_axis", np.array(DEFAULT_CAMERA_AXIS))
     start_sec = sec.section("start")
     start = HOME if start_sec is None else read_target(start_sec, camera_axis)
-    goal = read_target(sec.section("goal", required=True), camera_axis)
+    tracking = objective is Objective.MIN_TRACKING
+    base_dir = base_dir if base_dir is not None else Path.cwd()
+    goal = HOME if tracking and not sec.has("goal") else None
+    if goal is None:
+        goal = read_target(sec.section("goal", required=True), camera_axis)
     via = []
     if sec.has("via"):
         raw = sec.raw("via")
@@ -170,12 +223,35 @@ def read_task(sec: Section) -> TaskConfig:
             message=f"required key is missing: objective {objective.value} "
             "optimises over a fixed duration",
         )
+    target, roll, weights = None, RollMode.FREE, TrackingWeights()
+    if tracking:
+        target = read_target_motion(sec.section("target", required=True), base_dir)
+        roll = RollMode(sec.string("roll", roll.value, choices=[r.value for r in RollMode]))
+        weights = read_weights(sec.section("weights"))
     rest = sec.raw("rest", True)
     if not isinstance(rest, bool):
         raise sec.error("rest", "true or false", rest)
     tilt_cone = sec.angle("tilt_cone", None, minimum=0.0, maximum=math.pi, strict=True)
     cone_axis = unit_vector(sec, "cone_axis", camera_axis)
     sec.finish()
+    if tracking and path is PathKind.GEODESIC:
+        raise ConfigError(
+            sec.key_path("path"),
+            "free with objective: min_tracking",
+            path.value,
+            sec.line_of("path"),
+            source=sec.source,
+            message="a moving target is tracked on a free path (path: free)",
+        )
+    if tracking and via:
+        raise ConfigError(
+            sec.key_path("via"),
+            "no via targets with objective: min_tracking",
+            None,
+            sec.line_of("via"),
+            source=sec.source,
+            message="via targets have no place in tracking a moving target: remove task.via",
+        )
     if path is PathKind.GEODESIC and not rest:
         raise ConfigError(
             sec.key_path("rest"),
@@ -186,5 +262,69 @@ def read_task(sec: Section) -> TaskConfig:
             message="a geodesic path starts and ends at rest (rest: true)",
         )
     return TaskConfig(
-        objective, path, start, goal, tuple(via), duration, camera_axis, rest, tilt_cone, cone_axis
+        objective,
+        path,
+        start,
+        goal,
+        tuple(via),
+        duration,
+        camera_axis,
+        rest,
+        tilt_cone,
+        cone_axis,
+        target,
+        roll,
+        weights,
     )
+
+
+def read_weights(sec: Section | None) -> TrackingWeights:
+    d = TrackingWeights()
+    if sec is None:
+        return d
+    out = {
+        key: sec.number(key, getattr(d, key), minimum=0.0)
+        for key in ("pointing", "torque", "roll_rate")
+    }
+    sec.finish()
+    if out["pointing"] <= 0:
+        raise sec.error("pointing", "a number > 0 (the tracking objective)", out["pointing"])
+    return TrackingWeights(**out)
+
+
+def _direction(sec: Section, key: str) -> np.ndarray:
+    """A direction given as {point: [x, y, z]} (a point seen from O), normalised."""
+    sub = sec.section(key, required=True)
+    direction = unit_vector(sub, "point")
+    sub.finish()
+    return direction
+
+
+def read_target_motion(sec: Section, base_dir: Path) -> TargetMotion:
+    law = TargetLaw(sec.string("law", choices=[x.value for x in TargetLaw]))
+    key = sec.path
+    if law is TargetLaw.CONSTANT_RATE:
+        start = _direction(sec, "start")
+        axis = unit_vector(sec, "axis", np.array([0.0, 0.0, 1.0]))
+        rate = sec.angle("rate")
+        sec.finish()
+        return TargetMotion(law, start=start, axis=axis, rate=float(rate), key=key)
+    if law is TargetLaw.SINUSOID:
+        center = _direction(sec, "center")
+        amplitude = sec.angle("amplitude", n=2)
+        frequency = sec.vector("frequency", 2, unit=" [Hz]")
+        if np.any(frequency < 0):
+            raise sec.error("frequency", "2 numbers >= 0 [Hz]", frequency.tolist())
+        phase = sec.angle("phase", np.zeros(2), n=2)
+        sec.finish()
+        return TargetMotion(
+            law, center=center, amplitude=amplitude, frequency=frequency, phase=phase, key=key
+        )
+    file_name = sec.string("file")
+    path = Path(file_name)
+    if not path.is_absolute():
+        path = base_dir / path
+    if not path.is_file():
+        raise sec.error("file", "an existing CSV file (relative to the config's folder)", file_name)
+    sec.finish()
+    return TargetMotion(law, file=path, key=key)

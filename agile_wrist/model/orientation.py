@@ -8,6 +8,8 @@ The extraction functions use CasADi operations, so they serve floats and SX alik
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 
@@ -126,3 +128,15 @@ def euler_to_matrices(alpha: np.ndarray) -> np.ndarray:
     ry = stack([[c[:, 1], zero, -s[:, 1]], [zero, one, zero], [s[:, 1], zero, c[:, 1]]])
     rz = stack([[c[:, 2], s[:, 2], zero], [-s[:, 2], c[:, 2], zero], [zero, zero, one]])
     return rz @ ry @ rx
+
+
+def angle_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Angle [rad] between unit vectors (rows), 2 atan2(|u - v|, |u + v|): exact near 0."""
+    return 2 * np.arctan2(np.linalg.norm(u - v, axis=1), np.linalg.norm(u + v, axis=1))
+
+
+def rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle [rad] of the rotation between orientations (n, 3, 3): |a - b|_F = 2 sqrt(2)
+    sin(theta / 2), exact near 0 where the trace formula loses half the digits."""
+    chord = np.linalg.norm(a - b, axis=(1, 2)) / (2 * math.sqrt(2))
+    return 2 * np.arcsin(np.clip(chord, 0.0, 1.0))

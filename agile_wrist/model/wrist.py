@@ -310,6 +310,26 @@ class Model:
             )
         return cache[key]
 
+    def pointing_function(self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False):
+        """ "pointing": (alpha, dalpha) -> (camera[3], omega[3]): the camera axis (platform
+        frame `camera_axis`) in base coordinates and the platform angular velocity (base), what
+        a tracking objective reads; with `compiled`, C with its first and second derivatives."""
+        key = ("pointing", compiled) + tuple(float(x) for x in camera_axis)
+        cache = self.__dict__.setdefault("_compiled_cache", {})
+        if key not in cache:
+            g = self._graph
+            f = self._function(
+                "pointing",
+                ("alpha", "dalpha"),
+                [("camera", g.a.T @ ca.DM(key[2:])), ("omega", g.omega_p)],
+            )
+            if compiled:
+                from .compiled import with_derivatives
+
+                f = with_derivatives(f)
+            cache[key] = f
+        return cache[key]
+
     @cached_property
     def _leg_frames(self) -> ca.Function:
         legs = self._graph.legs

@@ -63,9 +63,13 @@ def csv_text(columns: list[str], rows: np.ndarray) -> str:
     return "\n".join(lines) + "\n"
 
 
-def trajectory_csv(traj: Trajectory) -> str:
-    """The trajectory table, columns CSV_COLUMNS."""
-    return csv_text(CSV_COLUMNS, trajectory_rows(traj))
+def trajectory_csv(traj: Trajectory, extra: dict[str, np.ndarray] | None = None) -> str:
+    """The trajectory table, columns CSV_COLUMNS, then any `extra` columns (name -> (N,))."""
+    extra = extra or {}
+    rows = trajectory_rows(traj)
+    if extra:
+        rows = np.column_stack([rows, *extra.values()])
+    return csv_text(CSV_COLUMNS + list(extra), rows)
 
 
 @dataclass(frozen=True)
@@ -173,3 +177,76 @@ def read_motion_csv(path: Path) -> MotionTable:
         data[:, 4 + 3 * groups["dalpha"] : 7 + 3 * groups["dalpha"]] if groups["ddalpha"] else None
     )
     return MotionTable(t, alpha, dalpha, ddalpha)
+
+
+def read_direction_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(t (N,), unit directions (N, 3)) from a CSV with a header and columns t, x, y, z (a
+    direction, or a point seen from O). ConfigError names the file, column and line of a
+    missing column, a non-number, a zero direction or a time that does not increase."""
+    path = Path(path)
+    src = str(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(
+            src, "a readable CSV file", None, message=f"cannot read it ({exc})"
+        ) from None
+    if not lines or not lines[0].strip():
+        raise ConfigError(src, "a header row", None, 1, message="empty file, no header row")
+    header = [h.strip() for h in lines[0].split(",")]
+    col = {name: i for i, name in enumerate(header)}
+    missing = [c for c in ("t", "x", "y", "z") if c not in col]
+    if missing:
+        raise ConfigError(
+            src,
+            "columns t, x, y, z",
+            header,
+            1,
+            message=f"missing column(s) {', '.join(missing)} in the header {lines[0].strip()!r}",
+        )
+    rows = []
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        cells = line.split(",")
+        if len(cells) != len(header):
+            raise ConfigError(
+                src,
+                f"{len(header)} comma-separated values",
+                len(cells),
+                number,
+                message=f"{len(cells)} values where the header has {len(header)}",
+            )
+        row = []
+        for name in ("t", "x", "y", "z"):
+            text = cells[col[name]].strip()
+            try:
+                value = float(text)
+            except ValueError:
+                raise ConfigError(f"{src}: column {name}", "a number", text, number) from None
+            if not math.isfinite(value):
+                raise ConfigError(f"{src}: column {name}", "a finite number", text, number)
+            row.append(value)
+        if math.hypot(*row[1:]) < 1e-12:
+            raise ConfigError(f"{src}: columns x, y, z", "a non-zero direction", row[1:], number)
+        rows.append((number, row))
+    if len(rows) < 2:
+        raise ConfigError(
+            src,
+            "at least 2 data rows",
+            len(rows),
+            message=f"{len(rows)} data row(s); a target path needs at least 2",
+        )
+    data = np.array([r for _, r in rows])
+    dt = np.diff(data[:, 0])
+    if np.any(dt <= 0):
+        k = int(np.flatnonzero(dt <= 0)[0]) + 1
+        raise ConfigError(
+            f"{src}: column t",
+            "strictly increasing times",
+            data[k, 0],
+            rows[k][0],
+            message=f"time {data[k, 0]!r} does not increase (previous row has {data[k - 1, 0]!r})",
+        )
+    d = data[:, 1:]
+    return data[:, 0], d / np.linalg.norm(d, axis=1, keepdims=True)

@@ -22,7 +22,7 @@ As in TOPP-RA's constraint modules, the equation is stated once and its coeffici
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -104,14 +104,16 @@ class TorqueSpeedEnvelope:
     stall: float
     no_load: float
 
-    def rows(self, tau, w) -> list:
-        """(s_t m10 + s_w stall / no_load w10) / stall <= 1 for the four sign pairs."""
+    def scaled(self, tau, w) -> list:
+        """(s_t m10 + s_w stall / no_load w10) / stall for the four sign pairs, each <= 1."""
         k = self.stall / self.no_load
         return [
-            (sign_t * tau + sign_w * k * w) / self.stall <= 1
-            for sign_t in (1, -1)
-            for sign_w in (1, -1)
+            (sign_t * tau + sign_w * k * w) / self.stall for sign_t in (1, -1) for sign_w in (1, -1)
         ]
+
+    def rows(self, tau, w) -> list:
+        """The four rows scaled(...) <= 1."""
+        return [e <= 1 for e in self.scaled(tau, w)]
 
     def path_rows(self, tau, w_hat: np.ndarray, sqrt_b) -> list:
         """Path form, |w10| = |w_hat| sqrt(b):
@@ -265,3 +267,24 @@ def limit_series(
     return LimitSet.from_config(limits, task).series(
         traj.tau, traj.motor_speed, traj.singularity_margin, camera
     )
+
+
+def backed_off(limits, task, backoff: float):
+    """Limits and task with every bound tightened by the fraction `backoff`."""
+    if backoff == 0:
+        return limits, task
+    keep = 1 - backoff
+
+    def scale(x):
+        return None if x is None else x * keep
+
+    nlp_limits = replace(
+        limits,
+        torque=scale(limits.torque),
+        speed=scale(limits.speed),
+        stall_torque=scale(limits.stall_torque),
+        no_load_speed=scale(limits.no_load_speed),
+        min_conditioning=limits.min_conditioning * (1 + backoff),
+    )
+    nlp_task = replace(task, tilt_cone=scale(task.tilt_cone))
+    return nlp_limits, nlp_task

@@ -39,6 +39,9 @@ class OptimizationResult:
     usage: list[LimitSeries] = field(default_factory=list)
     camera: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
+    tracking: dict | None = None  # min_tracking: acquisition, errors, binding limits
+    target: np.ndarray | None = None  # min_tracking: target directions on the dense grid
+    pointing_error: np.ndarray | None = None  # min_tracking: [rad] on the dense grid
 
     @property
     def ok(self) -> bool:
@@ -77,6 +80,7 @@ class OptimizationResult:
                 "min_time": "s",
                 "min_torque": "N^2 m^2 s",
                 "min_energy": "J (positive mechanical work + regularisation)",
+                "min_tracking": "pointing and torque integral / (w_torque duration)",
             }[self.objective.value],
             "path": self.path.value,
             "duration": num(self.duration),
@@ -99,4 +103,5 @@ class OptimizationResult:
                 for s in self.usage
             },
             "notes": self.notes,
+            **({"tracking": self.tracking} if self.tracking is not None else {}),
         }

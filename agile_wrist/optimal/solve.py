@@ -23,6 +23,7 @@ from ..motion import GeodesicPath
 from .free_path import plan_phase_durations, solve_free
 from .geodesic import path_problem, solve_geodesic
 from .guess import free_guess
+from .limits import backed_off
 from .recheck import evaluate_plan, hidden_margin_points, merge_points, violated_points
 from .result import OptimizationResult, SolveStatus
 from .targets import holding_problem, resolve_targets
@@ -38,6 +39,10 @@ def optimize(
     """Solve the config's task under its limits; `progress` receives one line per step."""
     say = progress or log.info
     task, limits, solver = config.task, config.limits, config.solver
+    if task.objective is Objective.MIN_TRACKING:
+        from .tracking import optimize_tracking
+
+        return optimize_tracking(model, config, progress)
     # The NLP sees limits tightened by solver.backoff, so that the motion between nodes keeps
     # the true limits, which the dense re-check (and `agile-wrist report`) hold it to.
     nlp_limits, nlp_task = backed_off(limits, task, solver.backoff)
@@ -189,27 +194,6 @@ def nlp_functions(model, task, solver, result, say):
     if elapsed > 0.5:
         say(f"compiled the model and its derivatives to C in {elapsed:.3g} s (cached)")
     return functions
-
-
-def backed_off(limits, task, backoff: float):
-    """Limits and task with every bound tightened by the fraction `backoff`."""
-    if backoff == 0:
-        return limits, task
-    keep = 1 - backoff
-
-    def scale(x):
-        return None if x is None else x * keep
-
-    nlp_limits = replace(
-        limits,
-        torque=scale(limits.torque),
-        speed=scale(limits.speed),
-        stall_torque=scale(limits.stall_torque),
-        no_load_speed=scale(limits.no_load_speed),
-        min_conditioning=limits.min_conditioning * (1 + backoff),
-    )
-    nlp_task = replace(task, tilt_cone=scale(task.tilt_cone))
-    return nlp_limits, nlp_task
 
 
 def diagnose_failure(model, config, result, outcome, say):

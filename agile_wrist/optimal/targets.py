@@ -13,10 +13,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Target, TargetKind, TaskConfig
+from ..config import Target, TargetKind, TargetLaw, TargetMotion, TaskConfig
 from ..errors import ConfigError
 from ..model import LEG_NAMES, Model
-from ..model.orientation import euler_from_matrix, euler_to_matrix, pointing_matrix
+from ..model.orientation import (
+    euler_from_matrix,
+    euler_to_matrix,
+    orthonormal_complement,
+    pointing_matrix,
+)
+from ..motion.spline import cubic_spline
+from ..motion.tables import read_direction_csv
 
 ROLL_SAMPLES = 72  # rolls tried where the roll is free (every 5 degrees)
 
@@ -145,3 +152,52 @@ def holding_problem(
                     f"outside the {math.degrees(task.tilt_cone):.4g} deg tilt cone"
                 )
     return None
+
+
+def rotate(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rodrigues: the unit vectors v (n, 3) or (3,) turned by `angle` (n,) about the unit
+    `axis` (n, 3) or (3,)."""
+    angle = np.asarray(angle, float)[..., None]
+    axis = np.broadcast_to(axis, np.broadcast_shapes(np.shape(axis), angle.shape[:-1] + (3,)))
+    v = np.broadcast_to(v, axis.shape)
+    cos, sin = np.cos(angle), np.sin(angle)
+    along = np.sum(axis * v, axis=-1, keepdims=True)
+    return v * cos + np.cross(axis, v) * sin + axis * along * (1 - cos)
+
+
+class TargetPath:
+    """The direction the camera must look at against time (task.target), unit, base frame:
+    `at(t)` (n, 3); beyond a table's last row the direction holds."""
+
+    def __init__(self, motion: TargetMotion):
+        self.motion = motion
+        if motion.law is TargetLaw.TABLE:
+            self._t, self._d = read_direction_csv(motion.file)
+        if motion.law is TargetLaw.SINUSOID:
+            self._u, self._v = orthonormal_complement(motion.center)
+
+    def at(self, t) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t, float))
+        m = self.motion
+        if m.law is TargetLaw.CONSTANT_RATE:
+            return rotate(m.start, m.axis, m.rate * t)
+        if m.law is TargetLaw.SINUSOID:
+            tilt = m.amplitude[None, :] * np.sin(
+                2 * np.pi * m.frequency[None, :] * t[:, None] + m.phase[None, :]
+            )
+            return rotate(rotate(m.center, self._v, tilt[:, 1]), self._u, tilt[:, 0])
+        # table: the not-a-knot spline of each component, normalised (C2, on the sphere)
+        tq = np.clip(t, self._t[0], self._t[-1])
+        d = cubic_spline(self._t, self._d, tq)[0]
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    def predicted(self, now: float, times, dt: float) -> np.ndarray:
+        """Directions at future `times`, extrapolated at constant angular velocity from the
+        samples at now - dt and now (what a tracker that only sees the target can do)."""
+        previous, current = self.at([now - dt, now])
+        axis = np.cross(previous, current)
+        s, c = np.linalg.norm(axis), float(previous @ current)
+        if s < 1e-15:
+            return np.repeat(current[None, :], np.size(times), axis=0)
+        rate = np.arctan2(s, c) / dt
+        return rotate(current, axis / s, rate * (np.asarray(times, float) - now))

@@ -13,7 +13,7 @@ from agile_wrist.config import parse_config
 from agile_wrist.model import Model
 from agile_wrist.model.orientation import euler_from_matrix
 from agile_wrist.motion import cosine_law
-from agile_wrist.simulate import simulate
+from agile_wrist.simulation import simulate
 from agile_wrist.tools.mujoco import mjcf
 
 PAYLOAD = {"mass": 0.05, "com": [0, 0, 0.03], "inertia": [[2e-5, 0, 0], [0, 2e-5, 0], [0, 0, 1e-5]]}

@@ -6,7 +6,13 @@ the standalone HTML, the text summaries. Imports `config`, `model`, `motion`, `o
 from .data import SCHEMA_ID, MotorReport, ReportData, Violation, build_report
 from .feasibility import DEFAULT_REFINE, report, report_motion
 from .html import report_html
-from .summaries import optimize_summary, report_summary, simulate_summary, torques_summary
+from .summaries import (
+    optimize_summary,
+    report_summary,
+    simulate_summary,
+    torques_summary,
+    track_summary,
+)
 
 __all__ = [
     "DEFAULT_REFINE",
@@ -22,4 +28,5 @@ __all__ = [
     "report_summary",
     "simulate_summary",
     "torques_summary",
+    "track_summary",
 ]

@@ -151,11 +151,13 @@ def run_periods(
     n_periods: int,
     width: int,
     progress: Callable[[int, int], None] | None = None,
-) -> np.ndarray:
-    """y of every period (24, n_periods): `period` mapped over stretches of CHUNK periods,
-    the state carried from one stretch to the next."""
+    maps: dict | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(y of every period (24, n_periods), the state s after the last): `period` mapped over
+    stretches of CHUNK periods, the state carried from one stretch to the next; `maps` keeps
+    the mapped Functions between calls."""
     out = np.empty((sum(size for _, size in OUTPUTS), n_periods))
-    maps: dict[int, ca.Function] = {}
+    maps = {} if maps is None else maps
     s = s0
     for start in range(0, n_periods, CHUNK):
         size = min(CHUNK, n_periods - start)
@@ -167,6 +169,63 @@ def run_periods(
         s = np.asarray(states, float)[:, -1]
         if progress is not None:
             progress(start + size, n_periods)
+    return out, s
+
+
+class ClosedLoop:
+    """The compiled controller-and-plant period of a config (see the module docstring), and
+    the loop state it starts from."""
+
+    def __init__(self, config: Config, alpha0):
+        sim = config.simulate
+        self.sim = sim
+        self.nominal = Model(config.robot)
+        self.plant_model = Model(config.plant_robot)
+        nominal_params = MotorParameters.of(config.motors, config.limits)
+        self.plant_params = MotorParameters.of(config.plant_motors, config.limits)
+        self.kp, self.kd = gains(config, self.nominal, nominal_params, alpha0)
+        self.quantum = encoder_quantum(sim, self.plant_params)
+        self.plant = Plant(self.plant_model, self.plant_params, sim.coulomb_speed)
+        self.ff = feedforward_function(self.nominal, nominal_params, sim.coulomb_speed)
+        self.period = compiled(
+            period_function(
+                self.plant, self.ff, sim, self.kp, self.kd, self.quantum, sim.controller.feedforward
+            )
+        )
+        self.width = 3 * sim.substeps
+        self.maps: dict = {}
+
+    def initial_state(self, alpha, dalpha, reference) -> np.ndarray:
+        """s = (alpha, dalpha, e_prev, d_prev) with no derivative kick at the first sample."""
+        phi = np.asarray(self.plant.motor_angles(alpha), float).ravel()
+        phi_ref = np.asarray(self.ff(*reference)[1], float).ravel()
+        q = self.quantum
+        meas = phi if q is None else q * np.floor(phi / q + 0.5)
+        return np.concatenate([alpha, dalpha, phi_ref - meas, np.zeros(3)])
+
+    def references(self, plan, t0: float, n_periods: int) -> np.ndarray:
+        """The plan (anything with `at_times`) at every RK4 stage of n_periods periods from t0:
+        the R input of the period Function, (9, width n_periods)."""
+        sim = self.sim
+        steps = t0 + np.arange(n_periods * sim.substeps) * sim.step
+        refs = np.empty((9, self.width * n_periods))
+        for j, times in enumerate((steps, steps + sim.step / 2, steps + sim.step)):
+            _, a, v, u = plan.at_times(times)
+            refs[:, j::3] = np.vstack([a.T, v.T, u.T])
+        return refs
+
+    def run(self, s, refs, n_periods):
+        """(samples by OUTPUTS name, the state after) of n_periods periods from state s."""
+        y, s = run_periods(self.period, s, refs, n_periods, self.width, maps=self.maps)
+        return split_outputs(y), s
+
+
+def split_outputs(y: np.ndarray) -> dict[str, np.ndarray]:
+    """The rows of run_periods' y by OUTPUTS name, each (n_periods, size)."""
+    out, row = {}, 0
+    for name, size in OUTPUTS:
+        out[name] = y[row : row + size].T
+        row += size
     return out
 
 
@@ -180,10 +239,6 @@ def simulate_loop(
     """Run the closed loop along `reference`; the raw samples and what was built, as a dict."""
     sim = config.simulate
     build_start = time.perf_counter()
-    nominal = Model(config.robot)
-    plant_model = Model(config.plant_robot)
-    nominal_params = MotorParameters.of(config.motors, config.limits)
-    plant_params = MotorParameters.of(config.plant_motors, config.limits)
     end = reference.duration + sim.settle
     n_periods = int(round(end * sim.control_rate)) + 1
     n = sim.substeps
@@ -200,40 +255,27 @@ def simulate_loop(
         refs[:, j::3] = np.vstack([r.alpha.T, r.dalpha.T, r.ddalpha.T])
     ref = samples_at[0]
 
-    kp, kd = gains(config, nominal, nominal_params, ref.alpha[0])
-    quantum = encoder_quantum(sim, plant_params)
-    plant = Plant(plant_model, plant_params, sim.coulomb_speed)
-    ff = feedforward_function(nominal, nominal_params, sim.coulomb_speed)
-    period = compiled(period_function(plant, ff, sim, kp, kd, quantum, sim.controller.feedforward))
+    loop = ClosedLoop(config, ref.alpha[0])
     build_time = time.perf_counter() - build_start
-
     alpha0 = ref.alpha[0] + sim.initial_error
-    x0 = np.concatenate([alpha0, ref.dalpha[0]])
-    phi0 = np.asarray(plant.motor_angles(alpha0), float).ravel()
-    phi_ref0 = np.asarray(ff(ref.alpha[0], ref.dalpha[0], ref.ddalpha[0])[1], float).ravel()
-    meas0 = phi0 if quantum is None else quantum * np.floor(phi0 / quantum + 0.5)
-    # no derivative kick at the first sample
-    s0 = np.concatenate([x0, phi_ref0 - meas0, np.zeros(3)])
+    s0 = loop.initial_state(alpha0, ref.dalpha[0], (ref.alpha[0], ref.dalpha[0], ref.ddalpha[0]))
 
     start = time.perf_counter()
     with np.errstate(all="ignore"):
-        y = run_periods(period, s0, refs, n_periods, width, progress)
+        y, _ = run_periods(loop.period, s0, refs, n_periods, width, progress)
     wall = time.perf_counter() - start
-    samples, row = {}, 0
-    for name, size in OUTPUTS:
-        samples[name] = y[row : row + size].T
-        row += size
+    samples = split_outputs(y)
     samples["t"] = np.arange(n_periods) / sim.control_rate
     ref_rows = reference.at(samples["t"])
     return {
         "samples": samples,
         "reference": ref_rows,
-        "plant_model": plant_model,
-        "nominal_model": nominal,
-        "plant_params": plant_params,
-        "kp": np.asarray(kp, float),
-        "kd": np.asarray(kd, float),
-        "quantum": quantum,
+        "plant_model": loop.plant_model,
+        "nominal_model": loop.nominal,
+        "plant_params": loop.plant_params,
+        "kp": np.asarray(loop.kp, float),
+        "kd": np.asarray(loop.kd, float),
+        "quantum": loop.quantum,
         "build_time_s": build_time,
         "wall_time_s": wall,
         "camera_axis": camera_axis,

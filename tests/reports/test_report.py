@@ -181,7 +181,7 @@ def test_html_is_standalone_and_json_validates(tmp_path):
     assert len(parser.urls) == 4  # torque, speed, torque-speed plane, margin timeline
     assert (out / "report.pdf").read_bytes().startswith(b"%PDF")
     schema = json.loads(
-        resources.files("agile_wrist.report").joinpath("report_schema.json").read_text()
+        resources.files("agile_wrist.reports").joinpath("report_schema.json").read_text()
     )
     jsonschema.validate(report, schema)
     assert report["motors"]["C"]["margins_pct"]["envelope"] is not None

@@ -2,32 +2,19 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 
 from ..model import LEG_NAMES, rms
-from ..model.orientation import euler_to_matrices
+from ..model.orientation import angle_between, euler_to_matrices, rotation_angle
 
 
 class SimulationStatus(Enum):
     TRACKED = "tracked"  # the plant followed (within simulate.max_pointing_error, if given)
     EXCEEDED = "exceeded"  # the pointing error broke simulate.max_pointing_error
     SINGULAR = "singular"  # the plant reached a singular or unreachable pose: it stopped there
-
-
-def angle_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Angle [rad] between unit vectors (rows), 2 atan2(|u - v|, |u + v|): exact near 0."""
-    return 2 * np.arctan2(np.linalg.norm(u - v, axis=1), np.linalg.norm(u + v, axis=1))
-
-
-def rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Angle [rad] of the rotation between orientations (n, 3, 3): |a - b|_F = 2 sqrt(2)
-    sin(theta / 2), exact near 0 where the trace formula loses half the digits."""
-    chord = np.linalg.norm(a - b, axis=(1, 2)) / (2 * math.sqrt(2))
-    return 2 * np.arcsin(np.clip(chord, 0.0, 1.0))
 
 
 @dataclass

@@ -56,6 +56,16 @@ def optimize_summary(result: OptimizationResult, leg_names) -> str:
                 f"{leg:<6}{np.abs(traj.tau[:, i]).max():>18.6g}{tau_rms[i]:>15.6g}"
                 f"{np.abs(traj.motor_speed[:, i]).max():>20.6g}"
             )
+        if result.tracking is not None:
+            m = result.tracking
+            when = (
+                f"from t = {m['acquisition_time_s']:.4g} s" if m["acquired"] else "never acquired"
+            )
+            lines.append("")
+            lines.append(
+                f"tracking: on target (< {m['tolerance_deg']:g} deg) {when}; after that max "
+                f"{m['max_pointing_error_deg']:.4g} deg, RMS {m['rms_pointing_error_deg']:.4g} deg"
+            )
         binding = result.binding()
         if binding:
             lines.append("")
@@ -114,3 +124,25 @@ def simulate_summary(result) -> str:
             f"{np.abs(result.tau[:, i]).max():>21.6g}{sat[leg]:>15.4g}"
         )
     return "\n".join(lines)
+
+
+def track_summary(result) -> str:
+    """Acquisition and errors, then the re-planning times against the deadline."""
+    j = result.to_json()
+    when = (
+        f"from t = {j['acquisition_time_s']:.4g} s"
+        if j["acquisition_time_s"] is not None
+        else "never acquired"
+    )
+    st = j["solve_time_s"]
+    return "\n".join(
+        [
+            f"status: {j['status']}: {result.message}",
+            f"on target (< {j['tracking']['tolerance_deg']:g} deg) {when}; after that max "
+            f"{j['max_pointing_error_deg']:.4g} deg, RMS {j['rms_pointing_error_deg']:.4g} deg",
+            f"{j['replans']} re-plans every {1e3 * j['interval']:.4g} ms over {j['horizon']} "
+            f"nodes ({j['preview']} preview): solve p50 {1e3 * st['p50']:.3g} ms, p95 "
+            f"{1e3 * st['p95']:.3g} ms, max {1e3 * st['max']:.3g} ms; {j['deadline_misses']} "
+            f"deadline miss(es); {j['iterations']['mean']:.3g} iterations on average",
+        ]
+    )

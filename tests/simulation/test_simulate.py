@@ -16,7 +16,7 @@ from agile_wrist.cli import main
 from agile_wrist.config import parse_config
 from agile_wrist.model import Model
 from agile_wrist.model.orientation import euler_to_matrix
-from agile_wrist.simulate import SimulationStatus, simulate
+from agile_wrist.simulation import SimulationStatus, simulate
 
 PAYLOAD = {"mass": 0.05, "com": [0, 0, 0.03], "inertia": [[2e-5, 0, 0], [0, 2e-5, 0], [0, 0, 1e-5]]}
 PAPER = {

@@ -1,0 +1,591 @@
+"""Tracking a moving target: one transcription for the offline optimum (`optimize` with
+objective min_tracking) and for the receding-horizon tracker (`agile-wrist track`).
+
+Over n intervals of length h, states alpha, dalpha at the nodes, ddalpha = u_k constant on
+each interval (the double integrator integrated exactly), the start state x0 and the target
+directions at the nodes and the interval midpoints as parameters. Objective
+
+    integral of  w_pointing e^2 + w_torque sum_X (m10_X / tau_ref_X)^2 + w_roll (omega . c)^2
+
+(pointing and roll by Simpson's rule on nodes and midpoints, so that the motion between
+nodes is held to the target too; torques trapezoidal on the interval ends), e the angle
+between the camera axis c and the target, as the chord |c - d|^2 = 4 sin^2(e / 2) (e^2 to
+second order: 2.5e-5 relative at 1 deg), tau_ref the torque limits (1 N m where none), the
+roll term only with roll: min_rate. The objective is a sum of squared residuals divided by
+w_torque T (T = n h), so Ipopt sees numbers of order one and a Gauss-Newton real-time
+iteration (method "rti", for the tracker) solves one convex QP per iteration.
+Every limit of optimal.limits applies: torques at both ends of every interval, speeds,
+envelope, singularity margin and serial measure, reach and tilt cone at the nodes.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..config import Config, Objective, PathKind, RollMode
+from ..model import Model
+from ..model.compiled import CompilerUnavailable
+from ..model.orientation import angle_between, euler_from_matrix, pointing_matrix
+from ..motion import PiecewiseQuadratic
+from .limits import LimitSet, backed_off
+from .nlp import check_points
+from .recheck import evaluate_plan, merge_points, violated_points
+from .result import OptimizationResult, SolveStatus
+from .targets import TargetPath, holding_problem, resolve_targets
+
+log = logging.getLogger(__name__)
+V_SCALE, U_SCALE = 1.0, 100.0  # [rad/s], [rad/s^2]: variable scaling of the transcription
+STEP_TOL = 1e-6  # real-time iteration: converged below this step (scaled accelerations)
+
+
+@dataclass
+class TrackingSolution:
+    plan: PiecewiseQuadratic
+    w: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    solve_time_s: float
+    objective: float
+
+
+class _Evaluator:
+    """A casadi.Function evaluated into preallocated numpy arrays (Function.buffer): no
+    conversion of its outputs, which costs more than the arithmetic at these sizes. Returns
+    scalars as floats, vectors as 1-D arrays and matrices as 2-D (dense outputs only)."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self._buffer, self._trigger = f.buffer()
+        self._in = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._out = []
+        for i in range(f.n_out()):
+            rows, cols = f.size_out(i)
+            out = np.zeros((rows, cols), order="F") if cols > 1 else np.zeros(rows)
+            self._out.append(out)
+            self._buffer.set_res(i, memoryview(out.reshape(-1, order="F")))
+        for i, arr in enumerate(self._in):
+            self._buffer.set_arg(i, memoryview(arr))
+
+    def __call__(self, *args):
+        for buf, arg in zip(self._in, args, strict=True):
+            buf[:] = np.ravel(arg)
+        self._trigger()
+        return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]
+
+
+class TrackingNlp:
+    """The transcription, built once: `solve(x0, targets, guess)` for any start state and
+    target directions (parameters), warm-started from `guess`."""
+
+    def __init__(
+        self,
+        model: Model,
+        task,
+        limits,
+        n: int,
+        h: float,
+        *,
+        compiled: bool = True,
+        max_iter: int = 1000,
+        tol: float = 1e-8,
+        extra: dict[int, list[float]] | None = None,
+        verbose: bool = False,
+        method: str = "ipopt",
+        method_options: dict | None = None,
+        condensed: bool = False,
+    ):
+        self.n, self.h, self.condensed = n, h, condensed
+        start = time.perf_counter()
+        camera_axis = task.camera_axis
+        try:
+            tau_fun, state_fun = model.nlp_functions(camera_axis, compiled=compiled)
+            point_fun = model.pointing_function(camera_axis, compiled=compiled)
+        except CompilerUnavailable:
+            tau_fun, state_fun = model.nlp_functions(camera_axis)
+            point_fun = model.pointing_function(camera_axis)
+        acc = ca.MX.sym("acc", 3, n)
+        x0 = ca.MX.sym("x0", 6)
+        targets = ca.MX.sym("targets", 3, n + 1)
+        u = U_SCALE * acc
+        g, lbg, ubg = [], [], []
+
+        def add(expr, lo, hi):
+            expr = ca.vec(expr)
+            g.append(expr)
+            lbg.append(np.full(expr.shape[0], lo))
+            ubg.append(np.full(expr.shape[0], hi))
+
+        alpha = ca.MX.sym("alpha", 3, n + 1)
+        vel = ca.MX.sym("vel", 3, n + 1)
+        v = V_SCALE * vel
+        add(alpha[:, 0] - x0[0:3], 0, 0)
+        add((v[:, 0] - x0[3:6]) / V_SCALE, 0, 0)
+        add(alpha[:, 1:] - alpha[:, :-1] - v[:, :-1] * h - 0.5 * u * h**2, 0, 0)
+        add((v[:, 1:] - v[:, :-1] - u * h) / V_SCALE, 0, 0)
+        n_dynamics = 6 * (n + 1)  # the rows above: x0 and the exact integration
+        w = ca.vertcat(ca.vec(alpha), ca.vec(vel), ca.vec(acc))
+
+        pk, pth = check_points(n, extra)
+        tau_h = ca.DM(pth).T * h
+        rows = list(pk)
+        a_pts = (
+            alpha[:, rows]
+            + v[:, rows] * ca.repmat(tau_h, 3, 1)
+            + 0.5 * u[:, rows] * ca.repmat(tau_h, 3, 1) ** 2
+        )
+        v_pts = v[:, rows] + u[:, rows] * ca.repmat(tau_h, 3, 1)
+        tau = tau_fun.map(pk.size)(a_pts, v_pts, u[:, rows])
+        state = state_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
+        point = point_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
+        limit_set = LimitSet.from_config(limits, task)
+        node_of = np.where(pth == 0, pk, pk + 1)  # the node whose speed goes with a torque
+        ends = np.flatnonzero((pth == 0) | (pth == 1))
+        for i, motor in enumerate(limit_set.motors):
+            if motor.torque is not None:
+                add(motor.torque.scaled(tau[i, :]), -1, 1)
+            if motor.speed is not None:  # node 0 is the given start state
+                add(motor.speed.scaled(state["w10"][i, 1:]), -1, 1)
+            if motor.envelope is not None:
+                w_at = state["w10"][i, list(node_of[ends])]
+                for expr in motor.envelope.scaled(tau[i, list(ends)], w_at):
+                    add(expr, -np.inf, 1)
+        if limit_set.margin is not None:
+            add(state["margin"][:, 1:] - limit_set.margin.bound, 0, np.inf)
+            add(state["serial"][:, 1:] - limit_set.margin.bound, 0, np.inf)
+        if limit_set.margin is None:  # else implied: a leg stretched flat breaks the serial bound
+            add(state["reach"][:, 1:], 0, np.inf)
+        if limit_set.tilt is not None:
+            add(
+                ca.mtimes(ca.DM(limit_set.tilt.axis).T, state["camera"][:, 1:])
+                - math.cos(limit_set.tilt.half_angle),
+                0,
+                np.inf,
+            )
+
+        weights = task.weights
+        ref = limits.torque if limits.torque is not None else np.ones(3)
+        scale = weights.torque * n * h if weights.torque > 0 else weights.pointing * n * h
+        # Pointing (and roll) by Simpson's rule on every interval, nodes and midpoints, so that
+        # the motion between nodes is held to the target too: node weights h/6 at the ends,
+        # 2 h/6 inside, 4 h/6 at every midpoint.
+        a_mid = alpha[:, :-1] + v[:, :-1] * (h / 2) + u * (h**2 / 8)
+        v_mid = v[:, :-1] + u * (h / 2)
+        mid = point_fun.map(n).call({"alpha": a_mid, "dalpha": v_mid})
+        t_mid = ca.MX.sym("targets_mid", 3, n)
+        node_w = np.r_[1.0, 2.0 * np.ones(n - 1), 1.0] * h / 6
+        mid_w = 4.0 * h / 6 * np.ones(n)
+
+        def weighted(columns, weights_per_column, weight):
+            root = ca.DM(np.sqrt(weight * weights_per_column / scale)).T
+            return ca.vec(columns * ca.repmat(root, columns.shape[0], 1))
+
+        residuals = [
+            weighted(point["camera"] - targets, node_w, weights.pointing),
+            weighted(mid["camera"] - t_mid, mid_w, weights.pointing),
+            weighted(tau[:, : 2 * n] / ca.DM(ref), np.full(2 * n, h / 2), weights.torque),
+        ]
+        if task.roll is RollMode.MIN_RATE:
+
+            def roll(p):
+                return ca.sum1(p["omega"] * p["camera"])
+
+            residuals += [
+                weighted(roll(point), node_w, weights.roll_rate),
+                weighted(roll(mid), mid_w, weights.roll_rate),
+            ]
+        p = ca.vertcat(x0, ca.vec(targets), ca.vec(t_mid))
+        residual = ca.vertcat(*residuals)
+        constraints = ca.vertcat(*g)
+        self._sizes = (3 * (n + 1), 3 * (n + 1), 3 * n)
+        self._x0 = np.zeros(6)
+        self._n_dynamics = n_dynamics
+        self.lbg = np.concatenate(lbg)
+        self.ubg = np.concatenate(ubg)
+        self.method = method
+        self._lam_g = None
+        self._lam_x = None
+        if method == "rti":
+            self._build_rti(w, p, residual, constraints, max_iter, method_options or {})
+        else:
+            opts = {
+                "print_time": False,
+                "expand": False,
+                "ipopt.print_level": 5 if verbose else 0,
+                "ipopt.sb": "yes",
+                "ipopt.max_iter": max_iter,
+                "ipopt.tol": tol,
+                "ipopt.constr_viol_tol": 1e-9,
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_mult_bound_push": 1e-9,
+                "ipopt.mu_init": 1e-4,
+            }
+            nlp = {"x": w, "p": p, "f": ca.sumsqr(residual), "g": constraints}
+            self.solver = ca.nlpsol("tracking", "ipopt", nlp, opts)
+        self.build_time_s = time.perf_counter() - start
+
+    def _build_rti(self, w, p, residual, constraints, max_iter, options):
+        """Gauss-Newton SQP: at iterate w the QP min 1/2 d' (J'J + mu I) d + (J'r)' d subject to
+        lbg - g <= G d <= ubg - g (J, G the Jacobians of the residuals r and constraints g),
+        convex whatever the constraints' curvature; `max_iter` steps per solve.
+
+        Condensed (the tracker's default): the double integrator is linear, so the states are
+        exact affine functions of the start state and the accelerations, w = S u + b(x0), and
+        the QP is posed in u alone (3 n variables, no dynamics rows): the sparse Jacobians are
+        evaluated as they are and multiplied by the constant S."""
+        self._linearised = _Evaluator(
+            ca.Function(
+                "tracking_linearised",
+                [w, p],
+                [
+                    residual,
+                    ca.densify(ca.jacobian(residual, w)),
+                    constraints,
+                    ca.densify(ca.jacobian(constraints, w)),
+                ],
+                ["w", "p"],
+                ["r", "J", "c", "G"],
+            )
+        )
+        self._values = _Evaluator(
+            ca.Function("tracking_values", [w, p], [ca.sumsqr(residual), constraints])
+        )
+        self._mu = options.get("regularisation", 1e-10)
+        nw = w.shape[0]
+        if self.condensed:
+            self._s_matrix = self._condensing_matrix()
+            nu, rows = self._s_matrix.shape[1], constraints.shape[0] - self._n_dynamics
+            h_sp, a_sp = ca.Sparsity.dense(nu, nu), ca.Sparsity.dense(rows, nu)
+            self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
+        else:
+            h_sp = ca.Sparsity.dense(nw, nw)
+            a_sp = self._linearised.sparsity_out("G")
+            self._lbq, self._ubq = self.lbg, self.ubg
+        qp_opts = {"error_on_fail": False, **options.get("qpsol_options", {})}
+        self._qp = ca.conic(
+            "tracking_qp", options.get("qpsol", "daqp"), {"h": h_sp, "a": a_sp}, qp_opts
+        )
+        self._max_iter = max_iter
+
+    def _condensing_matrix(self) -> np.ndarray:
+        """S with w = S u_scaled + b(x0): alpha_k, vel_k of the exact integration per unit
+        scaled acceleration."""
+        n, h = self.n, self.h
+        na, nv, nu = self._sizes
+        s = np.zeros((na + nv + nu, nu))
+        for j in range(n):
+            for i in range(3):
+                col = 3 * j + i
+                for k in range(j + 1, n + 1):
+                    s[3 * k + i, col] = U_SCALE * ((k - j - 1) * h**2 + 0.5 * h**2)
+                    s[na + 3 * k + i, col] = U_SCALE * h / V_SCALE
+                s[na + nv + col, col] = 1.0
+        return s
+
+    def _full(self, u_scaled) -> np.ndarray:
+        """The full vector (alpha, vel, acc) of scaled accelerations from the last x0."""
+        alpha, dalpha, _ = self.unpack(u_scaled)
+        return np.concatenate(
+            [np.ravel(alpha), np.ravel(dalpha) / V_SCALE, np.asarray(u_scaled, float)]
+        )
+
+    def _violation(self, c, skip: int = 0) -> float:
+        """l1 violation of constraint values c (the rows after the first `skip`)."""
+        c = np.asarray(c, float).ravel()
+        lo, hi = self.lbg[skip:], self.ubg[skip:]
+        return float(np.sum(np.maximum(lo - c, 0) + np.maximum(c - hi, 0)))
+
+    def _solve_rti(self, guess, p, max_iter):
+        """Up to max_iter Gauss-Newton SQP steps, each shortened by a backtracking line search
+        on the l1 merit f + rho |violation| (rho from the QP's multipliers, Han-Powell) so that
+        the iterates do not cycle between active sets where torques bang on their limits."""
+        x = np.asarray(guess, float).copy()
+        success, iterations, f = False, 0, np.nan
+        rho, dyn = 0.0, self._n_dynamics if self.condensed else 0
+
+        def full(z):
+            return self._full(z) if self.condensed else z
+
+        def merit_of(z):
+            f_z, c_z = self._values(full(z), p)
+            return float(f_z) + rho * self._violation(c_z[dyn:], dyn)
+
+        for iterations in range(1, max_iter + 1):  # noqa: B007 (reported after the loop)
+            r, jac, c, gjac = self._linearised(full(x), p)
+            c = c[dyn:]
+            if self.condensed:
+                jac, gjac = jac @ self._s_matrix, gjac[dyn:] @ self._s_matrix
+            f = float(r @ r)
+            hess = 2 * jac.T @ jac + self._mu * np.eye(jac.shape[1])
+            grad = 2 * jac.T @ r
+            sol = self._qp(h=hess, g=grad, a=gjac, lba=self._lbq - c, uba=self._ubq - c)
+            step = np.asarray(sol["x"], float).ravel()
+            if not (self._qp.stats().get("success", False) and np.all(np.isfinite(step))):
+                break
+            lam = np.asarray(sol["lam_a"], float).ravel()
+            rho = max(rho, 1.1 * float(np.abs(lam).max(initial=0.0)))
+            viol = self._violation(c, dyn)
+            merit = f + rho * viol
+            slope = float(grad @ step) - rho * viol
+            # the full step where it stays feasible and lowers f (near the solution SQP steps are
+            # good even where they raise the merit by round-off, the Maratos effect); else
+            # backtracking on the merit
+            f_full, c_full = self._values(full(x + step), p)
+            feasible = self._violation(c_full[dyn:], dyn) <= max(1e-6, viol)
+            t = 1.0
+            if not (feasible and f_full <= f + 1e-10 * max(1.0, abs(f))):
+                noise = 1e-10 * max(1.0, abs(merit))
+                while (
+                    t > 1e-3 and merit_of(x + t * step) > merit + 1e-4 * t * min(slope, 0.0) + noise
+                ):
+                    t *= 0.5
+            x += t * step
+            # converged: a step below 1e-6 of the scaled accelerations (1e-4 rad/s^2) moves the
+            # platform by about 5e-9 rad over a 10 ms interval
+            if np.abs(t * step).max() < STEP_TOL:
+                success = True
+                break
+        c_end = self._values(full(x), p)[1][dyn:]
+        if not success:
+            success = self._violation(c_end, dyn) < 1e-6
+        return x, success, iterations, f
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(alpha (n+1, 3), dalpha (n+1, 3), ddalpha (n, 3)) of a solution vector (condensed:
+        the states integrated from the last start state)."""
+        na, nv, nu = self._sizes
+        ddalpha = U_SCALE * np.asarray(w, float)[-nu:].reshape(-1, 3)
+        if not self.condensed:
+            return w[:na].reshape(-1, 3), V_SCALE * w[na : na + nv].reshape(-1, 3), ddalpha
+        alpha, dalpha = [self._x0[:3]], [self._x0[3:]]
+        for uk in ddalpha:
+            alpha.append(alpha[-1] + dalpha[-1] * self.h + 0.5 * uk * self.h**2)
+            dalpha.append(dalpha[-1] + uk * self.h)
+        return np.array(alpha), np.array(dalpha), ddalpha
+
+    def pack(self, alpha, dalpha, ddalpha) -> np.ndarray:
+        if self.condensed:
+            return np.ravel(ddalpha) / U_SCALE
+        return np.concatenate(
+            [np.ravel(alpha), np.ravel(dalpha) / V_SCALE, np.ravel(ddalpha) / U_SCALE]
+        )
+
+    def solve(
+        self, x0, targets, mids, guess, *, t0: float = 0.0, warm: bool = False, max_iter=None
+    ):
+        """From state x0 (6), the target directions at the nodes (n+1, 3) and at the interval
+        midpoints (n, 3), warm-started from the solution vector `guess`."""
+        start = time.perf_counter()
+        self._x0 = np.asarray(x0, float).copy()  # the condensed states start here
+        p = [
+            x0,
+            np.ravel(np.asarray(targets).T, order="F"),
+            np.ravel(np.asarray(mids).T, order="F"),
+        ]
+        args = {
+            "x0": guess,
+            "p": np.concatenate(p),
+            "lbg": self.lbg,
+            "ubg": self.ubg,
+        }
+        if self.method == "rti":
+            w, success, iterations, f = self._solve_rti(
+                guess, args["p"], max_iter or self._max_iter
+            )
+            status = "converged" if success else "iteration limit"
+        else:
+            if warm and self._lam_g is not None:
+                args["lam_g0"], args["lam_x0"] = self._lam_g, self._lam_x
+            sol = self.solver(**args)
+            stats = self.solver.stats()
+            w = np.asarray(sol["x"], float).ravel()
+            self._lam_g = np.asarray(sol["lam_g"], float).ravel()
+            self._lam_x = np.asarray(sol["lam_x"], float).ravel()
+            success = bool(stats.get("success", False))
+            status = str(stats.get("return_status", ""))
+            iterations, f = int(stats.get("iter_count", -1)), float(sol["f"])
+        elapsed = time.perf_counter() - start
+        alpha, dalpha, ddalpha = self.unpack(w)
+        t = t0 + self.h * np.arange(self.n + 1)
+        return TrackingSolution(
+            PiecewiseQuadratic(t, alpha, dalpha, ddalpha),
+            w,
+            success,
+            status,
+            iterations,
+            elapsed,
+            f,
+        )
+
+
+def pointing_guess(path: TargetPath, camera_axis, start_alpha, t) -> np.ndarray:
+    """Euler angles that point the camera along the target at times t, each roll the shortest
+    turn from the orientation before (the first from the start pose)."""
+    from ..model.orientation import euler_to_matrix
+
+    previous = euler_to_matrix(start_alpha)
+    out = []
+    for d in path.at(t):
+        a = pointing_matrix(camera_axis, d, 0.0, reference=previous.T)
+        out.append(euler_from_matrix(a))
+        previous = a
+    return np.unwrap(np.array(out), axis=0)
+
+
+def tracking_metrics(t, error, tolerance, usage=None, bound=None) -> dict:
+    """Acquisition (from then on the error stays below `tolerance`), max and RMS error after
+    it (over the whole motion where it never comes), the limits binding while the error
+    exceeds the tolerance, and whether `bound` is exceeded after acquisition."""
+    t, error = np.asarray(t, float), np.asarray(error, float)
+    above = np.flatnonzero(error >= tolerance)
+    if above.size == 0:
+        k = 0
+    elif above[-1] == t.size - 1:
+        k = None
+    else:
+        k = int(above[-1]) + 1
+    after = slice(k if k is not None else 0, None)
+    tail_t, tail_e = t[after], error[after]
+    if tail_t.size > 1 and tail_t[-1] > tail_t[0]:
+        rms = float(np.sqrt(np.trapezoid(tail_e**2, tail_t) / (tail_t[-1] - tail_t[0])))
+    else:
+        rms = float(np.sqrt(np.mean(tail_e**2)))
+    binding = []
+    if usage is not None and above.size:
+        off = error >= tolerance
+        for series in usage:
+            if np.any(series.usage[off] >= 0.99):
+                binding.append(series.label)
+    max_after = float(np.degrees(tail_e.max()))
+    out = {
+        "acquired": k is not None,
+        "acquisition_time_s": None if k is None else float(t[k]),
+        "max_pointing_error_deg": max_after,
+        "rms_pointing_error_deg": float(np.degrees(rms)),
+        "tolerance_deg": float(np.degrees(tolerance)),
+        "binding_limits": binding,
+    }
+    if bound is not None:
+        out["max_pointing_error_bound_deg"] = float(np.degrees(bound))
+        out["exceeded"] = bool(k is None or max_after > np.degrees(bound))
+    return out
+
+
+def optimize_tracking(
+    model: Model, config: Config, progress: Callable[[str], None] | None = None
+) -> OptimizationResult:
+    """The offline optimum of objective min_tracking over task.duration (see the module
+    docstring); the dense re-check and refinement as for the other objectives."""
+    say = progress or log.info
+    task, limits, solver = config.task, config.limits, config.solver
+    result = OptimizationResult(
+        SolveStatus.FAILED, "", Objective.MIN_TRACKING, PathKind.FREE, nodes=solver.nodes
+    )
+    start_wp = resolve_targets(task)[0]
+    reason = holding_problem(model, task, limits, [start_wp])
+    if reason:
+        result.status, result.message = SolveStatus.INFEASIBLE, reason
+        return result
+    start_alpha = euler_from_matrix(start_wp.orientation)
+    path = TargetPath(task.target)
+    n, h = solver.nodes, task.duration / solver.nodes
+    t = h * np.arange(n + 1)
+    nlp_limits, nlp_task = backed_off(limits, task, solver.backoff)
+    refine_level = 1 - solver.backoff / 2 if solver.backoff > 0 else 1.001
+    guess_alpha = pointing_guess(path, task.camera_axis, start_alpha, t)
+    guess_alpha[0] = start_alpha
+    guess_v = np.gradient(guess_alpha, h, axis=0)
+    guess_v[0] = 0.0
+    guess_u = np.diff(guess_v, axis=0) / h
+    x0 = np.concatenate([start_alpha, np.zeros(3)])
+    targets, mids = path.at(t), path.at(t[:-1] + h / 2)
+    say(f"min_tracking: {n} nodes over {task.duration:g} s, target {task.target.law.value}")
+
+    extra: dict[int, list[float]] = {}
+    guess = None
+    compiled = solver.compile.value != "false"
+    for round_ in range(solver.refinements + 1):
+        nlp = TrackingNlp(
+            model,
+            nlp_task,
+            nlp_limits,
+            n,
+            h,
+            compiled=compiled,
+            max_iter=solver.max_iter,
+            tol=solver.tol,
+            extra=extra,
+            verbose=solver.verbose,
+        )
+        if guess is None:
+            guess = nlp.pack(guess_alpha, guess_v, guess_u)
+        sol = nlp.solve(x0, targets, mids, guess)
+        result.build_time_s += nlp.build_time_s
+        result.solve_time_s += sol.solve_time_s
+        result.iterations += sol.iterations
+        result.ipopt_status = sol.status
+        if not sol.success:
+            result.status = SolveStatus.FAILED
+            result.message = (
+                f"the solver found no tracking motion within the limits (Ipopt: {sol.status}, "
+                f"{sol.iterations} iterations)"
+            )
+            return result
+        traj, usage, k, theta, camera = evaluate_plan(
+            model, task, limits, sol.plan, solver.check_factor
+        )
+        worst = max((s.max_usage for s in usage), default=0.0)
+        say(
+            f"  solve {round_}: {sol.status}, {sol.iterations} iterations, "
+            f"{sol.solve_time_s:.3g} s; worst limit usage on the dense grid {worst:.6f}"
+        )
+        more = violated_points(usage, k, theta, refine_level)
+        if not more or round_ == solver.refinements:
+            break
+        extra = merge_points(extra, more)
+        result.refinements += 1
+        guess = sol.w
+    camera = model.camera_path(traj.alpha, task.camera_axis)
+    target = path.at(traj.t)
+    error = angle_between(camera, target)
+    metrics = tracking_metrics(
+        traj.t, error, config.tracking.tolerance, usage, config.tracking.max_pointing_error
+    )
+    result.plan, result.trajectory, result.usage, result.camera = sol.plan, traj, usage, camera
+    result.duration = sol.plan.duration
+    result.objective_value = sol.objective
+    result.tracking = metrics
+    result.target = target
+    result.pointing_error = error
+    worst = max((s.max_usage for s in usage), default=0.0)
+    if worst > 1.01:
+        bad = max(usage, key=lambda s: s.max_usage)
+        result.status = SolveStatus.FAILED
+        result.message = (
+            f"after {result.refinements} refinements the dense re-check still finds "
+            f"{bad.label} at {100 * bad.max_usage:.2f} % of its limit"
+        )
+        return result
+    result.status = SolveStatus.SOLVED
+    if metrics["acquired"]:
+        result.message = (
+            f"min_tracking: on target (within {metrics['tolerance_deg']:g} deg) from "
+            f"t = {metrics['acquisition_time_s']:.4g} s; then at most "
+            f"{metrics['max_pointing_error_deg']:.3g} deg"
+        )
+    else:
+        binding = ", ".join(metrics["binding_limits"]) or "no limit at 99 %"
+        result.message = (
+            f"min_tracking: the wrist cannot keep up with the target: the error ends at "
+            f"{np.degrees(error[-1]):.4g} deg above the {metrics['tolerance_deg']:g} deg "
+            f"tolerance (binding: {binding})"
+        )
+    return result

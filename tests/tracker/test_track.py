@@ -1,0 +1,282 @@
+"""Tracking a moving target: the offline optimum (optimize, objective min_tracking) and the
+receding-horizon tracker (agile-wrist track), against each other and against the limits."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from agile_wrist.cli import main
+from agile_wrist.config import parse_config
+from agile_wrist.model import Model
+from agile_wrist.model.orientation import euler_to_matrix
+from agile_wrist.optimal import optimize
+from agile_wrist.optimal.targets import TargetPath
+from agile_wrist.tracker import track
+
+LIMITS = {"torque": [0.5, 0.5, 0.5], "speed": [30, 30, 30], "min_conditioning": 0.05}
+CONSTANT_RATE = {
+    "law": "constant_rate",
+    "start": {"point": [0.3, 0.0, 1.0]},
+    "axis": [0, 0, 1],
+    "rate_deg": 60,
+}
+SINUSOID = {
+    "law": "sinusoid",
+    "center": {"point": [0.0, 0.1, 1.0]},
+    "amplitude_deg": [8, 5],
+    "frequency": [1.5, 0.8],
+    "phase_deg": [0, 90],
+}
+
+
+def config(target=CONSTANT_RATE, duration=2.0, tracking=None, limits=LIMITS, nodes=60):
+    data = {
+        "robot": {},
+        "task": {
+            "objective": "min_tracking",
+            "target": copy.deepcopy(target),
+            "duration": duration,
+        },
+        "limits": copy.deepcopy(limits),
+        "solver": {"nodes": nodes},
+        "tracking": {"tolerance_deg": 0.001, **(tracking or {})},
+    }
+    return parse_config(data, require_task=True)
+
+
+def write(tmp_path, data, name="track.yaml"):
+    import yaml
+
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+# -- the target -----------------------------------------------------------------------------
+def test_target_laws():
+    """constant_rate turns about its axis at its rate; the sinusoid swings about its centre;
+    a table is interpolated on the sphere; constant-velocity prediction is exact on a great
+    circle."""
+    path = TargetPath(config().task.target)
+    d = path.at([0.0, 1.0])
+    assert np.allclose(d[0], np.array([0.3, 0, 1]) / np.linalg.norm([0.3, 0, 1]))
+    assert math.degrees(math.atan2(d[1][1], d[1][0])) == pytest.approx(60.0)
+    assert d[1][2] == pytest.approx(d[0][2])
+    great = {
+        "law": "constant_rate",
+        "start": {"point": [1, 0, 0]},
+        "axis": [0, 0, 1],
+        "rate_deg": 45,
+    }
+    p = TargetPath(config(great).task.target)
+    assert np.abs(p.predicted(0.5, [0.5, 1.0, 2.0], 0.01) - p.at([0.5, 1.0, 2.0])).max() < 1e-12
+    s = TargetPath(config(SINUSOID).task.target)
+    centre = np.array([0, 0.1, 1.0]) / np.linalg.norm([0, 0.1, 1.0])
+    angles = np.degrees(np.arccos(np.clip(s.at(np.linspace(0, 3, 301)) @ centre, -1, 1)))
+    assert angles.max() == pytest.approx(math.hypot(8, 5), rel=0.05)
+
+
+# -- offline --------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_offline_tracks_a_reachable_target_and_writes_what_it_says(tmp_path):
+    """60 deg/s on the paper's robot with the reorientation limits: after acquisition the error
+    stays below 1e-3 deg; the written error equals one recomputed from the alpha columns."""
+    data = {
+        "robot": {},
+        "task": {"objective": "min_tracking", "target": CONSTANT_RATE, "duration": 2.0},
+        "limits": LIMITS,
+        "solver": {"nodes": 60},
+        "tracking": {"tolerance_deg": 0.001},
+    }
+    out = tmp_path / "out"
+    assert main(["optimize", "-q", str(write(tmp_path, data)), "--out", str(out)]) == 0
+    solution = json.loads((out / "solution.json").read_text())
+    m = solution["tracking"]
+    assert m["acquired"] and m["acquisition_time_s"] < 0.5
+    assert m["max_pointing_error_deg"] < 1e-3
+    with open(out / "trajectory.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {"target_x", "target_y", "target_z", "pointing_error_deg"} <= set(rows[0])
+    after = [r for r in rows if float(r["t"]) >= m["acquisition_time_s"]]
+    assert max(float(r["pointing_error_deg"]) for r in after) < 1e-3
+    for row in rows[::37]:
+        a = euler_to_matrix([float(row[f"alpha{i}"]) for i in (1, 2, 3)])
+        camera = a.T @ np.array([0, 0, 1.0])
+        target = np.array([float(row[f"target_{c}"]) for c in "xyz"])
+        angle = math.degrees(2 * math.asin(min(1.0, np.linalg.norm(camera - target) / 2)))
+        assert float(row["pointing_error_deg"]) == pytest.approx(angle, rel=1e-6, abs=1e-10)
+    late = [float(r["pointing_error_deg"]) for r in rows if float(r["t"]) > 0.6]
+    assert max(late) < 1e-5  # once acquired it converges far below the tolerance
+
+
+@pytest.mark.slow
+def test_a_target_too_fast_names_the_binding_limit_and_exits_1_on_the_bound(tmp_path, capsys):
+    fast = {**CONSTANT_RATE, "rate_deg": 120}
+    slow_motors = {**LIMITS, "speed": [0.2, 0.2, 0.2]}  # the roll is free: |omega| across c
+    result = optimize(Model(config().robot), config(fast, limits=slow_motors))
+    m = result.tracking
+    assert not m["acquired"]
+    assert any("speed" in label for label in m["binding_limits"])
+    error = np.degrees(result.pointing_error[result.trajectory.t > 0.5])
+    assert error.min() > 1.0  # it cannot close in: a lasting lag of degrees
+    data = {
+        "robot": {},
+        "task": {"objective": "min_tracking", "target": fast, "duration": 2.0},
+        "limits": slow_motors,
+        "solver": {"nodes": 60},
+        "tracking": {"tolerance_deg": 0.001, "max_pointing_error_deg": 0.5},
+    }
+    out = tmp_path / "out"
+    assert main(["optimize", "-q", str(write(tmp_path, data)), "--out", str(out)]) == 1
+    assert "max_pointing_error" in capsys.readouterr().err
+    assert json.loads((out / "solution.json").read_text())["tracking"]["exceeded"] is True
+
+
+# -- online ---------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_online_with_full_preview_is_within_2x_of_the_offline_optimum():
+    cfg = config(tracking={"preview": "full"})
+    online = track(cfg)
+    offline = optimize(Model(cfg.robot), cfg)
+    assert online.ok and offline.tracking["acquired"]
+    on, off = online.metrics, offline.tracking
+    assert on["acquired"]
+    assert on["rms_pointing_error_deg"] <= 2 * off["rms_pointing_error_deg"]
+    assert on["acquisition_time_s"] <= 2 * off["acquisition_time_s"]
+    j = online.to_json()
+    assert j["replans"] == 199 and j["unconverged_replans"] == 0
+    assert j["iterations"]["max"] <= cfg.tracking.max_iterations
+    assert np.isfinite(online.table()[1]).all()
+
+
+@pytest.mark.slow
+def test_constant_velocity_prediction_lags_full_preview_within_a_bound():
+    """On a sinusoid (8 and 5 deg at 1.5 and 0.8 Hz), extrapolating the target at constant
+    velocity lags knowing its future, measurably, but stays within 0.2 deg after the first
+    second (measured: 0.09 deg, against 6e-5 deg with full preview)."""
+    full = track(config(SINUSOID, 3.0, {"preview": "full", "tolerance_deg": 0.05}))
+    cv = track(config(SINUSOID, 3.0, {"preview": "constant_velocity", "tolerance_deg": 0.05}))
+    late_full = np.degrees(full.pointing_error[full.t > 1.0])
+    late_cv = np.degrees(cv.pointing_error[cv.t > 1.0])
+    assert late_cv.max() > 10 * late_full.max()  # the lag is there
+    assert late_cv.max() < 0.2  # and bounded
+
+
+@pytest.mark.slow
+def test_track_cli_end_to_end(tmp_path):
+    data = {
+        "robot": {},
+        "task": {"objective": "min_tracking", "target": CONSTANT_RATE, "duration": 0.5},
+        "limits": LIMITS,
+        "tracking": {"tolerance_deg": 0.01, "preview": "full"},
+    }
+    out = tmp_path / "out"
+    assert main(["track", "-q", str(write(tmp_path, data)), "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "solve_times.png",
+        "sphere.png",
+        "track.csv",
+        "track.json",
+        "tracking_error.png",
+    ]
+    summary = json.loads((out / "track.json").read_text())
+    for key in (
+        "acquisition_time_s",
+        "max_pointing_error_deg",
+        "rms_pointing_error_deg",
+        "deadline_misses",
+        "realtime_factor",
+    ):
+        assert key in summary
+    assert set(summary["solve_time_s"]) == {"p50", "p95", "max"}
+    with open(out / "track.csv") as fh:
+        header = next(csv.reader(fh))
+    assert header == [
+        "t",
+        "alpha1",
+        "alpha2",
+        "alpha3",
+        "target_x",
+        "target_y",
+        "target_z",
+        "pointing_error_deg",
+        "tau_A",
+        "tau_B",
+        "tau_C",
+        "solve_time_s",
+        "iterations",
+    ]
+
+
+# -- bad input ------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("target", "needle"),
+    [
+        ({**CONSTANT_RATE, "axis": [0, 0, 0]}, "task.target.axis"),
+        ({**CONSTANT_RATE, "law": "spiral"}, "task.target.law"),
+        ({"law": "table", "file": "nowhere.csv"}, "task.target.file"),
+        ({**CONSTANT_RATE, "start": {"point": [0, 0, 0]}}, "task.target.start.point"),
+        ({**SINUSOID, "frequency": [1, -1]}, "task.target.frequency"),
+        ({**CONSTANT_RATE, "speed": 3}, "task.target.speed"),
+    ],
+)
+@pytest.mark.parametrize("command", ["optimize", "track"])
+def test_bad_targets_exit_2_name_the_key_and_write_nothing(
+    tmp_path, capsys, command, target, needle
+):
+    data = {"robot": {}, "task": {"objective": "min_tracking", "target": target, "duration": 1.0}}
+    out = tmp_path / "out"
+    assert main([command, str(write(tmp_path, data)), "--out", str(out)]) == 2
+    assert needle in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_non_increasing_target_table_exits_2_with_the_line(tmp_path, capsys):
+    (tmp_path / "target.csv").write_text("t,x,y,z\n0,0,0,1\n0.5,0.1,0,1\n0.5,0.2,0,1\n")
+    data = {
+        "robot": {},
+        "task": {
+            "objective": "min_tracking",
+            "target": {"law": "table", "file": "target.csv"},
+            "duration": 1.0,
+        },
+    }
+    out = tmp_path / "out"
+    assert main(["track", str(write(tmp_path, data)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "column t" in err and "line 4" in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("section", "needle"),
+    [
+        ({"interval": 0.0105}, "tracking.interval"),
+        ({"horizon": 1}, "tracking.horizon"),
+        ({"preview": "psychic"}, "tracking.preview"),
+        ({"max_iterations": 0}, "tracking.max_iterations"),
+        ({"tolerance_deg": -1}, "tracking.tolerance_deg"),
+    ],
+)
+def test_bad_tracking_sections_exit_2(tmp_path, capsys, section, needle):
+    data = {
+        "robot": {},
+        "task": {"objective": "min_tracking", "target": CONSTANT_RATE, "duration": 1.0},
+        "tracking": section,
+    }
+    out = tmp_path / "out"
+    assert main(["track", str(write(tmp_path, data)), "--out", str(out)]) == 2
+    assert needle in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_track_needs_a_tracking_task(tmp_path, capsys):
+    data = {"robot": {}, "task": {"objective": "min_time", "goal": {"euler_deg": [0, 0, 10]}}}
+    assert main(["track", str(write(tmp_path, data)), "--out", str(tmp_path / "o")]) == 2
+    assert "task.objective" in capsys.readouterr().err
