@@ -28,6 +28,7 @@ from .model import Model, Trajectory  # noqa: E402
 from .optimal import OptimizationResult, SolveStatus, optimize  # noqa: E402
 from .reports import ReportData, report  # noqa: E402
 from .simulation import SimulationResult, SimulationStatus, simulate  # noqa: E402
+from .sweeps import SweepResult, sweep  # noqa: E402
 from .tools import ForwardKinematics, workspace_map  # noqa: E402
 from .tracker import TrackResult, track  # noqa: E402
 
@@ -44,6 +45,7 @@ __all__ = [
     "SimulationResult",
     "SimulationStatus",
     "SolveStatus",
+    "SweepResult",
     "TrackResult",
     "Trajectory",
     "load",
@@ -51,6 +53,7 @@ __all__ = [
     "optimize",
     "report",
     "simulate",
+    "sweep",
     "track",
     "workspace_map",
 ]

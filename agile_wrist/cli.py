@@ -23,6 +23,7 @@ from .publish import atomic_write_text, output_folder
 from .reports.feasibility import DEFAULT_REFINE
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130  # a sweep stopped by Ctrl-C (its finished rows are kept)
 log = logging.getLogger("agile_wrist")
 
 
@@ -284,6 +285,53 @@ def cmd_track(args) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args) -> int:
+    from .sweeps import sweep
+
+    quiet, last = args.quiet, [0.0]
+
+    def progress(done: int, failed: int, total: int, elapsed: float) -> None:
+        now = time.perf_counter()
+        if quiet or (now - last[0] < 1.0 and done < total):
+            return
+        last[0] = now
+        rate = done / elapsed if elapsed > 0 else 0.0
+        eta = (total - done) / rate if rate > 0 else float("inf")
+        print(
+            f"agile-wrist: sweep {done} / {total} done, {failed} failed, {rate:.3g} cases/s, "
+            f"ETA {eta:.0f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    result = sweep(
+        args.sweep,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        progress=progress,
+    )
+    written = [Path(args.out) / "sweep.db", Path(args.out) / "sweep.csv"]
+    if result.rows:
+        from . import plotting
+        from .sweeps import plot_file_name
+
+        for i, plot in enumerate(result.spec.plots):
+            written.append(Path(args.out) / plot_file_name(i, plot))
+            plotting.plot_sweep(result.rows, plot, result.fronts.get(i), written[-1])
+    print(result.summary())
+    _wrote(written)
+    if result.interrupted:
+        print(
+            f"agile-wrist: interrupted: {len(result.rows)} of {result.total} cases kept in "
+            f"{Path(args.out) / 'sweep.db'}; --resume runs the rest",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    return EXIT_OK
+
+
 def cmd_export(args) -> int:
     from .config import DEFAULT_CAMERA_AXIS
     from .publish import atomic_file
@@ -473,6 +521,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     p.set_defaults(run=cmd_track)
+    p = sub.add_parser(
+        "sweep",
+        help="design sweeps: every case of a sweep file, on a local or your Dask cluster",
+        description="Run the base config of SWEEP.yaml with the varied keys set, case by "
+        "case, on Dask; write DIR/sweep.db (SQLite, as cases finish), DIR/sweep.csv, plots.",
+    )
+    p.add_argument("sweep", help="YAML sweep file (base, run, vary, sample, plots)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument(
+        "--workers",
+        type=_int_at_least(1),
+        metavar="N",
+        help="local worker processes (default: one per core)",
+    )
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786"
+    )
+    p.add_argument("--resume", action="store_true", help="skip the cases already in sweep.db")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(run=cmd_sweep)
     p = sub.add_parser(
         "export",
         help="the robot as a MuJoCo model (MJCF)",

@@ -480,3 +480,60 @@ def plot_track(result, folder: Path, title: str = "") -> None:
     ax.legend(fontsize=8)
     ax.set_title("Re-planning time (the start-up solve left out)")
     _save(fig, folder / "solve_times.png")
+
+
+# -- sweeps ---------------------------------------------------------------------------------------
+def plot_sweep(rows, plot, front, path: Path) -> None:
+    """A heatmap of plot.value over the grid of plot.x and plot.y (the mean over the cases of
+    each cell, ok cases only), or a scatter of plot.y over plot.x with its Pareto front."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
+    if plot.value is not None:
+        xs = sorted({r[plot.x] for r in rows})
+        ys = sorted({r[plot.y] for r in rows})
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for j, y in enumerate(ys):
+            for i, x in enumerate(xs):
+                vals = [
+                    r[plot.value]
+                    for r in ok
+                    if r[plot.x] == x and r[plot.y] == y and r.get(plot.value) is not None
+                ]
+                if vals:
+                    grid[j, i] = float(np.mean(vals))
+        image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        for j in range(len(ys)):
+            for i in range(len(xs)):
+                text = "-" if np.isnan(grid[j, i]) else f"{grid[j, i]:.4g}"
+                ax.text(i, j, text, ha="center", va="center", fontsize=8, color="w")
+        ax.set_xticks(range(len(xs)), [f"{x:g}" if isinstance(x, float) else str(x) for x in xs])
+        ax.set_yticks(range(len(ys)), [f"{y:g}" if isinstance(y, float) else str(y) for y in ys])
+        fig.colorbar(image, ax=ax, label=plot.value)
+        ax.set_title(f"{plot.value} over {plot.x} and {plot.y} (-: no ok case)")
+    else:
+        points = [
+            (r[plot.x], r[plot.y])
+            for r in ok
+            if r.get(plot.x) is not None and r.get(plot.y) is not None
+        ]
+        if points:
+            px, py = np.array(points, dtype=float).T
+            ax.plot(px, py, "o", ms=4, color="tab:blue", alpha=0.6, label="cases")
+        if front:
+            fx = [r[plot.x] for r in front]
+            fy = [r[plot.y] for r in front]
+            ax.plot(fx, fy, "s-", ms=6, color="tab:red", lw=1.2, label="Pareto front")
+            for r in front:
+                ax.annotate(
+                    str(r["case_id"]),
+                    (r[plot.x], r[plot.y]),
+                    fontsize=7,
+                    xytext=(3, 3),
+                    textcoords="offset points",
+                )
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"{plot.y} over {plot.x} (both minimised on the front)")
+    ax.set_xlabel(plot.x)
+    ax.set_ylabel(plot.y)
+    _save(fig, path)

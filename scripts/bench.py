@@ -127,6 +127,8 @@ def main() -> None:
     bench_simulation(args)
     print()
     bench_tracking(args)
+    print()
+    bench_sweep(args)
     if args.skip_optimisation:
         return
     print()
@@ -218,6 +220,71 @@ def bench_tracking(args) -> None:
             f"| {j['rms_pointing_error_deg']:>13.3g} |",
             flush=True,
         )
+
+
+def bench_sweep(args) -> None:
+    """Sweep throughput on a LocalCluster of 1 and 2 single-threaded worker processes: cases
+    per second, and Dask's overhead per case (wall x workers - the cases' own time, per case,
+    against the mean case time). The cluster's start is left out (it is paid once)."""
+    import tempfile
+
+    import yaml
+    from distributed import Client, LocalCluster
+
+    from agile_wrist.sweeps import sweep
+
+    root = Path(tempfile.mkdtemp())
+    (root / "base.yaml").write_text((ROOT / "configs" / "reorient_example.yaml").read_text())
+    runs = {
+        "torques, 48 cases": {
+            "run": "torques",
+            "vary": {
+                "robot.beta_deg": list(range(80, 104, 2)),
+                "robot.platform.mass": [0.6, 0.7, 0.8, 0.9],
+            },
+        },
+        "optimize, 8 cases": {
+            "run": "optimize",
+            "vary": {"robot.beta_deg": [84, 88, 92, 96], "robot.payload.mass": [0.03, 0.07]},
+        },
+    }
+    base = yaml.safe_load((root / "base.yaml").read_text())
+    base["motion"] = {"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0}
+    (root / "base.yaml").write_text(yaml.safe_dump(base))
+    print(
+        f"| {'sweep':<20} | {'workers':>7} | {'cases/s':>8} | {'speed-up':>8} "
+        f"| {'case [s]':>8} | {'overhead':>8} |"
+    )
+    print(f"|{'-' * 22}|{'-' * 9}|{'-' * 10}|{'-' * 10}|{'-' * 10}|{'-' * 10}|")
+    for name, run in runs.items():
+        path = root / f"{run['run']}.yaml"
+        path.write_text(
+            yaml.safe_dump({"base": "base.yaml", "run": run["run"], "vary": run["vary"]})
+        )
+        first = None
+        for n in (1, 2):
+            with (
+                LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    silence_logs=40,
+                ) as c,
+                Client(c) as client,
+            ):
+                sweep(path, root / f"warm-{name}-{n}", client=client)  # builds and compiles
+                result = sweep(path, root / f"{name}-{n}", client=client)
+            cases = len(result.rows)
+            own = sum(r["wall_s"] for r in result.rows)
+            rate = cases / result.wall_s
+            first = first or rate
+            overhead = (result.wall_s * n - own) / cases / (own / cases)
+            print(
+                f"| {name:<20} | {n:>7d} | {rate:>8.3g} | {rate / first:>7.2f}x "
+                f"| {own / cases:>8.3g} | {100 * overhead:>7.1f}% |",
+                flush=True,
+            )
 
 
 def bench_optimisation(args) -> None:

@@ -42,6 +42,7 @@ def runs(out: Path) -> list[list[str]]:
             "--out",
             str(out / "simulate_example"),
         ],
+        ["sweep", "-q", str(cfg / "sweep_example.yaml"), "--out", str(out / "sweep_example")],
         [
             "export",
             str(cfg / "simulate_example.yaml"),
@@ -54,6 +55,7 @@ def runs(out: Path) -> list[list[str]]:
 def regenerate(out: Path) -> int:
     out = out.absolute()
     os.chdir(ROOT)
+    (out / "sweep_example" / "sweep.db").unlink(missing_ok=True)  # a sweep starts afresh
     for argv in runs(out):
         print("+ agile-wrist " + " ".join(argv), file=sys.stderr, flush=True)
         code = main(argv)

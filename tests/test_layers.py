@@ -26,7 +26,7 @@ LAYERS = [
     ("tracker",),
     ("reports",),
     ("tools",),
-    ("sweep",),
+    ("sweeps",),
     ("plotting",),
     ("cli", "__init__", "__main__"),
 ]

@@ -9,6 +9,7 @@ from .motors import Motor, MotorSet
 from .robot import LEG_NAMES, BodyData, LegConfig, RobotConfig
 from .simulate import ControllerConfig, SimulateConfig
 from .solver import CompileMode, SolverConfig
+from .sweep import RunKind, SweepSpec, read_sweep
 from .task import (
     DEFAULT_CAMERA_AXIS,
     Objective,
@@ -44,8 +45,10 @@ __all__ = [
     "Preview",
     "RollMode",
     "RobotConfig",
+    "RunKind",
     "SimulateConfig",
     "SolverConfig",
+    "SweepSpec",
     "Target",
     "TargetKind",
     "TargetLaw",
@@ -56,4 +59,5 @@ __all__ = [
     "load_config",
     "load_yaml",
     "parse_config",
+    "read_sweep",
 ]
