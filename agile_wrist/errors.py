@@ -2,6 +2,42 @@
 
 from __future__ import annotations
 
+import numbers
+import reprlib
+
+SHOWN = 200  # characters of a value echoed in a message
+
+
+def _plain(value: object, depth: int = 0) -> object:
+    """numpy scalars and arrays as the Python numbers and lists a person writes."""
+    if depth > 6:
+        return value
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        try:
+            return _plain(value.tolist(), depth + 1)
+        except (TypeError, ValueError):
+            return value
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        return type(value)(_plain(v, depth + 1) for v in value[:20])
+    return value
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxdict, _REPR.maxstring, _REPR.maxother = 4, 8, 8, 120, 120
+
+
+def show(value: object) -> str:
+    """A value as a person writes it, at most about SHOWN characters (bounded even for a YAML
+    alias bomb: the repr never walks more than a few levels and items)."""
+    text = _REPR.repr(_plain(value))
+    return text if len(text) <= SHOWN else text[: SHOWN - 3] + "..."
+
 
 class AgileWristError(Exception):
     """Base class of every error this package raises on purpose."""
@@ -30,7 +66,7 @@ class ConfigError(AgileWristError, ValueError):
             where += f" (line {line})"
         if source:
             where = f"{source}: {where}"
-        text = message if message is not None else f"expected {expected}, got {got!r}"
+        text = message if message is not None else f"expected {expected}, got {show(got)}"
         super().__init__(f"{where}: {text}")
 
 

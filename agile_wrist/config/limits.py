@@ -39,8 +39,8 @@ def read_limits(sec: Section | None) -> LimitsConfig:
     ):
         if sec.has(key):
             vec = sec.vector(key, 3, unit=unit)
-            if np.any(vec <= 0):
-                raise sec.error(key, f"3 positive numbers{unit}", vec.tolist())
+            if np.any(vec <= 0) or np.any(vec > 1e6):
+                raise sec.error(key, f"3 positive numbers of at most 1e6{unit}", vec.tolist())
             out[key] = vec
     sec.require_pair(
         "stall_torque",

@@ -50,6 +50,8 @@ def parse_config(
     """Validate a config mapping (as loaded from YAML) into a frozen Config."""
     src = str(source) if source is not None else None
     top = Section(data, "", source=src)
+    if not top.has("robot"):
+        _wrong_kind(data, src)
     robot = read_robot(top.section("robot", required=True))
     base_dir = source.parent if source is not None else Path.cwd()
     motion_sec = top.section("motion", required=require_motion)
@@ -65,6 +67,28 @@ def parse_config(
     tracking = read_tracking(top.section("tracking"))
     top.finish()
     return Config(robot, motion, limits, source, task, solver, motors, simulate, tracking)
+
+
+def _wrong_kind(data: dict, source: str | None) -> None:
+    """Where a file without `robot` is another kind of file of this tool, say which."""
+    from ..errors import ConfigError
+    from .motors import MOTOR_FIELDS
+
+    kind = None
+    if {"base", "vary"} <= set(data):
+        kind = "a sweep file (agile-wrist sweep SWEEP.yaml)"
+    elif data and all(isinstance(v, dict) for v in data.values()):
+        if any(set(v) & set(MOTOR_FIELDS) for v in data.values()):
+            kind = "a motor library (name it in motors.library of a config)"
+    if kind is not None:
+        raise ConfigError(
+            "robot",
+            "a config with a robot section",
+            None,
+            1,
+            source=source,
+            message=f"this looks like {kind}, not a robot config",
+        )
 
 
 def load_config(

@@ -10,6 +10,10 @@ import numpy as np
 
 from .schema import Section
 
+MAX_TIME = 1e6  # [s]
+MAX_SAMPLES = 2_000_000  # instants of a prescribed motion
+SAMPLE_COST = "each instant takes about 2 kB and 10 us (2 million: 4 GB, 20 s)"
+
 
 class MotionLaw(Enum):
     COSINE = "cosine"
@@ -38,16 +42,24 @@ class MotionConfig:
     min_conditioning: float = 1e-3
 
 
+def _time(sec: Section, key: str, default) -> float:
+    """A time > 0 [s], between 1 us and MAX_TIME."""
+    value = sec.number(key, default, minimum=0.0, strict_min=True, maximum=MAX_TIME, unit=" [s]")
+    if value < 1e-6:
+        raise sec.error(key, "a time of at least 1e-6 s", value)
+    return value
+
+
 def read_motion(sec: Section, base_dir: Path) -> MotionConfig:
     d = MotionConfig()
     law = MotionLaw(sec.string("law", d.law.value, choices=[m.value for m in MotionLaw]))
     min_cond = sec.number("min_conditioning", d.min_conditioning, minimum=0.0, maximum=1.0)
     if law is MotionLaw.COSINE:
-        amplitude = sec.angle("amplitude", n=3)
-        offset = sec.angle("offset", d.offset, n=3)
-        period = sec.number("period", d.period, minimum=0.0, strict_min=True, unit=" [s]")
-        duration = sec.number("duration", period, minimum=0.0, strict_min=True, unit=" [s]")
-        samples = sec.integer("samples", d.samples, minimum=2)
+        amplitude = sec.angle("amplitude", n=3, minimum=-2 * np.pi, maximum=2 * np.pi)
+        offset = sec.angle("offset", d.offset, n=3, minimum=-2 * np.pi, maximum=2 * np.pi)
+        period = _time(sec, "period", d.period)
+        duration = _time(sec, "duration", period)
+        samples = sec.integer("samples", d.samples, minimum=2, maximum=MAX_SAMPLES, why=SAMPLE_COST)
         sec.finish()
         return MotionConfig(
             law,
@@ -64,6 +76,10 @@ def read_motion(sec: Section, base_dir: Path) -> MotionConfig:
         path = base_dir / path
     if not path.is_file():
         raise sec.error("file", "an existing CSV file (relative to the config's folder)", file_name)
-    samples = sec.integer("samples", minimum=2) if sec.has("samples") else None
+    samples = (
+        sec.integer("samples", minimum=2, maximum=MAX_SAMPLES, why=SAMPLE_COST)
+        if sec.has("samples")
+        else None
+    )
     sec.finish()
     return MotionConfig(law, file=path, samples=samples, min_conditioning=min_cond)

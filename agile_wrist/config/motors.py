@@ -85,6 +85,7 @@ class MotorSet:
 def _fields(sec: Section, library: dict[str, dict]) -> dict:
     """The fields an entry gives: those of its `model` in the library, then its own."""
     fields: dict[str, object] = {}
+    sec.allow(*MOTOR_FIELDS)
     if sec.has("model"):
         name = sec.string("model")
         if name not in library:

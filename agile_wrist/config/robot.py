@@ -27,6 +27,11 @@ PAPER_AZIMUTHS = (0.0, 2 * math.pi / 3, -2 * math.pi / 3)
 PAPER_LINK_MASS = 0.14
 PAPER_PLATFORM_MASS = 0.7
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+# Generous physical ranges: a 10 m wrist is odd but legal, a 1e200 m one an input error.
+MAX_RADIUS = 10.0  # [m]
+MAX_MASS = 1e4  # [kg]
+MAX_INERTIA = 1e6  # [kg m^2]
+MAX_GRAVITY = 1e3  # [m/s^2]
 
 
 @dataclass(frozen=True)
@@ -92,7 +97,8 @@ def inertia_problem(j: np.ndarray) -> str | None:
 
 def read_body(sec: Section, *, need_all: bool = False) -> BodyData:
     """mass [+ com + inertia]; a payload (`need_all`) needs all three."""
-    mass = sec.number("mass", minimum=0.0, unit=" [kg]")
+    mass = sec.number("mass", minimum=0.0, maximum=MAX_MASS, unit=" [kg]")
+    sec.allow("com", "inertia")
     has_com, has_inertia = sec.has("com"), sec.has("inertia")
     if need_all and not (has_com and has_inertia):
         missing = "com" if not has_com else "inertia"
@@ -115,7 +121,11 @@ def read_body(sec: Section, *, need_all: bool = False) -> BodyData:
     body = BodyData(mass)
     if has_com:
         com = sec.vector("com", 3, unit=" [m]")
+        if np.abs(com).max() > MAX_RADIUS:
+            raise sec.error("com", f"a centre of mass within {MAX_RADIUS:g} m of O", com)
         inertia = sec.matrix3("inertia")
+        if np.abs(inertia).max() > MAX_INERTIA:
+            raise sec.error("inertia", f"entries of at most {MAX_INERTIA:g} kg m^2", inertia)
         problem = inertia_problem(inertia)
         if problem:
             raise sec.error(
@@ -127,13 +137,17 @@ def read_body(sec: Section, *, need_all: bool = False) -> BodyData:
 
 
 def read_robot(sec: Section) -> RobotConfig:
-    radius = sec.number("radius", PAPER_RADIUS, minimum=0.0, strict_min=True, unit=" [m]")
+    radius = sec.number(
+        "radius", PAPER_RADIUS, minimum=0.0, strict_min=True, maximum=MAX_RADIUS, unit=" [m]"
+    )
     theta = sec.angle("theta", PAPER_THETA, minimum=-math.pi / 2, maximum=math.pi / 2, strict=True)
     delta = sec.angle("delta", PAPER_DELTA, minimum=-math.pi, maximum=math.pi)
     beta = sec.angle("beta", PAPER_BETA, minimum=0.0, maximum=math.pi, strict=True)
     gamma = sec.angle("gamma", PAPER_GAMMA, minimum=0.0, maximum=math.pi, strict=True)
     azimuths = sec.angle("leg_azimuths", np.array(PAPER_AZIMUTHS), n=3)
     gravity = sec.vector("gravity", 3, np.array(DEFAULT_GRAVITY), unit=" [m/s^2]")
+    if np.linalg.norm(gravity) > MAX_GRAVITY:
+        raise sec.error("gravity", f"a vector of at most {MAX_GRAVITY:g} m/s^2", gravity)
 
     def body(key, default_mass):
         s = sec.section(key)
@@ -153,6 +167,7 @@ def read_robot(sec: Section) -> RobotConfig:
         leg_prox, leg_dist, elbow = proximal, distal, default_elbow
         leg_sec = legs_sec.section(name) if legs_sec is not None else None
         if leg_sec is not None:
+            leg_sec.allow("proximal", "distal", "elbow")
             if leg_sec.has("proximal"):
                 leg_prox = read_body(leg_sec.section("proximal"))
             if leg_sec.has("distal"):
@@ -167,12 +182,12 @@ def read_robot(sec: Section) -> RobotConfig:
                     )
             leg_sec.finish()
         if elbow == 0:
-            where = legs_sec.key_path(name) if legs_sec is not None else sec.key_path("legs")
+            delta_key = "delta_deg" if sec.has("delta_deg") else "delta"
             raise ConfigError(
-                where + ".elbow",
+                f"{sec.key_path('legs')}.{name}.elbow",
                 "1 or -1",
                 None,
-                sec.line_of("delta"),
+                sec.line_of(delta_key),
                 source=sec.source,
                 message="delta = 0 (Agile Eye layout): the home pose is a serial "
                 "singularity, so name each leg's working mode with "

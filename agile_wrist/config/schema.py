@@ -6,12 +6,13 @@ that nobody asked for, so a typo is never silently ignored.
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, show
 from .yamlio import LineDict
 
 _MISSING = object()
@@ -78,19 +79,27 @@ class Section:
             value = LineDict()
         return Section(value, self.key_path(key), line=self.line_of(key), source=self.source)
 
+    def allow(self, *keys: str) -> None:
+        """Declare keys valid here that this reading did not ask for (so that an unknown key's
+        message lists them)."""
+        self._used.update(keys)
+
     def finish(self) -> None:
         """Raise on the first key that was not read: unknown keys are errors, so a typo is
-        never silently ignored."""
+        never silently ignored. The message lists the keys valid here and the closest one."""
         for key in self.data:
             if key not in self._used:
                 known = sorted(self._used)
+                close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
                 raise ConfigError(
                     self.key_path(str(key)),
                     "a known key",
                     key,
                     self.line_of(key),
                     source=self.source,
-                    message=f"unknown key; known keys here: {', '.join(known)}",
+                    message=f"unknown key {show(str(key))}{hint} Keys valid here: "
+                    f"{', '.join(known) or 'none'}",
                 )
 
     def require_pair(self, key_a: str, has_a: bool, key_b: str, has_b: bool, hint: str) -> None:
@@ -141,12 +150,33 @@ class Section:
             raise self.error(key, f"a number {' and '.join(parts)}{unit}", value)
         return x
 
-    def integer(self, key: str, default: object = _MISSING, *, minimum: int | None = None) -> int:
+    def integer(
+        self,
+        key: str,
+        default: object = _MISSING,
+        *,
+        minimum: int | None = None,
+        maximum: int | None = None,
+        why: str = "",
+    ) -> int:
+        """An integer; above `maximum` the message says `why` (what it would cost)."""
         value = self.raw(key, default)
+        if isinstance(value, float) and value.is_integer() and abs(value) < 2**53:
+            value = int(value)  # 1e6 is how engineers write a million
         if not isinstance(value, int) or isinstance(value, bool):
             raise self.error(key, "an integer", value)
         if minimum is not None and value < minimum:
             raise self.error(key, f"an integer >= {minimum}", value)
+        if maximum is not None and value > maximum:
+            raise ConfigError(
+                self.key_path(key),
+                f"an integer <= {maximum:,}",
+                value,
+                self.line_of(key),
+                source=self.source,
+                message=f"{value:,} is more than this tool allows here (at most {maximum:,})"
+                + (f": {why}" if why else ""),
+            )
         return int(value)
 
     def string(

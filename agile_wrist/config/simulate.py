@@ -61,6 +61,7 @@ def _gains(sec: Section) -> ControllerConfig:
     feedforward = sec.raw("feedforward", d.feedforward)
     if not isinstance(feedforward, bool):
         raise sec.error("feedforward", "true or false", feedforward)
+    sec.allow("kp", "kd", "bandwidth_hz", "derivative_cutoff_hz")
     cutoff = None
     if sec.has("derivative_cutoff_hz"):
         cutoff = sec.number("derivative_cutoff_hz", minimum=0.0, strict_min=True, unit=" [Hz]")
@@ -104,8 +105,14 @@ def read_simulate(
     d = SimulateConfig()
     if sec is None:
         return d
-    rate = sec.number("control_rate", d.control_rate, minimum=0.0, strict_min=True, unit=" [Hz]")
-    step = sec.number("step", 0.1 / rate, minimum=0.0, strict_min=True, unit=" [s]")
+    rate = sec.number(
+        "control_rate", d.control_rate, minimum=0.0, strict_min=True, maximum=1e6, unit=" [Hz]"
+    )
+    step = sec.number("step", 0.1 / rate, minimum=0.0, strict_min=True, maximum=1e3, unit=" [s]")
+    if rate < 1e-3 or step < 1e-8:
+        raise sec.error(
+            "step" if step < 1e-8 else "control_rate", "a step >= 1e-8 s at >= 1e-3 Hz", step
+        )
     substeps = (1.0 / rate) / step
     if step > 1.0 / rate * (1 + 1e-12) or abs(substeps - round(substeps)) > 1e-6 * substeps:
         raise sec.error(
@@ -113,12 +120,13 @@ def read_simulate(
             f"a step that divides the control period 1 / control_rate = {1.0 / rate:g} s",
             step,
         )
-    settle = sec.number("settle", d.settle, minimum=0.0, unit=" [s]")
+    settle = sec.number("settle", d.settle, minimum=0.0, maximum=1e4, unit=" [s]")
     ctrl_sec = sec.section("controller")
     controller = ControllerConfig() if ctrl_sec is None else _gains(ctrl_sec)
     plant_robot, plant_motors = robot, motors
     plant_sec = sec.section("plant")
     if plant_sec is not None:
+        plant_sec.allow("robot", "motors")
         if plant_sec.has("robot"):
             over = plant_sec.section("robot")
             merged = merge_over(robot_data, over.data)
@@ -128,7 +136,11 @@ def read_simulate(
             merged = merge_over(motors_data, over.data)
             plant_motors = read_motors(Section(merged, over.path, source=sec.source), base_dir)
         plant_sec.finish()
-    counts = sec.integer("encoder_counts", minimum=1) if sec.has("encoder_counts") else None
+    counts = (
+        sec.integer("encoder_counts", minimum=1, maximum=2**40)
+        if sec.has("encoder_counts")
+        else None
+    )
     initial = sec.angle("initial_error", np.zeros(3), n=3)
     max_err = sec.angle("max_pointing_error", None, minimum=0.0, maximum=math.pi, strict=True)
     coulomb_speed = sec.number(

@@ -32,11 +32,23 @@ def read_solver(sec: Section | None) -> SolverConfig:
     d = SolverConfig()
     if sec is None:
         return d
-    nodes = sec.integer("nodes", d.nodes, minimum=4)
-    max_iter = sec.integer("max_iter", d.max_iter, minimum=1)
+    nodes = sec.integer(
+        "nodes",
+        d.nodes,
+        minimum=4,
+        maximum=2000,
+        why="solve time grows about as nodes^1.1 (200 nodes: seconds; 2000: minutes)",
+    )
+    max_iter = sec.integer("max_iter", d.max_iter, minimum=1, maximum=100_000)
     tol = sec.number("tol", d.tol, minimum=0.0, strict_min=True)
-    check_factor = sec.integer("check_factor", d.check_factor, minimum=1)
-    refinements = sec.integer("refinements", d.refinements, minimum=0)
+    check_factor = sec.integer(
+        "check_factor",
+        d.check_factor,
+        minimum=1,
+        maximum=64,
+        why="the re-check grid has nodes x check_factor rows",
+    )
+    refinements = sec.integer("refinements", d.refinements, minimum=0, maximum=50)
     backoff = sec.number("backoff", d.backoff, minimum=0.0, maximum=0.1)
     compile_ = sec.raw("compile", d.compile.value)
     if compile_ not in ("auto", True, False):

@@ -138,7 +138,21 @@ def unit_vector(sec: Section, key: str, default=None) -> np.ndarray:
 
 
 def read_target(sec: Section, camera_axis: np.ndarray) -> Target:
+    sec.allow("euler", "euler_deg", "matrix", "point", "roll", "roll_deg")
     kinds = [k for k in ("euler", "euler_deg", "matrix", "point") if sec.has(k)]
+    if not kinds:  # a misspelt kind: say what is wanted, and which key is unknown
+        try:
+            sec.finish()
+        except ConfigError as exc:
+            raise ConfigError(
+                exc.path,
+                "exactly one of euler_deg, euler, matrix, point",
+                None,
+                exc.line,
+                source=sec.source,
+                message="give exactly one of euler_deg / euler, matrix or point; got none: "
+                + str(exc).split(": ", 2)[-1],
+            ) from None
     if len(kinds) != 1:
         raise ConfigError(
             sec.path,
@@ -212,7 +226,9 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
             )
     duration = None
     if sec.has("duration"):
-        duration = sec.number("duration", minimum=0.0, strict_min=True, unit=" [s]")
+        duration = sec.number("duration", minimum=0.0, strict_min=True, maximum=1e4, unit=" [s]")
+        if duration < 1e-6:
+            raise sec.error("duration", "a duration of at least 1e-6 s", duration)
     elif objective is not Objective.MIN_TIME:
         raise ConfigError(
             sec.key_path("duration"),

@@ -31,9 +31,19 @@ def read_tracking(sec: Section | None) -> TrackingConfig:
         return d
     tolerance = sec.angle("tolerance", d.tolerance, minimum=0.0, maximum=math.pi, strict=True)
     max_err = sec.angle("max_pointing_error", None, minimum=0.0, maximum=math.pi, strict=True)
-    horizon = sec.integer("horizon", d.horizon, minimum=2)
-    interval = sec.number("interval", d.interval, minimum=0.0, strict_min=True, unit=" [s]")
+    horizon = sec.integer(
+        "horizon",
+        d.horizon,
+        minimum=2,
+        maximum=500,
+        why="each re-plan is a QP of 3 x horizon variables",
+    )
+    interval = sec.number(
+        "interval", d.interval, minimum=0.0, strict_min=True, maximum=10.0, unit=" [s]"
+    )
+    if interval < 1e-5:
+        raise sec.error("interval", "an interval of at least 1e-5 s", interval)
     preview = Preview(sec.string("preview", d.preview.value, choices=[p.value for p in Preview]))
-    iterations = sec.integer("max_iterations", d.max_iterations, minimum=1)
+    iterations = sec.integer("max_iterations", d.max_iterations, minimum=1, maximum=1000)
     sec.finish()
     return TrackingConfig(tolerance, max_err, horizon, interval, preview, iterations)

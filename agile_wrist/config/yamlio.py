@@ -25,8 +25,47 @@ class LineDict(dict):
         return self.key_lines.get(key, self.line)
 
 
+MAX_BYTES = 10_000_000  # a config is a few kB; a table of motion belongs in a CSV file
+MAX_DEPTH = 64  # mappings and lists nested deeper than any config needs
+MAX_EXPANDED = 1_000_000  # nodes, counting every alias as the copy it stands for
+
+
 class _LineLoader(yaml.SafeLoader):
-    """SafeLoader building LineDict mappings; a key given twice is an error, not 'last one wins'."""
+    """SafeLoader building LineDict mappings; a key given twice is an error, not 'last one
+    wins'; nesting is bounded (MAX_DEPTH) before Python's recursion limit is reached."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise ConfigError(
+                    "YAML",
+                    f"at most {MAX_DEPTH} levels of nesting",
+                    None,
+                    mark.line + 1,
+                    message=f"nested deeper than {MAX_DEPTH} levels",
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _expanded_size(node, memo: dict) -> int:
+    """Nodes of the document with every alias counted as a copy (aliases share nodes)."""
+    key = id(node)
+    if key in memo:
+        return memo[key]
+    memo[key] = 1  # a cycle counts once
+    size = 1
+    if isinstance(node, yaml.SequenceNode):
+        size += sum(_expanded_size(v, memo) for v in node.value)
+    elif isinstance(node, yaml.MappingNode):
+        size += sum(_expanded_size(k, memo) + _expanded_size(v, memo) for k, v in node.value)
+    memo[key] = size
+    return size
 
 
 def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode, deep: bool = False) -> LineDict:
@@ -76,8 +115,39 @@ def load_yaml(path: str | Path) -> LineDict:
         raise ConfigError(
             str(path), "a readable UTF-8 text file", None, message=f"cannot read it ({exc})"
         ) from None
+    if len(text) > MAX_BYTES:
+        raise ConfigError(
+            str(path),
+            f"at most {MAX_BYTES // 1_000_000} MB",
+            len(text),
+            source=None,
+            message=f"{len(text) / 1e6:.3g} MB is more than a config should hold "
+            f"(at most {MAX_BYTES // 1_000_000} MB; put long tables in CSV files)",
+        )
     try:
-        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
+        loader = _LineLoader(text)
+        try:
+            node = loader.get_single_node()
+            if node is not None and _expanded_size(node, {}) > MAX_EXPANDED:
+                raise ConfigError(
+                    "YAML",
+                    f"at most {MAX_EXPANDED} nodes",
+                    None,
+                    node.start_mark.line + 1,
+                    message=f"the document expands to more than {MAX_EXPANDED} nodes through "
+                    "its aliases (&anchor / *alias): refused",
+                )
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
+    except RecursionError:
+        raise ConfigError(
+            "YAML",
+            "a document nested less deeply",
+            None,
+            source=str(path),
+            message="nested too deeply to read",
+        ) from None
     except ConfigError as exc:
         exc.source = str(path)
         raise ConfigError(
@@ -107,12 +177,17 @@ def load_yaml(path: str | Path) -> LineDict:
     if data is None:
         data = LineDict()
     if not isinstance(data, dict):
+        looks = ""
+        if isinstance(data, str) and "," in data.splitlines()[0] if data else False:
+            looks = ": this looks like a CSV table, not a YAML config"
         raise ConfigError(
             "(top level)",
             "a mapping of sections such as 'robot:'",
             type(data).__name__,
             1,
             source=str(path),
+            message=f"expected a mapping of sections such as 'robot:', got a "
+            f"{type(data).__name__}{looks}",
         )
     return data
 
