@@ -8,7 +8,9 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import signal
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -18,17 +20,28 @@ from . import __version__
 from .config import load_config
 from .errors import AgileWristError, ConfigError, MotionError
 from .model import Model, near_singular_warning
-from .motion import csv_text, sample_motion, trajectory_csv, trajectory_rows
-from .publish import atomic_write_text, output_folder
+from .motion import CSV_COLUMNS, csv_text, sample_motion, trajectory_csv, trajectory_rows
+from .motion.tables import check_finite
+from .publish import atomic_write_text, check_path, output_folder
 from .reports.feasibility import DEFAULT_REFINE
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
-EXIT_INTERRUPTED = 130  # a sweep stopped by Ctrl-C (its finished rows are kept)
+EXIT_INTERRUPTED = 130  # Ctrl-C (a sweep keeps its finished rows; nothing else is written)
+EXIT_TERMINATED = 143  # SIGTERM: like Ctrl-C
+MAX_MAP_POINTS = 200_000
+MAX_FRAMES = 5_000
 log = logging.getLogger("agile_wrist")
 
 
 def _json(data: dict) -> str:
-    return json.dumps(data, indent=2, allow_nan=False) + "\n"
+    """The JSON of a result; a non-finite number is refused (MotionError), never written."""
+    try:
+        return json.dumps(data, indent=2, allow_nan=False) + "\n"
+    except ValueError:
+        raise MotionError(
+            "a result holds a non-finite number (the motion overflows the model's numbers: an "
+            "extreme value in the config?); nothing was written"
+        ) from None
 
 
 def _wrote(files) -> None:
@@ -50,8 +63,7 @@ def cmd_torques(args) -> int:
         min_conditioning=config.motion.min_conditioning,
     )
     elapsed = time.perf_counter() - start
-    if not np.all(np.isfinite(trajectory_rows(traj))):
-        raise MotionError("the model returned non-finite values; nothing was written")
+    check_finite(CSV_COLUMNS, trajectory_rows(traj))
 
     with output_folder(args.out) as out:
         atomic_write_text(out.path / "torques.csv", trajectory_csv(traj))
@@ -188,7 +200,14 @@ def cmd_fk(args) -> int:
         print(json.dumps([s.to_json() for s in solutions], indent=2))
     else:
         print(solutions_table(motors, solutions))
-    return EXIT_OK if solutions else EXIT_INFEASIBLE
+    if not solutions:
+        print(
+            "agile-wrist: no assembly mode: no platform orientation closes the three legs at "
+            "these motor angles (they are out of the wrist's reach together)",
+            file=sys.stderr,
+        )
+        return EXIT_INFEASIBLE
+    return EXIT_OK
 
 
 def cmd_workspace(args) -> int:
@@ -197,6 +216,16 @@ def cmd_workspace(args) -> int:
     from .tools import workspace_csv, workspace_map
 
     config = load_config(args.config)
+    points = args.tilt_steps * args.azimuth_steps * len(args.roll_deg)
+    if points > MAX_MAP_POINTS:
+        raise ConfigError(
+            "--tilt-steps",
+            f"at most {MAX_MAP_POINTS:,} orientations (tilt x azimuth x roll steps)",
+            points,
+            message=f"{points:,} orientations would take about {points * 40e-6:.3g} s and "
+            f"{points * 3e-3 / 1e3:.3g} GB; at most {MAX_MAP_POINTS:,} (fewer --tilt-steps, "
+            "--azimuth-steps or --roll-deg)",
+        )
     camera = config.task.camera_axis if config.task is not None else DEFAULT_CAMERA_AXIS
     ws = workspace_map(
         Model(config.robot),
@@ -337,8 +366,8 @@ def cmd_export(args) -> int:
     from .publish import atomic_file
     from .tools.mujoco import mjcf
 
-    out = Path(args.mjcf)
-    if out.suffix.lower() != ".xml" or not out.name or out.name == ".xml":
+    out = check_path(args.mjcf, "--mjcf")
+    if out.suffix.lower() != ".xml" or not out.stem:
         raise ConfigError("--mjcf", "a FILE.xml path", str(out))
     config = load_config(args.config)
     robot, motors = (
@@ -355,8 +384,8 @@ def cmd_export(args) -> int:
     )
     if out.is_dir():
         raise ConfigError("--mjcf", "a file path", str(out), message=f"{out} is a folder")
+    _make_parent(out, "--mjcf")
     try:
-        out.absolute().parent.mkdir(parents=True, exist_ok=True)
         with atomic_file(out) as tmp:
             tmp.write_text(text, encoding="utf-8")
     except OSError as exc:
@@ -374,17 +403,26 @@ def cmd_export(args) -> int:
     return EXIT_OK
 
 
-def _int_at_least(low: int):
+def _int_at_least(low: int, high: int = 1_000_000):
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {value}")
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text[:40]!r}") from None
+        if value < low or value > high:
+            raise argparse.ArgumentTypeError(
+                f"expected an integer from {low} to {high:,}, got {value}"
+            )
         return value
 
     return parse
+
+
+def _angle_deg(text: str) -> float:
+    value = _finite(text)
+    if abs(value) > 360:
+        raise argparse.ArgumentTypeError(f"expected an angle within +-360 deg, got {value:g}")
+    return value
 
 
 def _finite(text: str) -> float:
@@ -404,13 +442,27 @@ def _tilt(text: str) -> float:
     return value
 
 
+def _make_parent(path: Path, option: str) -> None:
+    try:
+        path.absolute().parent.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=path.absolute().parent, prefix=".probe-")
+        probe.close()
+    except OSError as exc:
+        raise ConfigError(
+            option,
+            "a place that can be written",
+            str(path),
+            message=f"cannot write {path} ({exc.strerror})",
+        ) from None
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, got {text!r}") from None
-    if w < 64 or h < 64:
-        raise argparse.ArgumentTypeError(f"at least 64x64 pixels, got {text!r}")
+    if w < 64 or h < 64 or w > 8192 or h > 8192:
+        raise argparse.ArgumentTypeError(f"between 64x64 and 8192x8192 pixels, got {text!r}")
     return w, h
 
 
@@ -418,9 +470,13 @@ def cmd_animate(args) -> int:
     from . import plotting
     from .tools import frames_at, poses
 
-    out = Path(args.out)
-    if out.suffix.lower() not in (".gif", ".mp4", ".png"):
+    out = check_path(args.out)
+    if out.suffix.lower() not in (".gif", ".mp4", ".png") or not out.stem:
         raise ConfigError("--out", "a .gif, .mp4 or .png file", str(out))
+    if out.is_dir():
+        raise ConfigError("--out", "a file path", str(out), message=f"{out} is a folder")
+    if args.frames > MAX_FRAMES:
+        raise ConfigError("--frames", f"at most {MAX_FRAMES:,} frames", args.frames)
     config = load_config(args.config)
     model = Model(config.robot)
     still = out.suffix.lower() == ".png"
@@ -431,7 +487,7 @@ def cmd_animate(args) -> int:
         frames=1 if still else args.frames,
     )
     frames = frames_at(model, config, times, alpha)
-    out.absolute().parent.mkdir(parents=True, exist_ok=True)
+    _make_parent(out, "--out")
     title = Path(args.config).name
     if still:
         plotting.draw_pose(frames, config.robot.radius, out, args.size, title)
@@ -596,7 +652,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tilt-max-deg", type=_tilt, default=60.0)
     p.add_argument("--tilt-steps", type=_int_at_least(2), default=13)
     p.add_argument("--azimuth-steps", type=_int_at_least(3), default=36)
-    p.add_argument("--roll-deg", type=_finite, nargs="+", default=[-30.0, 0.0, 30.0])
+    p.add_argument("--roll-deg", type=_angle_deg, nargs="+", default=[-30.0, 0.0, 30.0])
     p.set_defaults(run=cmd_workspace)
 
     p = sub.add_parser(
@@ -610,10 +666,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trajectory", metavar="CSV")
     p.add_argument("--pose-deg", type=_finite, nargs=3, metavar=("A1", "A2", "A3"))
     p.add_argument("--frames", type=_int_at_least(1), default=60)
-    p.add_argument("--fps", type=_int_at_least(1), default=20)
+    p.add_argument("--fps", type=_int_at_least(1, 240), default=20)
     p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH")
     p.set_defaults(run=cmd_animate)
     return parser
+
+
+def _terminate(signum, frame):  # SIGTERM unwinds like Ctrl-C: temporary outputs are removed
+    raise SystemExit(EXIT_TERMINATED)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -622,8 +682,14 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s"
     )
+    previous = signal.getsignal(signal.SIGTERM)
     try:
-        return args.run(args)
+        signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread: leave the handler alone
+        previous = None
+    try:
+        with np.errstate(all="ignore"):  # non-finite results are refused by name, not warned of
+            return args.run(args)
     except ConfigError as exc:
         print(f"agile-wrist: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -633,6 +699,12 @@ def main(argv: list[str] | None = None) -> int:
     except AgileWristError as exc:
         print(f"agile-wrist: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("agile-wrist: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -3,13 +3,16 @@
 - `atomic_file(path)`: a temporary path beside `path`, renamed onto it when the block ends
   without an error, removed otherwise;
 - `atomic_write_text(path, text)`: the same for a text;
-- `output_folder(out)`: a temporary folder beside `out` to write into; its files are moved
-  into `out` when the block ends without an error, and it is removed in every case.
+- `output_folder(out)`: a temporary folder beside `out` to write into; published as `out`
+  in one step (an atomic exchange with the old folder, which keeps what this run did not
+  write) when the block ends without an error, and removed in every case: an error, Ctrl-C
+  or SIGTERM leaves nothing behind.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import shutil
 import tempfile
@@ -53,6 +56,23 @@ def atomic_write_text(path: str | Path, text: str) -> None:
             fh.write(text)
 
 
+def check_path(text: str, option: str = "--out") -> Path:
+    """An output path a person meant: not empty, no part longer than the file system takes."""
+    if not str(text).strip():
+        raise ConfigError(option, "a path", text, message="an empty path is not a place to write")
+    path = Path(text)
+    for part in path.parts:
+        if len(os.fsencode(part)) > 255:
+            raise ConfigError(
+                option,
+                "names of at most 255 bytes",
+                text,
+                message=f"the name {part[:40]}... has {len(os.fsencode(part))} bytes; a file "
+                "system takes at most 255",
+            )
+    return path
+
+
 def _temporary_folder(out: Path) -> Path:
     """A fresh temporary folder beside `out`."""
     if out.exists() and not out.is_dir():
@@ -74,15 +94,62 @@ def _temporary_folder(out: Path) -> Path:
         ) from None
 
 
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths in one step (Linux renameat2 RENAME_EXCHANGE); False where the system
+    cannot."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    renameat2.argtypes = [
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_uint,
+    ]
+    result = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+    return result == 0
+
+
 def _move_into(tmp: Path, out: Path) -> list[Path]:
-    """Move every file of `tmp` into `out` (renames: each file appears whole or not at all)."""
+    """Publish the folder `tmp` as `out`: a reader sees the old folder or the new one, never a
+    mix. What the old folder holds that this run did not write joins the new one (hard
+    links), so nothing is lost; where a name is a folder in one and a file in the other,
+    nothing is replaced and ConfigError says which."""
     names = sorted(p.name for p in tmp.iterdir())
     if not out.exists():
         os.rename(tmp, out)
-    else:
+        return [out / n for n in names]
+    for name in names:
+        old = out / name
+        if old.exists() and old.is_dir() != (tmp / name).is_dir():
+            raise ConfigError(
+                "--out",
+                "no folder where a file goes",
+                str(old),
+                message=f"{old} is a {'folder' if old.is_dir() else 'file'} where this command "
+                f"writes a {'file' if old.is_dir() else 'folder'}: nothing was replaced",
+            )
+    for entry in out.iterdir():
+        if entry.name in names or entry.name.startswith("."):
+            continue
+        target = tmp / entry.name
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.copytree(entry, target, copy_function=os.link, symlinks=True)
+        else:
+            try:
+                os.link(entry, target, follow_symlinks=False)
+            except OSError:
+                shutil.copy2(entry, target, follow_symlinks=False)
+    if _exchange(tmp, out):
+        shutil.rmtree(tmp, ignore_errors=True)  # tmp now holds the old folder
+    else:  # no atomic swap here: file by file (each file whole)
         for name in names:
             os.replace(tmp / name, out / name)
-        tmp.rmdir()
+        shutil.rmtree(tmp, ignore_errors=True)
     return [out / n for n in names]
 
 
@@ -96,8 +163,8 @@ class OutputFolder:
 
 @contextlib.contextmanager
 def output_folder(out: str | Path) -> Iterator[OutputFolder]:
-    """Write into `folder.path`; on success its files move into `out` (`folder.files`)."""
-    out = Path(out)
+    """Write into `folder.path`; on success it is published as `out` (`folder.files`)."""
+    out = check_path(str(out))
     folder = OutputFolder(_temporary_folder(out))
     try:
         yield folder

@@ -14,8 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, MotionError
 from ..model import LEG_NAMES, Trajectory
+
+MAX_VALUE = 1e6  # [s, rad, rad/s, rad/s^2]: larger numbers in a motion table are input errors
+MAX_ROWS = 2_000_000
+MIN_STEP = 1e-9  # [s] between rows
 
 EULER = ["alpha1", "alpha2", "alpha3"]
 EULER_RATES = ["dalpha1", "dalpha2", "dalpha3"]
@@ -55,12 +59,25 @@ def trajectory_rows(traj: Trajectory) -> np.ndarray:
 
 def csv_text(columns: list[str], rows: np.ndarray) -> str:
     """A header row, then numbers at full float64 precision (repr round-trips). Refuses
-    non-finite numbers: a file never carries a NaN or an infinity."""
-    if not np.all(np.isfinite(rows)):
-        raise ValueError("refusing to write non-finite numbers to a table")
+    non-finite numbers: a file never carries a NaN or an infinity; MotionError names the
+    quantity and the time (the first column) of the first one."""
+    check_finite(columns, rows)
     lines = [",".join(columns)]
     lines += [",".join(repr(float(x)) for x in row) for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def check_finite(columns: list[str], rows: np.ndarray) -> None:
+    """MotionError at the first non-finite number of a table, naming its column and time."""
+    bad = np.argwhere(~np.isfinite(rows))
+    if bad.size:
+        i, j = bad[0]
+        t = rows[i, 0]
+        raise MotionError(
+            f"{columns[j]} is not finite at t = {t:.6g} s (the motion overflows the model's "
+            "numbers there: an extreme value in the config?); nothing was written",
+            t=float(t) if np.isfinite(t) else None,
+        )
 
 
 def trajectory_csv(traj: Trajectory, extra: dict[str, np.ndarray] | None = None) -> str:
@@ -151,8 +168,23 @@ def read_motion_csv(path: Path) -> MotionTable:
                 raise ConfigError(f"{src}: column {name}", "a number", text, number) from None
             if not math.isfinite(x):
                 raise ConfigError(f"{src}: column {name}", "a finite number", text, number)
+            if abs(x) > MAX_VALUE:
+                raise ConfigError(
+                    f"{src}: column {name}",
+                    f"a value of at most {MAX_VALUE:g} in size",
+                    text,
+                    number,
+                )
             row.append(x)
         rows.append((number, row))
+        if len(rows) > MAX_ROWS:
+            raise ConfigError(
+                src,
+                f"at most {MAX_ROWS:,} rows",
+                len(rows),
+                number,
+                message=f"more than {MAX_ROWS:,} rows: more than a motion needs (resample it)",
+            )
     if len(rows) < 2:
         raise ConfigError(
             src,
@@ -162,6 +194,16 @@ def read_motion_csv(path: Path) -> MotionTable:
         )
     data = np.array([r for _, r in rows])
     dt = np.diff(data[:, 0])
+    if np.any((dt > 0) & (dt < MIN_STEP)):
+        k = int(np.flatnonzero((dt > 0) & (dt < MIN_STEP))[0]) + 1
+        raise ConfigError(
+            f"{src}: column t",
+            f"rows at least {MIN_STEP:g} s apart",
+            data[k, 0],
+            rows[k][0],
+            message=f"time {data[k, 0]!r} is {dt[k - 1]:.3g} s after the row before: rows "
+            f"closer than {MIN_STEP:g} s make the derivatives meaningless",
+        )
     if np.any(dt <= 0):
         k = int(np.flatnonzero(dt <= 0)[0]) + 1
         raise ConfigError(
@@ -227,6 +269,8 @@ def read_direction_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
             if not math.isfinite(value):
                 raise ConfigError(f"{src}: column {name}", "a finite number", text, number)
             row.append(value)
+        if max(abs(v) for v in row) > MAX_VALUE:
+            raise ConfigError(f"{src}: row", f"values of at most {MAX_VALUE:g}", row, number)
         if math.hypot(*row[1:]) < 1e-12:
             raise ConfigError(f"{src}: columns x, y, z", "a non-zero direction", row[1:], number)
         rows.append((number, row))
@@ -239,6 +283,16 @@ def read_direction_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
         )
     data = np.array([r for _, r in rows])
     dt = np.diff(data[:, 0])
+    if np.any((dt > 0) & (dt < MIN_STEP)):
+        k = int(np.flatnonzero((dt > 0) & (dt < MIN_STEP))[0]) + 1
+        raise ConfigError(
+            f"{src}: column t",
+            f"rows at least {MIN_STEP:g} s apart",
+            data[k, 0],
+            rows[k][0],
+            message=f"time {data[k, 0]!r} is {dt[k - 1]:.3g} s after the row before: rows "
+            f"closer than {MIN_STEP:g} s make the derivatives meaningless",
+        )
     if np.any(dt <= 0):
         k = int(np.flatnonzero(dt <= 0)[0]) + 1
         raise ConfigError(

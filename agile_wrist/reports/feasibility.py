@@ -7,12 +7,24 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..config import Config
-from ..errors import MotionError
+from ..config.motion import MAX_SAMPLES, SAMPLE_COST
+from ..errors import ConfigError, MotionError
 from ..model import Model
 from ..motion import SampledMotion, read_motion_csv, refine_table, sample_motion
 from .data import ReportData, build_report, placeholder_report
 
 DEFAULT_REFINE = 4
+
+
+def _check_size(instants: int) -> None:
+    if instants > MAX_SAMPLES:
+        raise ConfigError(
+            "--refine",
+            f"at most {MAX_SAMPLES:,} instants checked",
+            instants,
+            message=f"{instants:,} instants to check: {SAMPLE_COST}; at most {MAX_SAMPLES:,} "
+            "(a smaller --refine)",
+        )
 
 
 def report_motion(
@@ -23,6 +35,7 @@ def report_motion(
     `motion` section (`refine` times its samples)."""
     if trajectory is not None:
         table = read_motion_csv(Path(trajectory))
+        _check_size((table.t.size - 1) * refine + 1)
         source = {
             "config": str(config.source),
             "trajectory": str(trajectory),
@@ -30,6 +43,8 @@ def report_motion(
             "refine": refine,
         }
         return refine_table(table, refine), source
+    if config.motion.samples is not None:
+        _check_size((config.motion.samples - 1) * refine + 1)
     motion = sample_motion(config.motion, refine=refine)
     source = {"config": str(config.source), "motion": config.motion.law.value, "refine": refine}
     return motion, source

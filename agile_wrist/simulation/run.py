@@ -29,12 +29,14 @@ import casadi as ca
 import numpy as np
 
 from ..config import Config, SimulateConfig
+from ..errors import ConfigError
 from ..model import Model
 from ..model.compiled import CompilerUnavailable, build, generate_c
 from .plant import MotorParameters, Plant, feedforward_function, motor_side_inertia
 
 log = logging.getLogger(__name__)
 CHUNK = 500  # periods per mapaccum call: a progress report at least every 500 periods
+MAX_STEPS = 5_000_000  # RK4 steps of one simulation (about 1 GB of reference samples)
 PERIOD_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
@@ -242,6 +244,15 @@ def simulate_loop(
     end = reference.duration + sim.settle
     n_periods = int(round(end * sim.control_rate)) + 1
     n = sim.substeps
+    if n_periods * n > MAX_STEPS:
+        raise ConfigError(
+            "simulate.step",
+            f"at most {MAX_STEPS:,} integration steps",
+            n_periods * n,
+            message=f"{n_periods * n:,} RK4 steps ({end:g} s at {sim.step:g} s) would need about "
+            f"{n_periods * n * 220 / 1e9:.3g} GB of reference samples; at most {MAX_STEPS:,} "
+            "(a longer simulate.step, a lower control_rate or a shorter motion)",
+        )
     width = 3 * n
     # the reference at the start (from the right), middle and end (from the left) of each step
     steps = np.arange(n_periods * n) * sim.step
