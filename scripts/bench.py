@@ -132,6 +132,8 @@ def main() -> None:
     if args.skip_optimisation:
         return
     print()
+    bench_geodesic(args)
+    print()
     bench_optimisation(args)
     print()
     bench_fatrop(model, args)
@@ -180,6 +182,118 @@ def bench_simulation(args) -> None:
             f"| {first.t[-1] / wall:>10.1f}x |",
             flush=True,
         )
+
+
+def bench_geodesic(args) -> None:
+    """Geodesic minimum time, the paper's robot to Euler (10, 20, 30) deg under 0.5 N m: ours by
+    reachability and by the Ipopt path form on the same knots, beside TOPP-RA (seidel) on the
+    same path and inverse dynamics, in the same run; medians, warm."""
+    from agile_wrist.config import Objective, parse_config
+    from agile_wrist.model import Model
+    from agile_wrist.model.orientation import euler_to_matrix
+    from agile_wrist.motion import GeodesicPath
+    from agile_wrist.optimal.geodesic import knots, solve_geodesic
+    from agile_wrist.optimal.reachability import solve_reachability
+
+    cfg = parse_config(
+        {
+            "robot": {},
+            "task": {
+                "objective": "min_time",
+                "path": "geodesic",
+                "goal": {"euler_deg": [10, 20, 30]},
+            },
+            "limits": {"torque": [0.5] * 3},
+            "solver": {"nodes": 100},
+        },
+        require_task=True,
+    )
+    model = Model(cfg.robot)
+    path = GeodesicPath([euler_to_matrix([0, 0, 0]), euler_to_matrix(np.radians([10, 20, 30]))])
+    rows = []
+    for nodes in (100, 400):
+        s, junctions = knots(path, nodes)
+        fixed = np.zeros(s.size, bool)
+        fixed[junctions] = True
+        solver = type(cfg.solver)(nodes=nodes)
+        reach = solve_reachability(model, cfg.task, cfg.limits, path, s, fixed)[0]
+        rows.append(
+            (
+                f"reachability, {nodes} nodes",
+                median_time(
+                    lambda s=s, fixed=fixed: solve_reachability(
+                        model, cfg.task, cfg.limits, path, s, fixed
+                    ),
+                    5,
+                ),
+                reach.duration,
+            )
+        )
+        ipopt = solve_geodesic(
+            model, cfg.task, cfg.limits, solver, path, objective=Objective.MIN_TIME
+        )[0]
+        rows.append(
+            (
+                f"Ipopt path form, {nodes} nodes",
+                median_time(
+                    lambda solver=solver: solve_geodesic(
+                        model, cfg.task, cfg.limits, solver, path, objective=Objective.MIN_TIME
+                    ),
+                    3,
+                ),
+                ipopt.duration,
+            )
+        )
+    try:
+        import toppra
+        from toppra.interpolator import AbstractGeometricPath
+    except ImportError:
+        toppra = None
+    if toppra is not None:
+        f = model.inverse_dynamics_function()
+
+        class EulerGeodesic(AbstractGeometricPath):
+            def __call__(self, ss, order=0):
+                out = path.euler(np.atleast_1d(ss))[order]
+                return out[0] if np.ndim(ss) == 0 else out
+
+            @property
+            def dof(self):
+                return 3
+
+            @property
+            def path_interval(self):
+                return np.array([0.0, 1.0])
+
+        def inv_dyn(q, qd, qdd):
+            return np.asarray(f(q, qd, qdd), float).ravel()
+
+        constraint = toppra.constraint.JointTorqueConstraint(
+            inv_dyn, np.array([[-0.5, 0.5]] * 3), np.zeros(3)
+        )
+        for points in (101, 401, 3201):
+
+            def run(points=points):
+                algo = toppra.algorithm.TOPPRA(
+                    [constraint],
+                    EulerGeodesic(),
+                    gridpoints=np.linspace(0, 1, points),
+                    solver_wrapper="seidel",
+                )
+                return algo.compute_trajectory(0, 0)
+
+            traj = run()
+            rows.append(
+                (
+                    f"TOPP-RA (seidel), {points} grid points",
+                    median_time(run, 3 if points < 3201 else 1),
+                    traj.duration,
+                )
+            )
+    print(f"| {'geodesic minimum time':<36} | {'time [ms]':>9} | {'duration [s]':>13} |")
+    print(f"|{'-' * 38}|{'-' * 11}|{'-' * 15}|")
+    for name, seconds, duration in rows:
+        print(f"| {name:<36} | {1e3 * seconds:>9.2f} | {duration:>13.7f} |", flush=True)
 
 
 def bench_tracking(args) -> None:

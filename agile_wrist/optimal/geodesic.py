@@ -17,32 +17,10 @@ import casadi as ca
 import numpy as np
 
 from ..config import LimitsConfig, Objective
-from ..model import call_mapped
 from ..motion import GeodesicPath, PathPlan
 from .limits import LimitSet
 from .nlp import check_points, energy_regularisation, ipopt_options, solve_opti
-
-
-def path_coefficients(model, camera_axis, path: GeodesicPath, s: np.ndarray) -> dict:
-    """a, B, c (P, 3), w_hat (P, 3), margin (P,), reach, camera, serial (P, 3) along the path."""
-    f = model.inverse_dynamics_function()
-    alpha, d1, d2 = path.euler(s)
-    zero = np.zeros_like(alpha)
-    c = call_mapped(f, alpha, zero, zero)["tau"]
-    a = call_mapped(f, alpha, zero, d1)["tau"] - c
-    b = call_mapped(f, alpha, d1, d2)["tau"] - c
-    state = call_mapped(model.state_function(camera_axis), alpha, d1)
-    return {
-        "a": a.T,
-        "B": b.T,
-        "c": c.T,
-        "w_hat": state["w10"].T,
-        "margin": state["margin"].ravel(),
-        "reach": state["reach"].T,
-        "camera": state["camera"].T,
-        "serial": state["serial"].T,
-        "alpha": alpha,
-    }
+from .path_form import knots, path_coefficients
 
 
 def path_problem(model, task, limits, path: GeodesicPath) -> str | None:
@@ -69,19 +47,6 @@ def path_problem(model, task, limits, path: GeodesicPath) -> str | None:
     return None
 
 
-def knots(path: GeodesicPath, nodes: int) -> tuple[np.ndarray, np.ndarray]:
-    """Path knots (about `nodes` intervals shared by the segments, at least 2 each) and the
-    indices of the segment junctions (where the motion stops)."""
-    per = max(2, int(round(nodes / path.n_segments)))
-    s = np.concatenate(
-        [
-            j + np.linspace(0, 1, per + 1)[: (None if j == path.n_segments - 1 else -1)]
-            for j in range(path.n_segments)
-        ]
-    )
-    return s, np.arange(0, s.size, per)
-
-
 def _guess_b(coef_knots, limits: LimitsConfig, s, junctions, objective, duration, angles):
     """A starting profile b(s): a sin^2 bump per segment under a crude velocity bound, or the
     cosine time law of the requested duration."""
@@ -106,6 +71,24 @@ def _guess_b(coef_knots, limits: LimitsConfig, s, junctions, objective, duration
     if not np.isfinite(bound):
         bound = 1.0
     return 0.5 * max(bound, 1e-8) * shape
+
+
+def solve_geodesic_min_time(
+    model, task, limits: LimitsConfig, solver, path: GeodesicPath, extra=None, warm=None
+):
+    """Minimum time along `path`: by reachability (optimal.reachability, the same
+    transcription solved exactly by a backward and a forward pass) where every limit is linear
+    in (s_ddot, b); with the torque-speed envelope, by Ipopt."""
+    if limits.stall_torque is None:
+        from .reachability import solve_reachability
+
+        s, junctions = knots(path, solver.nodes)
+        fixed = np.zeros(s.size, bool)
+        fixed[junctions] = True
+        return solve_reachability(model, task, limits, path, s, fixed, extra)
+    return solve_geodesic(
+        model, task, limits, solver, path, objective=Objective.MIN_TIME, extra=extra, warm=warm
+    )
 
 
 def solve_geodesic(

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..config import Objective
 from ..motion import GeodesicPath, PathPlan
-from .geodesic import solve_geodesic
+from .geodesic import solve_geodesic_min_time
 
 
 def free_guess(model, task, limits, solver, path, path_problem, say, result):
@@ -18,13 +18,8 @@ def free_guess(model, task, limits, solver, path, path_problem, say, result):
     n_phases = path.n_segments
     duration = task.duration
     if task.objective is Objective.MIN_TIME and path_problem is None:
-        plan, outcome = solve_geodesic(
-            model,
-            task,
-            limits,
-            replace(solver, nodes=max(solver.nodes, 20)),
-            path,
-            objective=Objective.MIN_TIME,
+        plan, outcome = solve_geodesic_min_time(
+            model, task, limits, replace(solver, nodes=max(solver.nodes, 20)), path
         )
         result.solve_time_s += outcome.solve_time_s
         result.build_time_s += outcome.build_time_s

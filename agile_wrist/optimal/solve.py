@@ -21,7 +21,7 @@ from ..model import Model
 from ..model.compiled import CompilerUnavailable
 from ..motion import GeodesicPath
 from .free_path import plan_phase_durations, solve_free
-from .geodesic import path_problem, solve_geodesic
+from .geodesic import path_problem, solve_geodesic, solve_geodesic_min_time
 from .guess import free_guess
 from .limits import backed_off
 from .recheck import evaluate_plan, hidden_margin_points, merge_points, violated_points
@@ -74,6 +74,10 @@ def optimize(
         )
 
         def solve(extra, warm):
+            if task.objective is Objective.MIN_TIME:
+                return solve_geodesic_min_time(
+                    model, nlp_task, nlp_limits, solver, path, extra=extra, warm=warm
+                )
             return solve_geodesic(
                 model,
                 nlp_task,
