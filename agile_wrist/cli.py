@@ -502,15 +502,40 @@ def cmd_animate(args) -> int:
     return EXIT_OK
 
 
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Help with each option's default, where it has one (not for flags or required options)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if default in (None, False, argparse.SUPPRESS) or "%(default)" in text or action.required:
+            return text
+        if isinstance(default, (list, tuple)):
+            default = " ".join(str(x) for x in default)
+        return f"{text} (default: {default})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="agile-wrist",
         description="Inverse dynamics of spherical parallel wrists (Agile Wrist / Agile Eye), "
         "after S. Staicu's recursive matrix method.",
     )
-    parser.add_argument("--version", action="version", version=f"agile-wrist {__version__}")
+    parser.add_argument(
+        "--version",
+        action="version",
+        version=f"agile-wrist {__version__}",
+        help="print the version and exit",
+    )
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    original_add = sub.add_parser
+
+    def add_parser(name, **kwargs):  # every option's default shown in its help
+        kwargs.setdefault("formatter_class", _Help)
+        return original_add(name, **kwargs)
+
+    sub.add_parser = add_parser
     p = sub.add_parser(
         "torques",
         help="motor torques for the config's prescribed motion",
@@ -649,10 +674,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("config", help="YAML config with a `robot` section")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--tilt-max-deg", type=_tilt, default=60.0)
-    p.add_argument("--tilt-steps", type=_int_at_least(2), default=13)
-    p.add_argument("--azimuth-steps", type=_int_at_least(3), default=36)
-    p.add_argument("--roll-deg", type=_angle_deg, nargs="+", default=[-30.0, 0.0, 30.0])
+    p.add_argument(
+        "--tilt-max-deg",
+        type=_tilt,
+        default=60.0,
+        help="largest tilt of the camera axis from the base z axis [deg]",
+    )
+    p.add_argument(
+        "--tilt-steps", type=_int_at_least(2), default=13, help="tilts from 0 to the largest"
+    )
+    p.add_argument(
+        "--azimuth-steps", type=_int_at_least(3), default=36, help="azimuths around the circle"
+    )
+    p.add_argument(
+        "--roll-deg",
+        type=_angle_deg,
+        nargs="+",
+        default=[-30.0, 0.0, 30.0],
+        help="rolls about the camera axis, one map each [deg]",
+    )
     p.set_defaults(run=cmd_workspace)
 
     p = sub.add_parser(
@@ -663,11 +703,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("config", help="YAML config with a `robot` section")
     p.add_argument("--out", required=True, metavar="FILE", help="FILE.gif, FILE.mp4 or FILE.png")
-    p.add_argument("--trajectory", metavar="CSV")
-    p.add_argument("--pose-deg", type=_finite, nargs=3, metavar=("A1", "A2", "A3"))
-    p.add_argument("--frames", type=_int_at_least(1), default=60)
-    p.add_argument("--fps", type=_int_at_least(1, 240), default=20)
-    p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH")
+    p.add_argument("--trajectory", metavar="CSV", help="a trajectory file to animate")
+    p.add_argument(
+        "--pose-deg",
+        type=_finite,
+        nargs=3,
+        metavar=("A1", "A2", "A3"),
+        help="one pose to draw: Euler angles alpha1..3 [deg]",
+    )
+    p.add_argument(
+        "--frames", type=_int_at_least(1), default=60, help="frames, evenly spread over the motion"
+    )
+    p.add_argument(
+        "--fps", type=_int_at_least(1, 240), default=20, help="frames per second of the animation"
+    )
+    p.add_argument(
+        "--size", type=_size, default="640x480", metavar="WxH", help="picture size [pixels]"
+    )
     p.set_defaults(run=cmd_animate)
     return parser
 

@@ -195,3 +195,31 @@ def test_bad_command_line_values_exit_2(tmp_path, capsys, args, fragment):
     assert info.value.code == 2
     assert fragment in capsys.readouterr().err
     assert not [p for p in tmp_path.iterdir() if p.name.startswith("out")]
+
+
+def test_every_option_of_every_command_has_help_with_its_default():
+    """A user reads --help: every option says what it is, and its default where it has one."""
+    import argparse
+
+    from agile_wrist.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    listed = {choice.dest for choice in sub._choices_actions}
+    assert listed == set(sub.choices)  # every command with a one-line help in --help
+    assert all(choice.help for choice in sub._choices_actions)
+    for name, command in sub.choices.items():
+        text = command.format_help()
+        for action in command._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            assert action.help, f"{name} {action.option_strings or action.dest}: no help"
+            if (
+                action.option_strings
+                and action.default not in (None, False)
+                and not action.required
+            ):
+                shown = action.default
+                if isinstance(shown, (list, tuple)):
+                    shown = " ".join(str(x) for x in shown)
+                assert f"default: {shown}" in " ".join(text.split()), (name, action.dest)
