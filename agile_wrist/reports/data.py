@@ -14,6 +14,7 @@ from ..config import LimitsConfig, MotorSet
 from ..config.motors import ratings
 from ..model import LEG_NAMES, Trajectory, rms
 from ..optimal.limits import LimitSeries, LimitSet, SingularityMargin
+from .findings import Finding, closure_findings, motor_findings, singularity_findings
 
 SCHEMA_ID = "agile-wrist-report/2"
 
@@ -127,6 +128,7 @@ class ReportData:
     closure_max: float
     usage: list[LimitSeries] = field(default_factory=list)
     reason: str | None = None  # set when the motion could not even be evaluated
+    findings: list[Finding] = field(default_factory=list)  # one per failing check, with a fix
 
     @property
     def feasible(self) -> bool:
@@ -195,6 +197,7 @@ class ReportData:
                 "violations": [[v.t_start, v.t_end] for v in self.singularity_violations],
             },
             "closure_residual_max": _num(self.closure_max),
+            "findings": [f.to_json() for f in self.findings],
         }
 
 
@@ -269,6 +272,16 @@ def build_report(
         if motors.any and any(e is not None and e.adds_dynamics for e in motors.entries)
         else "joint torque m10 (no motor data)"
     )
+    closure = float(traj.closure.max())
+    findings = [
+        f
+        for i, m in enumerate(out)
+        for f in motor_findings(
+            m, motors.entries[i], traj.tau[:, i], traj.motor_speed[:, i], dw[:, i], t
+        )
+    ]
+    findings += singularity_findings(sing_violations, limits.min_conditioning)
+    findings += closure_findings(closure)
     return ReportData(
         source,
         t,
@@ -277,8 +290,9 @@ def build_report(
         traj.singularity_margin,
         limits.min_conditioning,
         sing_violations,
-        float(traj.closure.max()),
+        closure,
         usage,
+        findings=findings,
     )
 
 
@@ -288,6 +302,25 @@ _LIMIT_LABELS = {"torque": "peak torque", "speed": "speed", "envelope": "torque-
 def placeholder_report(source: dict, limits: LimitsConfig, reason: str) -> ReportData:
     """The report of a motion the model could not even evaluate (unreachable or singular):
     not feasible, for `reason`."""
+    finding = Finding(
+        "motion evaluation",
+        "wrist",
+        "see the detail",
+        math.nan,
+        math.nan,
+        "",
+        reason,
+        "Change the motion so that every pose is reachable and away from singular poses.",
+    )
     return ReportData(
-        source, np.zeros(0), [], "", np.zeros(0), limits.min_conditioning, [], 0.0, reason=reason
+        source,
+        np.zeros(0),
+        [],
+        "",
+        np.zeros(0),
+        limits.min_conditioning,
+        [],
+        0.0,
+        reason=reason,
+        findings=[finding],
     )

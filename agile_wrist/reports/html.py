@@ -47,20 +47,13 @@ def report_html(data: ReportData, figures: list[tuple[str, bytes]], title: str) 
             f"<td>{_fmt(m.speed_limit)}</td><td>{_fmt(m.gear_ratio)}</td>"
             f"<td class='l'>{esc(margins)}</td></tr>"
         )
-    vrows = []
-    for m in data.motors:
-        for v in m.violations:
-            vrows.append(
-                f"<tr><td class='l'>{esc(m.name)}</td><td class='l'>{esc(v.limit)}</td>"
-                f"<td>{_fmt(v.t_start)}</td><td>{_fmt(v.t_end)}</td>"
-                f"<td>{_fmt(v.worst)}</td><td>{_fmt(v.worst_time)}</td></tr>"
-            )
-    for v in data.singularity_violations:
-        vrows.append(
-            f"<tr><td class='l'>wrist</td><td class='l'>singularity margin</td>"
-            f"<td>{_fmt(v.t_start)}</td><td>{_fmt(v.t_end)}</td>"
-            f"<td>{_fmt(v.worst)}</td><td>{_fmt(v.worst_time)}</td></tr>"
-        )
+    vrows = [
+        f"<tr><td class='l'>{esc(f.subject)}</td><td class='l'>{esc(f.check)}</td>"
+        f"<td class='l'>{esc(f.where)}</td><td>{_fmt(f.value)}</td><td>{_fmt(f.limit)}</td>"
+        f"<td class='l'>{esc(f.unit)}</td><td class='l'>{esc(f.detail)}</td>"
+        f"<td class='l'>{esc(f.fix)}</td></tr>"
+        for f in data.findings
+    ]
     summary = data.to_json()
     sing = summary["singularity"]
     images = "\n".join(
@@ -71,13 +64,14 @@ def report_html(data: ReportData, figures: list[tuple[str, bytes]], title: str) 
     source = ", ".join(f"{esc(str(k))}: {esc(str(v))}" for k, v in data.source.items())
     violations = (
         (
-            "<table><tr><th class='l'>motor</th><th class='l'>limit</th><th>from t [s]"
-            "</th><th>to t [s]</th><th>worst</th><th>at t [s]</th></tr>"
+            "<table class='findings'><tr><th class='l'>where</th><th class='l'>check</th>"
+            "<th class='l'>when</th><th>worst</th><th>limit</th><th class='l'>unit</th>"
+            "<th class='l'>what was found</th><th class='l'>what would fix it</th></tr>"
             + "".join(vrows)
             + "</table>"
         )
         if vrows
-        else "<p>None.</p>"
+        else "<p>None: every check behind the verdict passes.</p>"
     )
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{esc(title)}</title>
