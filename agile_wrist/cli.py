@@ -74,7 +74,9 @@ def cmd_torques(args) -> int:
             plotting.plot_torques(
                 traj, out.path / "torques.png", f"Motor torques - {title}", config.limits.torque
             )
-            plotting.plot_speeds(traj, out.path / "speeds.png", f"Motor speeds - {title}")
+            plotting.plot_speeds(
+                traj, out.path / "speeds.png", f"Motor speeds - {title}", config.limits.speed
+            )
             plotting.plot_joints(traj, out.path / "joints.png", f"Joint angles - {title}")
     print(torques_summary(traj, args.config, elapsed, model.leg_names))
     warning = near_singular_warning(traj.t, traj.conditioning)
@@ -305,7 +307,7 @@ def cmd_track(args) -> int:
         if not args.no_plots:
             from . import plotting
 
-            plotting.plot_track(result, out.path, Path(args.config).name)
+            plotting.plot_track(result, out.path, Path(args.config).name, config.limits.torque)
     print(track_summary(result))
     _wrote(out.files)
     if not result.ok:

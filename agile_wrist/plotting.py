@@ -24,37 +24,77 @@ def _save(fig, path: Path, dpi: int = 120) -> None:
     plt.close(fig)
 
 
-def plot_torques(traj: Trajectory, path: Path, title: str = "", limits=None) -> None:
-    """The paper's Figs. 3-5 in one figure: m10_A, m10_B, m10_C against time."""
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 7), constrained_layout=True)
-    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES, strict=True)):
-        ax.plot(traj.t, traj.tau[:, i], color=_COLOURS[leg])
-        if limits is not None:
-            for sign in (1, -1):
-                ax.axhline(sign * limits[i], color="tab:red", ls="--", lw=1)
+# A limit far above the data would flatten the curve onto the axis: each history is scaled to
+# its data, the limit drawn where it falls within DRAW_REACH x the peak, else stated in the panel.
+DRAW_REACH = 1.5
+
+
+def limit_note(peak: float, limit: float, unit: str) -> str:
+    """What a panel says of a limit off its scale, e.g. 'limit 0.09 N m, 8 % used'."""
+    return f"limit {limit:.3g} {unit}, {100 * peak / limit:.2g} % used"
+
+
+def history_figure(t, ys, limits, unit: str, symbol: str, title: str, extra=None, also=None):
+    """One row per motor: the history scaled to its data (left) and its usage, |value| / limit
+    in % (right). `ys` (n, 3); `limits` three numbers (None or nan: no limit) or None;
+    `extra(ax, i)` draws more on motor i's left panel (command lines, shading) and `also`
+    (n, 3), if given, is what it draws, so that the scale holds it too."""
+    fig, axes = plt.subplots(
+        3, 2, sharex=True, figsize=(10, 7), constrained_layout=True, width_ratios=(3, 1.3)
+    )
+    for i, leg in enumerate(LEG_NAMES):
+        ax, ax_use = axes[i]
+        y = np.asarray(ys)[:, i]
+        if extra is not None:
+            extra(ax, i)
+        ax.plot(t, y, color=_COLOURS[leg], lw=1.3)
         ax.axhline(0, color="0.6", lw=0.6)
-        ax.set_ylabel(f"$m_{{10}}^{leg}$ [N m]")
+        peak = float(np.max(np.abs(y))) if y.size else 0.0  # the usage is of y
+        reach = peak  # the scale holds y and `also`
+        if also is not None and y.size:
+            reach = max(peak, float(np.max(np.abs(np.asarray(also)[:, i]))))
+        limit = None if limits is None or limits[i] is None else float(limits[i])
+        has_limit = limit is not None and np.isfinite(limit) and limit > 0
+        top = reach
+        if has_limit and limit <= DRAW_REACH * reach:
+            ax.axhspan(-limit, limit, color="tab:green", alpha=0.07, lw=0)
+            for sign in (1, -1):
+                ax.axhline(sign * limit, color="tab:red", ls="--", lw=1)
+            top = max(top, limit)
+        elif has_limit:  # above the panel, where it hides no part of the curve
+            ax.set_title(limit_note(peak, limit, unit), loc="right", fontsize=8, color="0.25")
+        half = 1.12 * top if top > 0 else 1.0
+        ax.set_ylim(-half, half)
+        ax.set_ylabel(f"{symbol} {leg} [{unit}]")
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title or "Motor torques")
+        if has_limit:
+            use = 100 * np.abs(y) / limit
+            ax_use.plot(t, use, color=_COLOURS[leg], lw=1.1)
+            ax_use.axhline(100, color="tab:red", ls="--", lw=1)
+            ax_use.set_ylim(0, max(110.0, 1.05 * float(use.max()) if use.size else 0.0))
+            ax_use.set_ylabel("% of limit")
+        else:
+            ax_use.text(0.5, 0.5, "no limit given", ha="center", va="center", color="0.4")
+            ax_use.set_yticks([])
+        ax_use.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    axes[-1, 1].set_xlabel("t [s]")
+    axes[0, 1].set_title("usage: |value| / limit", fontsize=9)
+    fig.suptitle(title)
+    return fig
+
+
+def plot_torques(traj: Trajectory, path: Path, title: str = "", limits=None) -> None:
+    """The paper's Figs. 3-5 in one figure: m10_A, m10_B, m10_C against time, with usage."""
+    fig = history_figure(traj.t, traj.tau, limits, "N m", "$m_{10}$", title or "Motor torques")
     _save(fig, path)
 
 
 def plot_speeds(traj: Trajectory, path: Path, title: str = "", limits=None) -> None:
-    """Motor speeds w10 of the three legs against time (with +-limits, if given)."""
-    fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
-    for i, leg in enumerate(LEG_NAMES):
-        ax.plot(
-            traj.t, traj.motor_speed[:, i], color=_COLOURS[leg], label=f"$\\omega_{{10}}^{leg}$"
-        )
-        if limits is not None:
-            for sign in (1, -1):
-                ax.axhline(sign * limits[i], color=_COLOURS[leg], ls="--", lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("motor speed [rad/s]")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(title or "Motor speeds")
+    """Motor speeds w10 of the three legs against time, with usage of the limit if given."""
+    fig = history_figure(
+        traj.t, traj.motor_speed, limits, "rad/s", "$\\omega_{10}$", title or "Motor speeds"
+    )
     _save(fig, path)
 
 
@@ -140,22 +180,22 @@ def report_figures(data) -> list[tuple[str, object]]:
         ("torque", "torque", "torque_limit", "N m"),
         ("speed", "speed", "speed_limit", "rad/s"),
     ):
-        fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 6.5), constrained_layout=True)
-        for ax, m in zip(axes, data.motors, strict=True):
-            y = getattr(m, attr)
-            ax.plot(t, y, color=_COLOURS[m.name], lw=1.3)
-            lim = getattr(m, limit_attr)
-            if lim is not None:
-                ax.axhspan(-lim, lim, color="tab:green", alpha=0.07, lw=0)
-                for sign in (1, -1):
-                    ax.axhline(sign * lim, color="tab:red", ls="--", lw=1)
+
+        def shade(ax, i, what=what):
+            m = data.motors[i]
             _shade_violations(
                 ax, [v for v in m.violations if (what == "torque") == (v.limit != "speed")]
             )
-            ax.set_ylabel(f"motor {m.name} [{unit}]")
-            ax.grid(alpha=0.3)
-        axes[-1].set_xlabel("t [s]")
-        fig.suptitle(f"Motor {what} (green band: within the limit; red: where a limit breaks)")
+
+        fig = history_figure(
+            t,
+            np.column_stack([getattr(m, attr) for m in data.motors]),
+            [getattr(m, limit_attr) for m in data.motors],
+            unit,
+            "motor",
+            f"Motor {what} (green band: within the limit; red: where a limit breaks)",
+            extra=shade,
+        )
         figs.append((f"Motor {what} histories", fig))
 
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.8), constrained_layout=True)
@@ -401,21 +441,23 @@ def plot_simulation(result, folder: Path, title: str = "", bound: float | None =
     ax.set_title(f"{title}: tracking error ({result.status.value})" if title else "Tracking error")
     _save(fig, folder / "tracking_error.png")
 
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7), constrained_layout=True)
-    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES, strict=True)):
-        lim = float(result.torque_limit[i])
-        if np.isfinite(lim):
-            ax.axhspan(-lim, lim, color="tab:green", alpha=0.07, lw=0, label="within the limit")
-            for sign in (1, -1):
-                ax.axhline(sign * lim, color="tab:red", ls="--", lw=0.8)
+    def command(ax, i):
         _shade_true(ax, t, result.saturated[:, i], label="saturated")
         ax.plot(t, result.tau_cmd[:, i], color="0.5", ls="--", lw=1, label="command")
-        ax.plot(t, result.tau[:, i], color=_COLOURS[leg], lw=1.2, label="on the link")
-        ax.set_ylabel(f"motor {leg} [N m]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=4, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"Motor torques (joint side) - {title}" if title else "Motor torques")
+
+    fig = history_figure(
+        t,
+        result.tau,
+        [float(x) for x in result.torque_limit],
+        "N m",
+        "motor",
+        f"Motor torques on the link (dashed grey: command) - {title}"
+        if title
+        else "Motor torques on the link (dashed grey: command)",
+        extra=command,
+        also=result.tau_cmd,
+    )
+    fig.axes[0].legend(fontsize=7, ncol=2, loc="lower left")
     _save(fig, folder / "torques.png")
 
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7), constrained_layout=True)
@@ -442,9 +484,10 @@ def plot_simulation(result, folder: Path, title: str = "", bound: float | None =
 
 
 # -- tracking -----------------------------------------------------------------------------------
-def plot_track(result, folder: Path, title: str = "") -> None:
+def plot_track(result, folder: Path, title: str = "", torque_limits=None) -> None:
     """tracking_error.png (log scale, acquisition marked), sphere.png (the camera axis against
-    the target: tilt from base z and azimuth) and solve_times.png (against the deadline)."""
+    the target: tilt from base z and azimuth), solve_times.png (against the deadline) and
+    torques.png (on the links, with usage of `torque_limits`)."""
     folder = Path(folder)
     t = result.t
     fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
@@ -480,6 +523,16 @@ def plot_track(result, folder: Path, title: str = "") -> None:
     ax.legend(fontsize=8)
     ax.set_title("Re-planning time (the start-up solve left out)")
     _save(fig, folder / "solve_times.png")
+
+    fig = history_figure(
+        t,
+        result.tau,
+        torque_limits,
+        "N m",
+        "motor",
+        f"Motor torques on the links - {title}" if title else "Motor torques on the links",
+    )
+    _save(fig, folder / "torques.png")
 
 
 # -- sweeps ---------------------------------------------------------------------------------------

@@ -181,6 +181,7 @@ def test_track_cli_end_to_end(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == [
         "solve_times.png",
         "sphere.png",
+        "torques.png",
         "track.csv",
         "track.json",
         "tracking_error.png",
