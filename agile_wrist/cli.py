@@ -44,6 +44,47 @@ def _json(data: dict) -> str:
         ) from None
 
 
+class Bar:
+    """A progress bar on stderr (tqdm: done / total, rate, ETA), shown only on a terminal and
+    not with -q; a `progress(done, total)` callback for the library, which never prints.
+    `delay`: seconds of work before it appears (short runs show nothing)."""
+
+    def __init__(self, desc: str, unit: str, quiet: bool, delay: float = 0.0):
+        self.desc, self.unit, self.delay = desc, unit, delay
+        self.off = quiet or not sys.stderr.isatty()
+        self.bar = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.off:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total,
+                desc=self.desc,
+                unit=self.unit,
+                file=sys.stderr,
+                delay=self.delay,
+                dynamic_ncols=True,
+            )
+        self.bar.total = total
+        self.bar.update(done - self.bar.n)
+
+    def write(self, line: str) -> None:
+        """A message line that does not break the bar."""
+        if self.bar is None:
+            print(line, file=sys.stderr, flush=True)
+        else:
+            self.bar.write(line, file=sys.stderr)
+
+    def close(self, complete: bool = False) -> None:
+        if self.bar is not None:
+            if complete:
+                self.bar.update(self.bar.total - self.bar.n)
+            self.bar.close()
+
+
 def _wrote(files) -> None:
     print("wrote " + ", ".join(str(p) for p in files))
 
@@ -94,11 +135,16 @@ def cmd_optimize(args) -> int:
     model = Model(config.robot)
     quiet = args.quiet
 
+    bar = Bar("optimize: solves", "solve", quiet)
+
     def progress(message: str) -> None:
         if not quiet:
-            print(f"agile-wrist: {message}", file=sys.stderr, flush=True)
+            bar.write(f"agile-wrist: {message}")
 
-    result = optimize(model, config, progress=progress)
+    try:
+        result = optimize(model, config, progress=progress, rounds=bar)
+    finally:
+        bar.close(complete=True)
     solution = result.to_json()
     solution["config"] = str(args.config)
 
@@ -237,7 +283,9 @@ def cmd_workspace(args) -> int:
         rolls=np.radians(args.roll_deg),
         camera_axis=camera,
         torque_limits=config.limits.torque,
+        progress=(bar := Bar("workspace", "pt", args.quiet)),
     )
+    bar.close()
     name = Path(args.config).name
     with output_folder(args.out) as out:
         atomic_write_text(out.path / "workspace.csv", workspace_csv(ws))
@@ -254,12 +302,17 @@ def cmd_simulate(args) -> int:
 
     config = load_config(args.config, require_motion=args.trajectory is None)
     quiet, started = args.quiet, time.perf_counter()
+    bar = Bar("simulate", "period", quiet, delay=1.0)
 
     def progress(done: int, total: int) -> None:  # only for runs longer than a second
-        if not quiet and time.perf_counter() - started > 1.0:
+        bar(done, total)
+        if bar.off and not quiet and time.perf_counter() - started > 1.0:
             print(f"agile-wrist: simulated {done} / {total} control periods", file=sys.stderr)
 
-    result = simulate(config, args.trajectory, progress=progress)
+    try:
+        result = simulate(config, args.trajectory, progress=progress)
+    finally:
+        bar.close()
     columns, rows = result.table()
     with output_folder(args.out) as out:
         atomic_write_text(out.path / "simulation.csv", csv_text(columns, rows))
@@ -292,12 +345,17 @@ def cmd_track(args) -> int:
             config.task.objective.value,
         )
     quiet, started = args.quiet, time.perf_counter()
+    bar = Bar("track: re-plans", "plan", quiet, delay=1.0)
 
     def progress(done: int, total: int) -> None:  # only for runs longer than a second
-        if not quiet and time.perf_counter() - started > 1.0 and done % 50 == 0:
+        bar(done, total)
+        if bar.off and not quiet and time.perf_counter() - started > 1.0 and done % 50 == 0:
             print(f"agile-wrist: re-planned {done} / {total} times", file=sys.stderr)
 
-    result = track(config, progress=progress)
+    try:
+        result = track(config, progress=progress)
+    finally:
+        bar.close()
     columns, rows = result.table()
     summary = result.to_json()
     summary["config"] = str(args.config)
@@ -320,10 +378,14 @@ def cmd_sweep(args) -> int:
     from .sweeps import sweep
 
     quiet, last = args.quiet, [0.0]
+    bar = Bar("sweep", "case", quiet)
 
     def progress(done: int, failed: int, total: int, elapsed: float) -> None:
+        bar(done, total)
+        if bar.bar is not None:
+            bar.bar.set_postfix(failed=failed, refresh=False)
         now = time.perf_counter()
-        if quiet or (now - last[0] < 1.0 and done < total):
+        if quiet or not bar.off or (now - last[0] < 1.0 and done < total):
             return
         last[0] = now
         rate = done / elapsed if elapsed > 0 else 0.0
@@ -335,14 +397,17 @@ def cmd_sweep(args) -> int:
             flush=True,
         )
 
-    result = sweep(
-        args.sweep,
-        args.out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        resume=args.resume,
-        progress=progress,
-    )
+    try:
+        result = sweep(
+            args.sweep,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=progress,
+        )
+    finally:
+        bar.close()
     written = [Path(args.out) / "sweep.db", Path(args.out) / "sweep.csv"]
     if result.rows:
         from . import plotting
@@ -494,12 +559,17 @@ def cmd_animate(args) -> int:
     if still:
         plotting.draw_pose(frames, config.robot.radius, out, args.size, title)
     else:
+        bar = Bar("animate", "frame", args.quiet)
         try:
-            plotting.animate(frames, config.robot.radius, out, args.fps, args.size, title)
+            plotting.animate(
+                frames, config.robot.radius, out, args.fps, args.size, title, progress=bar
+            )
         except RuntimeError as exc:
             raise ConfigError(
                 "--out", "a format this machine can write", str(out), message=str(exc)
             ) from None
+        finally:
+            bar.close()
     print(f"wrote {out} ({len(frames)} frame(s), {args.size[0]}x{args.size[1]} px)")
     return EXIT_OK
 
@@ -557,7 +627,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="YAML config with `robot` and `task` (and `limits`, `solver`)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages or bars")
     p.set_defaults(run=cmd_optimize)
     p = sub.add_parser(
         "report",
@@ -590,7 +660,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trajectory", metavar="CSV", help="a trajectory file to follow")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages or bars")
     p.set_defaults(run=cmd_simulate)
     p = sub.add_parser(
         "track",
@@ -602,7 +672,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="YAML config with `robot`, `task` (min_tracking), `tracking`")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-plots", action="store_true", help="write the CSV and JSON only")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages or bars")
     p.set_defaults(run=cmd_track)
     p = sub.add_parser(
         "sweep",
@@ -622,7 +692,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786"
     )
     p.add_argument("--resume", action="store_true", help="skip the cases already in sweep.db")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages or bars")
     p.set_defaults(run=cmd_sweep)
     p = sub.add_parser(
         "export",
@@ -695,6 +765,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=[-30.0, 0.0, 30.0],
         help="rolls about the camera axis, one map each [deg]",
     )
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_workspace)
 
     p = sub.add_parser(
@@ -722,6 +793,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--size", type=_size, default="640x480", metavar="WxH", help="picture size [pixels]"
     )
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_animate)
     return parser
 

@@ -371,9 +371,16 @@ def draw_pose(frames, radius: float, path: Path, size=(640, 480), title: str = "
 
 
 def animate(
-    frames, radius: float, path: Path, fps: int = 20, size=(640, 480), title: str = ""
+    frames,
+    radius: float,
+    path: Path,
+    fps: int = 20,
+    size=(640, 480),
+    title: str = "",
+    progress=None,
 ) -> None:
-    """A GIF (Pillow) or MP4 (ffmpeg) of the poses in `frames` (tools.drawing.Frame)."""
+    """A GIF (Pillow) or MP4 (ffmpeg) of the poses in `frames` (tools.drawing.Frame);
+    `progress(done, total)` is told the frames written."""
     from matplotlib import animation
 
     path = Path(path)
@@ -399,7 +406,12 @@ def animate(
         animation.PillowWriter(fps=fps) if suffix == ".gif" else animation.FFMpegWriter(fps=fps)
     )
     with atomic_file(path) as tmp:
-        anim.save(tmp, writer=writer, dpi=100)
+        anim.save(
+            tmp,
+            writer=writer,
+            dpi=100,
+            progress_callback=None if progress is None else lambda i, n: progress(i + 1, n),
+        )
     plt.close(fig)
 
 

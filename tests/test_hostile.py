@@ -7,7 +7,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -168,12 +167,12 @@ def test_trajectory_rows_too_close_and_values_too_large(tmp_path, capsys):
         (["export", "CFG", "--mjcf", ""], "empty path"),
     ],
 )
-def test_outputs_and_sizes_on_the_command_line(tmp_path, capsys, args, needle):
+def test_outputs_and_sizes_on_the_command_line(tmp_path, capsys, monkeypatch, args, needle):
     cfg = write(tmp_path / "c.yaml", yaml.safe_dump({k: VALID[k] for k in ("robot", "motion")}))
     argv = [
         str(cfg) if a == "CFG" else str(tmp_path / a) if a.startswith("OUT") else a for a in args
     ]
-    os.chdir(tmp_path)
+    monkeypatch.chdir(tmp_path)  # relative outputs land in tmp_path; restored after the test
     code, err = run(argv, capsys)
     assert code == 2 and needle in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"]

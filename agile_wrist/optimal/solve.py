@@ -34,9 +34,14 @@ REFINE = 1e-3  # without back-off: points above 1 + REFINE of a limit become con
 
 
 def optimize(
-    model: Model, config: Config, progress: Callable[[str], None] | None = None
+    model: Model,
+    config: Config,
+    progress: Callable[[str], None] | None = None,
+    rounds: Callable[[int, int], None] | None = None,
 ) -> OptimizationResult:
-    """Solve the config's task under its limits; `progress` receives one line per step."""
+    """Solve the config's task under its limits; `progress` receives one line per step and
+    `rounds(done, most)` is told each finished solve of the refinement loop (most: 1 +
+    solver.refinements; the loop stops early once the dense re-check passes)."""
     say = progress or log.info
     task, limits, solver = config.task, config.limits, config.solver
     if task.objective is Objective.MIN_TRACKING:
@@ -130,6 +135,8 @@ def optimize(
             model, task, limits, plan, solver.check_factor
         )
         worst = max((s.max_usage for s in usage), default=0.0)
+        if rounds is not None:
+            rounds(round_ + 1, solver.refinements + 1)
         say(
             f"  solve {round_}: {outcome.status}, {outcome.iterations} iterations, "
             f"{outcome.solve_time_s:.3g} s; objective {outcome.objective:.6g}; worst limit "

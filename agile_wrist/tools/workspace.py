@@ -16,6 +16,7 @@ from the shortest rotation out of the home pose):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
@@ -126,6 +127,9 @@ DEFAULT_TILT = math.radians(60)
 DEFAULT_ROLLS = (-math.radians(30), 0.0, math.radians(30))
 
 
+CHUNK = 4096  # orientations per mapped call: a progress report every few milliseconds
+
+
 def workspace_map(
     model,
     *,
@@ -135,7 +139,10 @@ def workspace_map(
     rolls=DEFAULT_ROLLS,
     camera_axis=(0.0, 0.0, 1.0),
     torque_limits=None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> WorkspaceMap:
+    """The map over tilt x azimuth x roll; `progress(done, total)` is told the model
+    evaluations done (in chunks of CHUNK orientations)."""
     tilt = np.linspace(0.0, tilt_max, tilt_steps)
     azimuth = np.linspace(0.0, 2 * math.pi, azimuth_steps, endpoint=False)
     rolls = np.asarray(rolls, float)
@@ -149,7 +156,19 @@ def workspace_map(
     alpha = np.array(alphas)
     n = alpha.shape[0]
     zero = np.zeros_like(alpha)
-    val = call_mapped(model.evaluation_function(), alpha, zero, zero)
+    total, done = n * (5 if torque_limits is not None else 1), [0]
+
+    def mapped(f, ddalpha):
+        parts = []
+        for a in range(0, n, CHUNK):
+            b = min(a + CHUNK, n)
+            parts.append(call_mapped(f, alpha[a:b], zero[a:b], ddalpha[a:b]))
+            done[0] += b - a
+            if progress is not None:
+                progress(done[0], total)
+        return {k: np.concatenate([p[k] for p in parts], axis=1) for k in parts[0]}
+
+    val = mapped(model.evaluation_function(), zero)
     reach = val["reach"].T
     leg_det = np.abs(val["leg_det"].T)
     jac = split_mapped(val["jacobian"], n)
@@ -165,8 +184,8 @@ def workspace_map(
     max_acc = None
     if torque_limits is not None:
         f = model.inverse_dynamics_function()
-        g = call_mapped(f, alpha, zero, zero)["tau"].T  # (n, 3) holding torques
-        m_cols = [call_mapped(f, alpha, zero, np.tile(e, (n, 1)))["tau"].T - g for e in np.eye(3)]
+        g = mapped(f, zero)["tau"].T  # (n, 3) holding torques
+        m_cols = [mapped(f, np.tile(e, (n, 1)))["tau"].T - g for e in np.eye(3)]
         m_alpha = np.stack(m_cols, axis=2)  # tau = m_alpha ddalpha + g
         e_mat = np.array([np.asarray(euler_rate_matrix(a), float) for a in alpha])
         a_mat = m_alpha @ np.linalg.inv(e_mat)  # tau = A eps + g at rest
