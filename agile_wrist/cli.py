@@ -58,15 +58,24 @@ class Bar:
         if self.off:
             return
         if self.bar is None:
+            import os
+
             from tqdm import tqdm
 
+            try:  # a terminal reporting no size (some ptys) gets 80 x 24: tqdm hides bars
+                size = os.get_terminal_size(sys.stderr.fileno())  # below its last row
+                sized = size.columns > 0 and size.lines > 0
+            except OSError:
+                sized = False
             self.bar = tqdm(
                 total=total,
                 desc=self.desc,
                 unit=self.unit,
                 file=sys.stderr,
                 delay=self.delay,
-                dynamic_ncols=True,
+                dynamic_ncols=sized,
+                ncols=None if sized else 80,
+                nrows=None if sized else 24,
             )
         self.bar.total = total
         self.bar.update(done - self.bar.n)
@@ -141,6 +150,8 @@ def cmd_optimize(args) -> int:
         if not quiet:
             bar.write(f"agile-wrist: {message}")
 
+    if config.task.objective.value != "min_tracking":  # the refinement loop: at most this many
+        bar(0, config.solver.refinements + 1)
     try:
         result = optimize(model, config, progress=progress, rounds=bar)
     finally:

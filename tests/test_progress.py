@@ -75,10 +75,11 @@ def test_optimize_reports_its_solves():
     assert calls == [(i, most) for i in range(1, result.refinements + 2)]
 
 
-def _run_on_a_terminal(args):
-    """Run the command with stderr on a pseudo-terminal; what the terminal showed."""
+def _run_on_a_terminal(args, rows=24, columns=100):
+    """Run the command with stderr on a pseudo-terminal of that size (0 x 0: one that
+    reports no size); what the terminal showed."""
     master, slave = pty.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
     proc = subprocess.Popen(
         [sys.executable, "-m", "agile_wrist", *args],
         stdin=subprocess.DEVNULL,
@@ -100,11 +101,11 @@ def _run_on_a_terminal(args):
     return proc.returncode, shown.decode(errors="replace"), stdout.decode()
 
 
-@pytest.mark.parametrize("quiet", [False, True])
-def test_bar_on_a_terminal_and_none_with_q(tmp_path, quiet):
+@pytest.mark.parametrize("quiet, size", [(False, (24, 100)), (False, (0, 0)), (True, (24, 100))])
+def test_bar_on_a_terminal_and_none_with_q(tmp_path, quiet, size):
     args = ["workspace", STAICU, "--out", str(tmp_path / "ws")]
     args += ["--tilt-steps", "3", "--azimuth-steps", "4", "--roll-deg", "0"]
-    code, shown, stdout = _run_on_a_terminal(args + (["-q"] if quiet else []))
+    code, shown, stdout = _run_on_a_terminal(args + (["-q"] if quiet else []), *size)
     assert code == 0, shown
     if quiet:
         assert "workspace:" not in shown and "%|" not in shown
