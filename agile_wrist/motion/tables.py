@@ -39,6 +39,40 @@ CSV_COLUMNS = (
 )
 
 
+def _timed_rows(src: str, rows: list, what: str) -> np.ndarray:
+    """The (line number, values) rows of a table as an array, after checking that there are
+    at least two and that column t increases in steps of at least MIN_STEP."""
+    if len(rows) < 2:
+        raise ConfigError(
+            src,
+            "at least 2 data rows",
+            len(rows),
+            message=f"{len(rows)} data row(s); {what} needs at least 2",
+        )
+    data = np.array([r for _, r in rows])
+    dt = np.diff(data[:, 0])
+    if np.any((dt > 0) & (dt < MIN_STEP)):
+        k = int(np.flatnonzero((dt > 0) & (dt < MIN_STEP))[0]) + 1
+        raise ConfigError(
+            f"{src}: column t",
+            f"rows at least {MIN_STEP:g} s apart",
+            data[k, 0],
+            rows[k][0],
+            message=f"time {data[k, 0]!r} is {dt[k - 1]:.3g} s after the row before: rows "
+            f"closer than {MIN_STEP:g} s make the derivatives meaningless",
+        )
+    if np.any(dt <= 0):
+        k = int(np.flatnonzero(dt <= 0)[0]) + 1
+        raise ConfigError(
+            f"{src}: column t",
+            "strictly increasing times",
+            data[k, 0],
+            rows[k][0],
+            message=f"time {data[k, 0]!r} does not increase (previous row has {data[k - 1, 0]!r})",
+        )
+    return data
+
+
 def trajectory_rows(traj: Trajectory) -> np.ndarray:
     """The rows of the CSV file, columns CSV_COLUMNS."""
     return np.column_stack(
@@ -185,34 +219,7 @@ def read_motion_csv(path: Path) -> MotionTable:
                 number,
                 message=f"more than {MAX_ROWS:,} rows: more than a motion needs (resample it)",
             )
-    if len(rows) < 2:
-        raise ConfigError(
-            src,
-            "at least 2 data rows",
-            len(rows),
-            message=f"{len(rows)} data row(s); a motion needs at least 2",
-        )
-    data = np.array([r for _, r in rows])
-    dt = np.diff(data[:, 0])
-    if np.any((dt > 0) & (dt < MIN_STEP)):
-        k = int(np.flatnonzero((dt > 0) & (dt < MIN_STEP))[0]) + 1
-        raise ConfigError(
-            f"{src}: column t",
-            f"rows at least {MIN_STEP:g} s apart",
-            data[k, 0],
-            rows[k][0],
-            message=f"time {data[k, 0]!r} is {dt[k - 1]:.3g} s after the row before: rows "
-            f"closer than {MIN_STEP:g} s make the derivatives meaningless",
-        )
-    if np.any(dt <= 0):
-        k = int(np.flatnonzero(dt <= 0)[0]) + 1
-        raise ConfigError(
-            f"{src}: column t",
-            "strictly increasing times",
-            data[k, 0],
-            rows[k][0],
-            message=f"time {data[k, 0]!r} does not increase (previous row has {data[k - 1, 0]!r})",
-        )
+    data = _timed_rows(src, rows, "a motion")
     t, alpha = data[:, 0], data[:, 1:4]
     dalpha = data[:, 4:7] if groups["dalpha"] else None
     ddalpha = (
@@ -274,33 +281,6 @@ def read_direction_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
         if math.hypot(*row[1:]) < 1e-12:
             raise ConfigError(f"{src}: columns x, y, z", "a non-zero direction", row[1:], number)
         rows.append((number, row))
-    if len(rows) < 2:
-        raise ConfigError(
-            src,
-            "at least 2 data rows",
-            len(rows),
-            message=f"{len(rows)} data row(s); a target path needs at least 2",
-        )
-    data = np.array([r for _, r in rows])
-    dt = np.diff(data[:, 0])
-    if np.any((dt > 0) & (dt < MIN_STEP)):
-        k = int(np.flatnonzero((dt > 0) & (dt < MIN_STEP))[0]) + 1
-        raise ConfigError(
-            f"{src}: column t",
-            f"rows at least {MIN_STEP:g} s apart",
-            data[k, 0],
-            rows[k][0],
-            message=f"time {data[k, 0]!r} is {dt[k - 1]:.3g} s after the row before: rows "
-            f"closer than {MIN_STEP:g} s make the derivatives meaningless",
-        )
-    if np.any(dt <= 0):
-        k = int(np.flatnonzero(dt <= 0)[0]) + 1
-        raise ConfigError(
-            f"{src}: column t",
-            "strictly increasing times",
-            data[k, 0],
-            rows[k][0],
-            message=f"time {data[k, 0]!r} does not increase (previous row has {data[k - 1, 0]!r})",
-        )
+    data = _timed_rows(src, rows, "a target path")
     d = data[:, 1:]
     return data[:, 0], d / np.linalg.norm(d, axis=1, keepdims=True)
