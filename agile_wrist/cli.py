@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import signal
 import sys
 import tempfile
@@ -58,8 +59,6 @@ class Bar:
         if self.off:
             return
         if self.bar is None:
-            import os
-
             from tqdm import tqdm
 
             try:  # a terminal reporting no size (some ptys) gets 80 x 24: tqdm hides bars
@@ -286,17 +285,20 @@ def cmd_workspace(args) -> int:
             "--azimuth-steps or --roll-deg)",
         )
     camera = config.task.camera_axis if config.task is not None else DEFAULT_CAMERA_AXIS
-    ws = workspace_map(
-        Model(config.robot),
-        tilt_max=np.radians(args.tilt_max_deg),
-        tilt_steps=args.tilt_steps,
-        azimuth_steps=args.azimuth_steps,
-        rolls=np.radians(args.roll_deg),
-        camera_axis=camera,
-        torque_limits=config.limits.torque,
-        progress=(bar := Bar("workspace", "pt", args.quiet)),
-    )
-    bar.close()
+    bar = Bar("workspace", "pt", args.quiet)
+    try:
+        ws = workspace_map(
+            Model(config.robot),
+            tilt_max=np.radians(args.tilt_max_deg),
+            tilt_steps=args.tilt_steps,
+            azimuth_steps=args.azimuth_steps,
+            rolls=np.radians(args.roll_deg),
+            camera_axis=camera,
+            torque_limits=config.limits.torque,
+            progress=bar,
+        )
+    finally:
+        bar.close()
     name = Path(args.config).name
     with output_folder(args.out) as out:
         atomic_write_text(out.path / "workspace.csv", workspace_csv(ws))
