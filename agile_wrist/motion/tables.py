@@ -39,6 +39,76 @@ CSV_COLUMNS = (
 )
 
 
+def _csv_header(path: Path, required: list[str]) -> tuple[str, list[str], list[str], dict]:
+    """(source name, lines, header, column index by name) of a CSV file with a header that
+    has the `required` columns; ConfigError naming the file otherwise."""
+    path = Path(path)
+    src = str(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(
+            src, "a readable CSV file", None, message=f"cannot read it ({exc})"
+        ) from None
+    if not lines or not lines[0].strip():
+        raise ConfigError(src, "a header row", None, 1, message="empty file, no header row")
+    header = [h.strip() for h in lines[0].split(",")]
+    col = {name: i for i, name in enumerate(header)}
+    missing = [c for c in required if c not in col]
+    if missing:
+        raise ConfigError(
+            src,
+            f"columns {', '.join(required)}",
+            header,
+            1,
+            message=f"missing column(s) {', '.join(missing)} in the header {lines[0].strip()!r}",
+        )
+    return src, lines, header, col
+
+
+def _csv_rows(
+    src: str,
+    lines: list[str],
+    header: list[str],
+    col: dict,
+    names: list[str],
+    max_abs: float | None = None,
+):
+    """(line number, the finite floats of columns `names`) for each non-blank data line;
+    ConfigError naming the line for a wrong number of cells, and the column and line for a
+    non-number, a non-finite value or (if given) one larger than `max_abs` in size."""
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        cells = line.split(",")
+        if len(cells) != len(header):
+            raise ConfigError(
+                src,
+                f"{len(header)} comma-separated values",
+                len(cells),
+                number,
+                message=f"{len(cells)} values where the header has {len(header)}",
+            )
+        row = []
+        for name in names:
+            text = cells[col[name]].strip()
+            try:
+                value = float(text)
+            except ValueError:
+                raise ConfigError(f"{src}: column {name}", "a number", text, number) from None
+            if not math.isfinite(value):
+                raise ConfigError(f"{src}: column {name}", "a finite number", text, number)
+            if max_abs is not None and abs(value) > max_abs:
+                raise ConfigError(
+                    f"{src}: column {name}",
+                    f"a value of at most {max_abs:g} in size",
+                    text,
+                    number,
+                )
+            row.append(value)
+        yield number, row
+
+
 def _timed_rows(src: str, rows: list, what: str) -> np.ndarray:
     """The (line number, values) rows of a table as an array, after checking that there are
     at least two and that column t increases in steps of at least MIN_STEP."""
@@ -139,27 +209,7 @@ def read_motion_csv(path: Path) -> MotionTable:
     Other columns (such as a whole trajectory file's) are ignored. Raises ConfigError naming
     the file, column and line of a missing column, a non-number, a NaN or non-increasing time.
     """
-    path = Path(path)
-    src = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(
-            src, "a readable CSV file", None, message=f"cannot read it ({exc})"
-        ) from None
-    if not lines or not lines[0].strip():
-        raise ConfigError(src, "a header row", None, 1, message="empty file, no header row")
-    header = [h.strip() for h in lines[0].split(",")]
-    col = {name: i for i, name in enumerate(header)}
-    missing = [c for c in ["t"] + EULER if c not in col]
-    if missing:
-        raise ConfigError(
-            src,
-            "columns t, alpha1, alpha2, alpha3",
-            header,
-            1,
-            message=f"missing column(s) {', '.join(missing)} in the header {lines[0].strip()!r}",
-        )
+    src, lines, header, col = _csv_header(path, ["t"] + EULER)
     groups = {}
     for key, names in (("dalpha", EULER_RATES), ("ddalpha", EULER_ACCELERATIONS)):
         present = [c in col for c in names]
@@ -181,35 +231,7 @@ def read_motion_csv(path: Path) -> MotionTable:
         + (EULER_ACCELERATIONS if groups["ddalpha"] else [])
     )
     rows = []
-    for number, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
-        cells = line.split(",")
-        if len(cells) != len(header):
-            raise ConfigError(
-                src,
-                f"{len(header)} comma-separated values",
-                len(cells),
-                number,
-                message=f"{len(cells)} values where the header has {len(header)}",
-            )
-        row = []
-        for name in wanted:
-            text = cells[col[name]].strip()
-            try:
-                x = float(text)
-            except ValueError:
-                raise ConfigError(f"{src}: column {name}", "a number", text, number) from None
-            if not math.isfinite(x):
-                raise ConfigError(f"{src}: column {name}", "a finite number", text, number)
-            if abs(x) > MAX_VALUE:
-                raise ConfigError(
-                    f"{src}: column {name}",
-                    f"a value of at most {MAX_VALUE:g} in size",
-                    text,
-                    number,
-                )
-            row.append(x)
+    for number, row in _csv_rows(src, lines, header, col, wanted, max_abs=MAX_VALUE):
         rows.append((number, row))
         if len(rows) > MAX_ROWS:
             raise ConfigError(
@@ -232,50 +254,9 @@ def read_direction_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """(t (N,), unit directions (N, 3)) from a CSV with a header and columns t, x, y, z (a
     direction, or a point seen from O). ConfigError names the file, column and line of a
     missing column, a non-number, a zero direction or a time that does not increase."""
-    path = Path(path)
-    src = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(
-            src, "a readable CSV file", None, message=f"cannot read it ({exc})"
-        ) from None
-    if not lines or not lines[0].strip():
-        raise ConfigError(src, "a header row", None, 1, message="empty file, no header row")
-    header = [h.strip() for h in lines[0].split(",")]
-    col = {name: i for i, name in enumerate(header)}
-    missing = [c for c in ("t", "x", "y", "z") if c not in col]
-    if missing:
-        raise ConfigError(
-            src,
-            "columns t, x, y, z",
-            header,
-            1,
-            message=f"missing column(s) {', '.join(missing)} in the header {lines[0].strip()!r}",
-        )
+    src, lines, header, col = _csv_header(path, ["t", "x", "y", "z"])
     rows = []
-    for number, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
-        cells = line.split(",")
-        if len(cells) != len(header):
-            raise ConfigError(
-                src,
-                f"{len(header)} comma-separated values",
-                len(cells),
-                number,
-                message=f"{len(cells)} values where the header has {len(header)}",
-            )
-        row = []
-        for name in ("t", "x", "y", "z"):
-            text = cells[col[name]].strip()
-            try:
-                value = float(text)
-            except ValueError:
-                raise ConfigError(f"{src}: column {name}", "a number", text, number) from None
-            if not math.isfinite(value):
-                raise ConfigError(f"{src}: column {name}", "a finite number", text, number)
-            row.append(value)
+    for number, row in _csv_rows(src, lines, header, col, ["t", "x", "y", "z"]):
         if max(abs(v) for v in row) > MAX_VALUE:
             raise ConfigError(f"{src}: row", f"values of at most {MAX_VALUE:g}", row, number)
         if math.hypot(*row[1:]) < 1e-12:
