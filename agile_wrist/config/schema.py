@@ -47,8 +47,18 @@ class Section:
             return self.data.line_of(key)
         return self.line
 
-    def error(self, key: str, expected: str, got: object) -> ConfigError:
-        return ConfigError(self.key_path(key), expected, got, self.line_of(key), source=self.source)
+    def error(
+        self, key: str, expected: str, got: object, message: str | None = None
+    ) -> ConfigError:
+        """The error of `key` of this section, naming its path and line."""
+        return ConfigError(
+            self.key_path(key),
+            expected,
+            got,
+            self.line_of(key),
+            source=self.source,
+            message=message,
+        )
 
     def has(self, key: str) -> bool:
         return key in self.data

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
 from .motors import MotorSet, read_motors
 from .robot import RobotConfig, read_robot
 from .schema import Section
@@ -68,12 +67,10 @@ def _gains(sec: Section) -> ControllerConfig:
     has_kp, has_kd, has_bw = sec.has("kp"), sec.has("kd"), sec.has("bandwidth_hz")
     sec.require_pair("kp", has_kp, "kd", has_kd, "PD gains come as a pair (or bandwidth_hz)")
     if has_bw and has_kp:
-        raise ConfigError(
-            sec.key_path("bandwidth_hz"),
+        raise sec.error(
+            "bandwidth_hz",
             "either kp and kd, or bandwidth_hz",
             None,
-            sec.line_of("bandwidth_hz"),
-            source=sec.source,
             message="give either kp and kd, or bandwidth_hz (the gains it implies), not both",
         )
     if has_kp:

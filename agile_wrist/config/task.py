@@ -251,30 +251,24 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
     cone_axis = unit_vector(sec, "cone_axis", camera_axis)
     sec.finish()
     if tracking and path is PathKind.GEODESIC:
-        raise ConfigError(
-            sec.key_path("path"),
+        raise sec.error(
+            "path",
             "free with objective: min_tracking",
             path.value,
-            sec.line_of("path"),
-            source=sec.source,
             message="a moving target is tracked on a free path (path: free)",
         )
     if tracking and via:
-        raise ConfigError(
-            sec.key_path("via"),
+        raise sec.error(
+            "via",
             "no via targets with objective: min_tracking",
             None,
-            sec.line_of("via"),
-            source=sec.source,
             message="via targets have no place in tracking a moving target: remove task.via",
         )
     if path is PathKind.GEODESIC and not rest:
-        raise ConfigError(
-            sec.key_path("rest"),
+        raise sec.error(
+            "rest",
             "true with path: geodesic",
             rest,
-            sec.line_of("rest"),
-            source=sec.source,
             message="a geodesic path starts and ends at rest (rest: true)",
         )
     return TaskConfig(
