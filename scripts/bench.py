@@ -23,17 +23,15 @@ from agile_wrist.motion import cosine_law
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _numpy_wrist():
-    """The plain-numpy reference model, a test oracle kept out of the package (tests/)."""
-    spec = importlib.util.spec_from_file_location(
-        "numpy_wrist", ROOT / "tests" / "oracles" / "numpy_wrist.py"
-    )
+def _oracle(name: str):
+    """A test oracle kept out of the package (tests/oracles/NAME.py), as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "tests" / "oracles" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.NumpyWrist
+    return module
 
 
-NumpyWrist = _numpy_wrist()
+NumpyWrist = _oracle("numpy_wrist").NumpyWrist
 
 
 def median_time(fn, repeats: int) -> float:
@@ -246,37 +244,18 @@ def bench_geodesic(args) -> None:
         )
     try:
         import toppra
-        from toppra.interpolator import AbstractGeometricPath
+
+        oracle = _oracle("toppra_geodesic")
     except ImportError:
         toppra = None
     if toppra is not None:
-        f = model.inverse_dynamics_function()
-
-        class EulerGeodesic(AbstractGeometricPath):
-            def __call__(self, ss, order=0):
-                out = path.euler(np.atleast_1d(ss))[order]
-                return out[0] if np.ndim(ss) == 0 else out
-
-            @property
-            def dof(self):
-                return 3
-
-            @property
-            def path_interval(self):
-                return np.array([0.0, 1.0])
-
-        def inv_dyn(q, qd, qdd):
-            return np.asarray(f(q, qd, qdd), float).ravel()
-
-        constraint = toppra.constraint.JointTorqueConstraint(
-            inv_dyn, np.array([[-0.5, 0.5]] * 3), np.zeros(3)
-        )
+        constraint = oracle.torque_box(model, 0.5)
         for points in (101, 401, 3201):
 
             def run(points=points):
                 algo = toppra.algorithm.TOPPRA(
                     [constraint],
-                    EulerGeodesic(),
+                    oracle.EulerGeodesic(path),
                     gridpoints=np.linspace(0, 1, points),
                     solver_wrapper="seidel",
                 )

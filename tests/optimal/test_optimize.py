@@ -182,32 +182,16 @@ def test_roll_free_pointing_no_slower_than_fixed_roll():
 # -- independent reference: TOPP-RA -----------------------------------------------------------
 def test_geodesic_min_time_agrees_with_toppra(geodesic_min_time):
     toppra = pytest.importorskip("toppra")
-    from toppra.interpolator import AbstractGeometricPath
+    from oracles.toppra_geodesic import EulerGeodesic, torque_box
 
     model = Model(parse_config({"robot": {}}).robot)
     path = GeodesicPath([euler_to_matrix([0, 0, 0]), euler_to_matrix(np.radians([10, 20, 30]))])
-    f = model.inverse_dynamics_function()
-
-    class EulerGeodesic(AbstractGeometricPath):
-        def __call__(self, ss, order=0):
-            out = path.euler(np.atleast_1d(ss))[order]
-            return out[0] if np.ndim(ss) == 0 else out
-
-        @property
-        def dof(self):
-            return 3
-
-        @property
-        def path_interval(self):
-            return np.array([0.0, 1.0])
-
-    def inv_dyn(q, qd, qdd):
-        return np.asarray(f(q, qd, qdd), float).ravel()
-
-    lim = np.array([[-0.5, 0.5]] * 3)
-    constraint = toppra.constraint.JointTorqueConstraint(inv_dyn, lim, np.zeros(3))
+    constraint = torque_box(model, 0.5)
     algo = toppra.algorithm.TOPPRA(
-        [constraint], EulerGeodesic(), gridpoints=np.linspace(0, 1, 801), solver_wrapper="seidel"
+        [constraint],
+        EulerGeodesic(path),
+        gridpoints=np.linspace(0, 1, 801),
+        solver_wrapper="seidel",
     )
     traj = algo.compute_trajectory(0, 0)
     assert traj is not None
