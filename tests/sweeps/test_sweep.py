@@ -3,6 +3,7 @@ file: worker counts agree, a killed worker loses no case, resume runs only what 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sqlite3
@@ -45,8 +46,8 @@ def stable(rows):
     return [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
 
 
-@pytest.fixture(scope="module")
-def cluster():
+@contextlib.contextmanager
+def two_workers():
     """A real cluster: scheduler and two single-threaded worker processes on loopback."""
     with (
         distributed.LocalCluster(
@@ -58,6 +59,13 @@ def cluster():
         ) as c,
         distributed.Client(c) as client,
     ):
+        yield client
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """Two workers shared by the tests that leave them alive."""
+    with two_workers() as client:
         yield client
 
 
@@ -86,16 +94,7 @@ def test_a_worker_killed_mid_sweep_loses_no_case_and_counts_none_twice(tmp_path)
     slow = {**BASE, "motion": {**BASE["motion"], "samples": 40001}}  # about 0.3 s a case
     path = make(tmp_path, {"robot.platform.mass": {"from": 0.5, "to": 0.9, "steps": 12}}, base=slow)
     out = tmp_path / "out"
-    with (
-        distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",
-            silence_logs=40,
-        ) as c,
-        distributed.Client(c) as client,
-    ):
+    with two_workers() as client:  # its own: a worker of it is killed
         pids = list(client.run(os.getpid).values())
         killed = []
 
