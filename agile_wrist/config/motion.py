@@ -70,12 +70,9 @@ def read_motion(sec: Section, base_dir: Path) -> MotionConfig:
             samples=samples,
             min_conditioning=min_cond,
         )
-    file_name = sec.string("file")
-    path = Path(file_name)
-    if not path.is_absolute():
-        path = base_dir / path
-    if not path.is_file():
-        raise sec.error("file", "an existing CSV file (relative to the config's folder)", file_name)
+    path = sec.existing_file(
+        "file", base_dir, "an existing CSV file (relative to the config's folder)"
+    )
     samples = (
         sec.integer("samples", minimum=2, maximum=MAX_SAMPLES, why=SAMPLE_COST)
         if sec.has("samples")

@@ -132,12 +132,9 @@ def read_motors(sec: Section | None, base_dir: Path) -> MotorSet:
         return MotorSet()
     library: dict[str, dict] = {}
     if sec.has("library"):
-        name = sec.string("library")
-        path = Path(name) if Path(name).is_absolute() else base_dir / name
-        if not path.is_file():
-            raise sec.error(
-                "library", "an existing YAML file of motors (relative to the config's folder)", name
-            )
+        path = sec.existing_file(
+            "library", base_dir, "an existing YAML file of motors (relative to the config's folder)"
+        )
         library = _read_library(path)
     default_sec = sec.section("default")
     default = _fields(default_sec, library) if default_sec is not None else None

@@ -9,6 +9,7 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -188,6 +189,15 @@ class Section:
                 + (f": {why}" if why else ""),
             )
         return int(value)
+
+    def existing_file(self, key: str, folder: Path, expected: str) -> Path:
+        """The file `key` names, relative to `folder` unless absolute; `expected` (e.g. "an
+        existing CSV file (relative to the config's folder)") is the error if it is none."""
+        name = self.string(key)
+        path = Path(name) if Path(name).is_absolute() else Path(folder) / name
+        if not path.is_file():
+            raise self.error(key, expected, name)
+        return path
 
     def string(
         self, key: str, default: object = _MISSING, *, choices: Sequence[str] | None = None

@@ -140,10 +140,9 @@ def read_sweep(path: str | Path) -> SweepSpec:
     path = Path(path)
     data = load_yaml(path)
     sec = Section(data, "", source=str(path))
-    base_name = sec.string("base")
-    base = Path(base_name) if Path(base_name).is_absolute() else path.parent / base_name
-    if not base.is_file():
-        raise sec.error("base", "an existing config file (relative to the sweep file)", base_name)
+    base = sec.existing_file(
+        "base", path.parent, "an existing config file (relative to the sweep file)"
+    )
     run = RunKind(sec.string("run", choices=[r.value for r in RunKind]))
     vary_sec = sec.section("vary", required=True)
     vary, lines = {}, {}

@@ -330,11 +330,8 @@ def read_target_motion(sec: Section, base_dir: Path) -> TargetMotion:
         return TargetMotion(
             law, center=center, amplitude=amplitude, frequency=frequency, phase=phase, key=key
         )
-    file_name = sec.string("file")
-    path = Path(file_name)
-    if not path.is_absolute():
-        path = base_dir / path
-    if not path.is_file():
-        raise sec.error("file", "an existing CSV file (relative to the config's folder)", file_name)
+    path = sec.existing_file(
+        "file", base_dir, "an existing CSV file (relative to the config's folder)"
+    )
     sec.finish()
     return TargetMotion(law, file=path, key=key)
