@@ -310,6 +310,52 @@ class Model:
             )
         return cache[key]
 
+    def path_form_function(self, camera_axis=(0.0, 0.0, 1.0)) -> ca.Function:
+        """ "path_form": (alpha, dalpha, ddalpha) -> (a[3], B[3], c[3], w_hat[3], margin,
+        reach[3], camera[3], serial[3]), the coefficients of a motion along a path alpha(s),
+        with dalpha = alpha'(s) and ddalpha = alpha''(s): the torques are
+        tau = a s_ddot + B s_dot^2 + c and the motor speeds w10 = w_hat s_dot.
+
+        From tau = M(alpha) ddalpha + h(alpha, dalpha): a = M alpha', B = M alpha'' +
+        h(alpha, alpha') - h(alpha, 0), c = h(alpha, 0) (h is quadratic in dalpha); w_hat is
+        w10 at dalpha = alpha' (w10 is linear in dalpha); the pose measures as in
+        state_function. One evaluation per path point gives all of them."""
+        key = ("path_form",) + tuple(float(x) for x in camera_axis)
+        cache = self.__dict__.setdefault("_compiled_cache", {})
+        if key not in cache:
+            g = self._graph
+            m, h = self._affine
+            c = ca.substitute(h, g.dalpha, ca.SX.zeros(3))
+            state = self.state_function(camera_axis)
+            w10, margin, reach, camera, serial = state(g.alpha, g.dalpha)
+            cache[key] = self._function(
+                "path_form",
+                ("alpha", "dalpha", "ddalpha"),
+                [
+                    ("a", m @ g.dalpha),
+                    ("B", m @ g.ddalpha + h - c),
+                    ("c", c),
+                    ("w_hat", w10),
+                    ("margin", margin),
+                    ("reach", reach),
+                    ("camera", camera),
+                    ("serial", serial),
+                ],
+            )
+        return cache[key]
+
+    def compiled_path_form(self, camera_axis=(0.0, 0.0, 1.0)):
+        """path_form_function compiled to C (CompiledFunction: `.batch(alpha, dalpha,
+        ddalpha)` on (n, 3) arrays), built once and cached on disk. Raises
+        compiled.CompilerUnavailable without a C compiler."""
+        key = ("path_form_c",) + tuple(float(x) for x in camera_axis)
+        cache = self.__dict__.setdefault("_compiled_cache", {})
+        if key not in cache:
+            from .compiled import CompiledFunction
+
+            cache[key] = CompiledFunction(self.path_form_function(camera_axis))
+        return cache[key]
+
     def pointing_function(self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False):
         """ "pointing": (alpha, dalpha) -> (camera[3], omega[3]): the camera axis (platform
         frame `camera_axis`) in base coordinates and the platform angular velocity (base), what

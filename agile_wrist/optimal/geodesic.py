@@ -85,7 +85,7 @@ def solve_geodesic_min_time(
         s, junctions = knots(path, solver.nodes)
         fixed = np.zeros(s.size, bool)
         fixed[junctions] = True
-        return solve_reachability(model, task, limits, path, s, fixed, extra)
+        return solve_reachability(model, task, limits, path, s, fixed, extra, solver.compile)
     return solve_geodesic(
         model, task, limits, solver, path, objective=Objective.MIN_TIME, extra=extra, warm=warm
     )
@@ -113,8 +113,8 @@ def solve_geodesic(
     free_idx = np.flatnonzero(~is_fixed)
     pk, pth = check_points(n, extra)
     s_pts = s[pk] + pth * ds[pk]
-    coef = path_coefficients(model, task.camera_axis, path, s_pts)
-    coef_knots = path_coefficients(model, task.camera_axis, path, s)
+    coef = path_coefficients(model, task.camera_axis, path, s_pts, solver.compile)
+    coef_knots = path_coefficients(model, task.camera_axis, path, s, solver.compile)
 
     if warm is not None:
         b0 = warm.b.copy()

@@ -6,30 +6,35 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..config import CompileMode
 from ..model import call_mapped
+from ..model.compiled import CompilerUnavailable
 from ..motion import GeodesicPath
 
 
-def path_coefficients(model, camera_axis, path: GeodesicPath, s: np.ndarray) -> dict:
-    """a, B, c (P, 3), w_hat (P, 3), margin (P,), reach, camera, serial (P, 3) along the path."""
-    f = model.inverse_dynamics_function()
+def path_coefficients(
+    model, camera_axis, path: GeodesicPath, s: np.ndarray, compile_mode=None
+) -> dict:
+    """a, B, c (P, 3), w_hat (P, 3), margin (P,), reach, camera, serial (P, 3) along the path
+    (Model.path_form_function at the path points, in one batched call). `compile_mode`
+    (config.CompileMode) selects the C build of that function; AUTO falls back to the CasADi
+    VM without a C compiler."""
     alpha, d1, d2 = path.euler(s)
-    zero = np.zeros_like(alpha)
-    c = call_mapped(f, alpha, zero, zero)["tau"]
-    a = call_mapped(f, alpha, zero, d1)["tau"] - c
-    b = call_mapped(f, alpha, d1, d2)["tau"] - c
-    state = call_mapped(model.state_function(camera_axis), alpha, d1)
-    return {
-        "a": a.T,
-        "B": b.T,
-        "c": c.T,
-        "w_hat": state["w10"].T,
-        "margin": state["margin"].ravel(),
-        "reach": state["reach"].T,
-        "camera": state["camera"].T,
-        "serial": state["serial"].T,
-        "alpha": alpha,
-    }
+    f = model.path_form_function(camera_axis)
+    coef = None
+    if compile_mode is not None and compile_mode is not CompileMode.OFF:
+        try:
+            values = model.compiled_path_form(camera_axis).batch(alpha, d1, d2)
+        except CompilerUnavailable:
+            if compile_mode is CompileMode.ON:
+                raise
+        else:
+            coef = dict(zip(f.name_out(), values, strict=True))
+    if coef is None:
+        coef = {name: value.T for name, value in call_mapped(f, alpha, d1, d2).items()}
+    coef["margin"] = coef["margin"].ravel()
+    coef["alpha"] = alpha
+    return coef
 
 
 def knots(path: GeodesicPath, nodes: int) -> tuple[np.ndarray, np.ndarray]:

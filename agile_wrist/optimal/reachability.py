@@ -2,18 +2,23 @@
 same transcription as the Ipopt path form of geodesic.py.
 
 With b = s_dot^2 and s_ddot = u_k constant on interval k, b at a point (k, theta) of the
-interval is b_k + 2 theta ds_k u_k, so every limit imposed there (the torque box
-|a u + B b + c| <= tau_max at both ends of every interval and at refined points, the speed
-box w_hat^2 b <= w_max^2) is a linear inequality in the stage's (u_k, b_k):
+interval is (1 - theta) x + theta y in the knot values x = b_k, y = b_k+1, and
+u_k = (y - x) / (2 ds_k). Every limit imposed there (the torque box |a u + B b + c| <= tau_max
+at both ends of every interval and at refined points, the speed box w_hat^2 b <= w_max^2) is
+then a half-plane in (x, y): stage k is a convex polygon
 
-    P_k = {(u, x) : A_k [u, x] <= r_k},   x = b_k >= 0,   b_{k+1} = x + 2 ds_k u.
+    P_k = {(x, y) : p x + q y <= r},   x, y >= 0.
 
 Backward, the controllable sets K_k = [lo_k, hi_k] (the b_k from which the end, at rest, can
-be reached within the limits) come from two 2-variable LPs per stage over P_k and
-x + 2 ds_k u in K_{k+1}; forward, the greedy largest u_k that stays in K_{k+1} gives the
-minimum-time profile. Each LP is solved exactly by its vertices (the polygon has a few dozen
-edges), with numpy; no general solver. The torque-speed envelope is not linear in b (it
-involves sqrt(b)): those tasks stay with Ipopt.
+be reached within the limits) are the x-extent of P_k cut to y in K_k+1; forward, the largest
+y in K_k+1 reachable from the chosen x is the greedy minimum-time step. Both need only a few
+numbers per stage, computed for all stages at once from the polygons' vertices (numpy, no
+general LP solver): the polygon's y-extent and the y at its extreme x. Along y, the largest x
+in P_k is the concave function X_max(y) = min over rows with p > 0 of (r - q y) / p (and X_min
+likewise convex), so its maximum over an interval of y is at the clipped maximiser.
+
+The torque-speed envelope is not linear in b (it involves sqrt(b)): those tasks stay with
+Ipopt.
 """
 
 from __future__ import annotations
@@ -27,132 +32,135 @@ from .limits import LimitSet
 from .nlp import NlpOutcome, check_points
 from .path_form import path_coefficients
 
-BIG = 1e12  # bounds that make every stage polygon bounded (b and |u| far beyond any motion)
+BIG = 1e12  # b <= BIG keeps every stage polygon bounded (far beyond any motion)
+TOL = 1e-12  # relative slack of the cuts of the passes
 
 
-def stage_polygons(coef, pk, pth, ds, limits, task, n):
-    """A (n, m, 2) and r (n, m): the half-planes of every stage (rows 0 <= 1 where a stage has
-    fewer than m), with boxes that keep every polygon bounded."""
+def stage_rows(coef, pk, pth, ds, limits, task, n, fixed):
+    """(p, q, r), each (n, m): the half-planes p x + q y <= r of every stage (rows 0 <= 1 where
+    a stage has fewer), with x, y >= 0, x, y <= BIG, and x = 0 (y = 0) at a knot at rest."""
     motors = LimitSet.from_config(limits, task).motors
-    du = 2 * pth * ds[pk]  # b at each point = x + du u
-    cu, cx, rhs = [], [], []
+    inv = 1.0 / (2 * ds[pk])  # u = (y - x) / (2 ds)
+    cx, cy, rhs = [], [], []
     for i, motor in enumerate(motors):
         if motor.torque is not None:
             a, bb, c, lim = coef["a"][:, i], coef["B"][:, i], coef["c"][:, i], motor.torque.limit
-            cu += [a + bb * du, -(a + bb * du)]
-            cx += [bb, -bb]
+            px, py = bb * (1 - pth) - a * inv, bb * pth + a * inv
+            cx += [px, -px]
+            cy += [py, -py]
             rhs += [lim - c, lim + c]
         if motor.speed is not None:
             w2 = coef["w_hat"][:, i] ** 2
-            cu.append(w2 * du)
-            cx.append(w2)
+            cx.append(w2 * (1 - pth))
+            cy.append(w2 * pth)
             rhs.append(np.full(pk.size, motor.speed.limit**2))
-    cu, cx, rhs = (np.array(v).T if v else np.zeros((pk.size, 0)) for v in (cu, cx, rhs))
+    cx, cy, rhs = (np.array(v).T if v else np.zeros((pk.size, 0)) for v in (cx, cy, rhs))
+    width = cx.shape[1]
+    order = np.argsort(pk, kind="stable")  # the points of each stage, in order
     per_stage = np.bincount(pk, minlength=n)
-    width = cu.shape[1]
-    m = int(per_stage.max()) * width + 5
-    a_mat = np.zeros((n, m, 2))
-    r_vec = np.ones((n, m))
-    slot = np.zeros(n, int)
-    for p, k in enumerate(pk):  # the points of each stage, in order
-        j = slot[k]
-        a_mat[k, j : j + width, 0], a_mat[k, j : j + width, 1] = cu[p], cx[p]
-        r_vec[k, j : j + width] = rhs[p]
-        slot[k] += width
-    boxes = np.array([[0.0, -1.0], [0.0, 1.0], [1.0, 0.0], [-1.0, 0.0]])
-    a_mat[:, m - 5 : m - 1] = boxes  # x >= 0, x, |u| <= BIG
-    r_vec[:, m - 5 : m - 1] = [0.0, BIG, BIG, BIG]
-    a_mat[:, m - 1] = np.column_stack([2 * ds, np.ones(n)])  # b_{k+1} <= BIG
-    r_vec[:, m - 1] = BIG
-    return a_mat, r_vec
+    rank = np.arange(pk.size) - np.repeat(np.cumsum(per_stage) - per_stage, per_stage)
+    m = int(per_stage.max()) * width + 6
+    p, q, r = np.zeros((n, m)), np.zeros((n, m)), np.ones((n, m))
+    stage = pk[order][:, None]
+    col = rank[:, None] * width + np.arange(width)
+    p[stage, col], q[stage, col], r[stage, col] = cx[order], cy[order], rhs[order]
+    box = slice(m - 6, m - 2)  # -x <= 0, -y <= 0, x <= BIG, y <= BIG
+    p[:, box], q[:, box], r[:, box] = [-1, 0, 1, 0], [0, -1, 0, 1], [0, 0, BIG, BIG]
+    p[:, m - 2], r[:, m - 2] = 1.0, np.where(fixed[:-1], 0.0, BIG)  # x <= 0 at rest
+    q[:, m - 1], r[:, m - 1] = 1.0, np.where(fixed[1:], 0.0, BIG)  # y <= 0 at rest
+    return p, q, r
 
 
-_PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+def _envelope_peak(c, d):
+    """argmax over y of min_i (c_i - d_i y), per stage (rows of c, d; absent lines have
+    c = inf). The peak of a lower envelope of lines is where an increasing line (d < 0) meets
+    a decreasing one (d > 0), at the pair whose crossing is lowest (each such pair bounds the
+    envelope from above by its crossing value, and the active pair attains it); -inf or +inf
+    where no line rises or none falls (the envelope then peaks at that end)."""
+    rise = (d < 0) & np.isfinite(c)
+    fall = (d > 0) & np.isfinite(c)
+    ci, di = np.where(rise, c, 0.0)[:, :, None], np.where(rise, d, -1.0)[:, :, None]
+    cj, dj = np.where(fall, c, 0.0)[:, None, :], np.where(fall, d, 1.0)[:, None, :]
+    y = (ci - cj) / (di - dj)  # di - dj < 0 for every real pair
+    value = np.where(rise[:, :, None] & fall[:, None, :], ci - di * y, np.inf)
+    n = c.shape[0]
+    flat = value.reshape(n, -1).argmin(axis=1)
+    peak = y.reshape(n, -1)[np.arange(n), flat]
+    peak = np.where(rise.any(axis=1), peak, -np.inf)
+    return np.where(fall.any(axis=1), peak, np.inf)
 
 
-def _extreme_x(a_mat, r_vec, tol=1e-12):
-    """(min x, max x) over the polygon {A [u, x] <= r} (None where empty), by its vertices."""
-    m = a_mat.shape[0]
-    if m not in _PAIRS:
-        _PAIRS[m] = np.triu_indices(m, 1)
-    i, j = _PAIRS[m]
-    a1, a2 = a_mat[i], a_mat[j]
-    det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]
-    ok = np.abs(det) > 1e-14 * (np.abs(a1).sum(1) * np.abs(a2).sum(1) + 1e-300)
-    if not ok.any():
-        return None
-    i, j, det = i[ok], j[ok], det[ok]
-    r1, r2 = r_vec[i], r_vec[j]
-    a1, a2 = a_mat[i], a_mat[j]
-    u = (r1 * a2[:, 1] - r2 * a1[:, 1]) / det
-    x = (a1[:, 0] * r2 - a2[:, 0] * r1) / det
-    slack = a_mat @ np.vstack([u, x]) - r_vec[:, None]
-    scale = np.abs(r_vec)[:, None] + np.abs(a_mat) @ np.abs(np.vstack([u, x])) + 1.0
-    feasible = np.all(slack <= tol * scale, axis=0)
-    if not feasible.any():
-        return None
-    return float(x[feasible].min()), float(x[feasible].max())
+def polygon_extents(up, down, p, q, r):
+    """Per stage: (y_lo, y_hi) the polygon's extent in y, y_at_xmax and y_at_xmin where its
+    largest and its smallest x are reached, and `empty` (the stage is infeasible).
+
+    `up` = (c, d) are the rows x <= c - d y (p > 0), `down` those x >= c - d y (p < 0). The
+    extent in y is where every lower bound on x stays below every upper bound, one linear
+    condition in y per pair (up, down), with the rows in y alone (p = 0)."""
+    (uc, ud), (dc, dd) = up, down
+    e = ud[:, :, None] - dd[:, None, :]  # (c_up - c_down) - (d_up - d_down) y >= 0
+    f = uc[:, :, None] - dc[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = f / e
+        y_hi = np.min(np.where(e > 0, bound, np.inf), axis=(1, 2))
+        y_lo = np.max(np.where(e < 0, bound, -np.inf), axis=(1, 2))
+        broken = np.any((e == 0) & (f < 0), axis=(1, 2))
+        only_y = p == 0
+        y_hi = np.minimum(y_hi, np.min(np.where(only_y & (q > 0), r / q, np.inf), axis=1))
+        y_lo = np.maximum(y_lo, np.max(np.where(only_y & (q < 0), r / q, -np.inf), axis=1))
+        broken |= np.any(only_y & (q == 0) & (r < 0), axis=1)
+        y_xmax = _envelope_peak(uc, ud)
+        y_xmin = _envelope_peak(-dc, -dd)  # the peak of -max(down) is the dip of max(down)
+    empty = broken | (y_lo > y_hi + TOL * (np.abs(y_hi) + 1.0))
+    return y_lo, y_hi, y_xmax, y_xmin, empty
 
 
-def _u_range(a_row, r_row, x, tol=1e-12):
-    """(lowest u, highest u) with A [u, x] <= r at the given x (None where empty)."""
-    cu, cx = a_row[:, 0], a_row[:, 1]
-    rhs = r_row - cx * x
-    lo, hi = -np.inf, np.inf
-    pos, neg = cu > 1e-300, cu < -1e-300
-    if pos.any():
-        hi = float(np.min(rhs[pos] / cu[pos]))
-    if neg.any():
-        lo = float(np.max(rhs[neg] / cu[neg]))
-    zero = ~(pos | neg)
-    if np.any(rhs[zero] < -tol * (np.abs(r_row[zero]) + 1)):
-        return None
-    if lo > hi + tol * (abs(hi) + 1):
-        return None
-    return lo, max(lo, hi)
-
-
-def time_optimal(a_mat, r_vec, ds, fixed):
-    """(b (n+1,), u (n,)) of the minimum-time profile, or (None, k): the first stage k from
-    which no profile reaches the end. `fixed` marks the knots at rest (b = 0)."""
-    n = ds.size
+def time_optimal(p, q, r, ds):
+    """(b (n+1,), u (n,)) of the minimum-time profile over the stage polygons (stage_rows), or
+    (None, k): the first stage k from which no profile reaches the end at rest."""
+    n = p.shape[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # x <= c - d y on rows with p > 0 (up), x >= c - d y on rows with p < 0 (down),
+        # y <= c - d x on rows with q > 0 (ahead), each (c, d) = (r, q) / p or (r, p) / q
+        up = np.where(p > 0, r / p, np.inf), np.where(p > 0, q / p, 0.0)
+        down = np.where(p < 0, r / p, -np.inf), np.where(p < 0, q / p, 0.0)
+        ahead = np.where(q > 0, r / q, np.inf), np.where(q > 0, p / q, 0.0)
+    y_lo, y_hi, y_xmax, y_xmin, empty = polygon_extents(up, down, p, q, r)
+    (up_c, up_d), (dn_c, dn_d), (fw_c, fw_d) = up, down, ahead
     lo, hi = np.zeros(n + 1), np.zeros(n + 1)  # K_n = {0}: the end at rest
     for k in range(n - 1, -1, -1):
-        a_k = np.vstack([a_mat[k], [[2 * ds[k], 1.0], [-2 * ds[k], -1.0]]])
-        r_k = np.concatenate([r_vec[k], [hi[k + 1], -lo[k + 1]]])
-        if fixed[k]:
-            a_k = np.vstack([a_k, [[0.0, 1.0]]])
-            r_k = np.append(r_k, 0.0)
-        ext = _extreme_x(a_k, r_k)
-        if ext is None:
+        a = max(lo[k + 1], y_lo[k])
+        b = min(hi[k + 1], y_hi[k])
+        if empty[k] or a > b + TOL * (abs(b) + 1.0):
             return None, k
-        lo[k], hi[k] = max(ext[0], 0.0), max(ext[1], 0.0)
+        b = max(a, b)
+        y = min(max(y_xmax[k], a), b)
+        hi[k] = float(np.min(up_c[k] - up_d[k] * y))
+        y = min(max(y_xmin[k], a), b)
+        lo[k] = max(float(np.max(dn_c[k] - dn_d[k] * y)), 0.0)
+        hi[k] = max(hi[k], lo[k])
+    if lo[0] > TOL:
+        return None, 0
     b = np.zeros(n + 1)
-    u = np.zeros(n)
     for k in range(n):
-        a_k = np.vstack([a_mat[k], [[2 * ds[k], 0.0], [-2 * ds[k], 0.0]]])
-        r_k = np.concatenate([r_vec[k], [hi[k + 1] - b[k], b[k] - lo[k + 1]]])
-        rng = _u_range(a_k, r_k, b[k])
-        if rng is None:
-            return None, k
-        u[k] = rng[1]
-        b[k + 1] = min(max(b[k] + 2 * ds[k] * u[k], lo[k + 1]), hi[k + 1])
-        if fixed[k + 1]:
-            b[k + 1] = 0.0
-        u[k] = (b[k + 1] - b[k]) / (2 * ds[k])
-    return b, u
+        y = float(np.min(fw_c[k] - fw_d[k] * b[k]))
+        b[k + 1] = min(max(y, lo[k + 1]), hi[k + 1])
+    return b, np.diff(b) / (2 * ds)
 
 
-def solve_reachability(model, task, limits, path: GeodesicPath, s, fixed, extra=None):
-    """Minimum time along `path` on knots `s` (rest where `fixed`); (PathPlan, NlpOutcome)."""
+def solve_reachability(
+    model, task, limits, path: GeodesicPath, s, fixed, extra=None, compile_mode=None
+):
+    """Minimum time along `path` on knots `s` (rest where `fixed`); (PathPlan, NlpOutcome).
+    `compile_mode` (config.CompileMode) selects the C build of the path coefficients."""
     start = time.perf_counter()
     n = s.size - 1
     ds = np.diff(s)
     pk, pth = check_points(n, extra)
-    coef = path_coefficients(model, task.camera_axis, path, s[pk] + pth * ds[pk])
-    a_mat, r_vec = stage_polygons(coef, pk, pth, ds, limits, task, n)
+    coef = path_coefficients(model, task.camera_axis, path, s[pk] + pth * ds[pk], compile_mode)
+    p, q, r = stage_rows(coef, pk, pth, ds, limits, task, n, fixed)
     build = time.perf_counter() - start
-    b, u = time_optimal(a_mat, r_vec, ds, fixed)
+    b, u = time_optimal(p, q, r, ds)
     elapsed = time.perf_counter() - start - build
     if b is None:
         return None, NlpOutcome(False, f"no profile from knot {u} on", 0, elapsed, build, np.nan)

@@ -178,3 +178,14 @@ def test_optimize_same_with_and_without_compilation():
     assert results[0].ok and results[1].ok
     assert results[1].duration == pytest.approx(results[0].duration, rel=1e-8)
     assert results[0].iterations == results[1].iterations
+
+
+@needs_cc
+def test_compiled_path_form_equals_the_vm(asym_model, rng, states):
+    alpha, d1, d2 = states(asym_model, rng)
+    f = asym_model.path_form_function()
+    ref = f.map(len(alpha))(alpha.T, d1.T, d2.T)
+    got = asym_model.compiled_path_form().batch(alpha, d1, d2)
+    for name, r, g in zip(f.name_out(), ref, got, strict=True):
+        r = np.asarray(r).T
+        assert np.abs(g - r).max() <= 1e-15 * max(1, np.abs(r).max()), name

@@ -193,3 +193,27 @@ def test_120_degree_symmetry_of_torques(
         tau = np.asarray(f(al, dal, ddal)).ravel()
         tau_t = np.asarray(f(al_t, dal_t, ddal_t)).ravel()
         assert_close(tau_t[[1, 2, 0]], tau, 1e-12, "120-degree symmetry")
+
+
+@pytest.mark.parametrize("which", ["paper", "asymmetric"])
+def test_path_form_reassembles_the_inverse_dynamics(
+    which, paper_robot, asym_robot, rng, assert_close, cone_poses, well_conditioned
+):
+    """Along alpha(s): tau(alpha, alpha' s_dot, alpha' s_ddot + alpha'' s_dot^2) =
+    a s_ddot + B s_dot^2 + c and w10 = w_hat s_dot, for random (s_dot, s_ddot); a wrong sign
+    or a swapped term in a, B or c breaks it at the first sample."""
+    model = Model(paper_robot if which == "paper" else asym_robot)
+    f, state = model.inverse_dynamics_function(), model.state_function()
+    form = model.path_form_function()
+    poses = well_conditioned(model, cone_poses(rng, 20, tilt_deg=25, roll_deg=25))
+    for al in poses:
+        d1, d2 = rng.normal(size=3), rng.normal(size=3)
+        sd, sdd = rng.normal(scale=3.0), rng.normal(scale=30.0)
+        out = form(alpha=al, dalpha=d1, ddalpha=d2)
+        a, b, c = (np.asarray(out[k]).ravel() for k in ("a", "B", "c"))
+        tau = np.asarray(f(al, d1 * sd, d1 * sdd + d2 * sd**2)).ravel()
+        assert_close(a * sdd + b * sd**2 + c, tau, 1e-12, "tau from the path form")
+        w = np.asarray(state(alpha=al, dalpha=d1 * sd)["w10"]).ravel()
+        assert_close(np.asarray(out["w_hat"]).ravel() * sd, w, 1e-12, "w10 from the path form")
+        for key in ("margin", "reach", "camera", "serial"):
+            assert_close(out[key], state(alpha=al, dalpha=d1)[key], 1e-15, key)

@@ -27,13 +27,20 @@ class EulerGeodesic(AbstractGeometricPath):
         return np.array([0.0, 1.0])
 
 
-def torque_box(model, limit: float):
-    """|m10| <= limit on every motor, through the model's inverse dynamics."""
+def torque_box(model, limit, interpolation: bool = False):
+    """|m10_i| <= limit (one number, or one per motor) through the model's inverse dynamics.
+    TOPP-RA's default discretisation imposes it at the grid points only (collocation); with
+    `interpolation`, also at the next grid point with the same path acceleration: the rows of
+    our transcription."""
     f = model.inverse_dynamics_function()
+    limit = np.broadcast_to(np.asarray(limit, float), (3,))
 
     def inv_dyn(q, qd, qdd):
         return np.asarray(f(q, qd, qdd), float).ravel()
 
-    return toppra.constraint.JointTorqueConstraint(
-        inv_dyn, np.array([[-limit, limit]] * 3), np.zeros(3)
+    constraint = toppra.constraint.JointTorqueConstraint(
+        inv_dyn, np.column_stack([-limit, limit]), np.zeros(3)
     )
+    if interpolation:
+        constraint.discretization_type = toppra.constraint.DiscretizationType.Interpolation
+    return constraint
