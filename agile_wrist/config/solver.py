@@ -16,6 +16,10 @@ class CompileMode(Enum):
     OFF = "false"  # always the CasADi virtual machine
 
 
+BACKOFF_NLP = 2e-3
+BACKOFF_EXACT = 1e-4
+
+
 @dataclass(frozen=True)
 class SolverConfig:
     nodes: int = 60
@@ -24,8 +28,19 @@ class SolverConfig:
     check_factor: int = 8  # the dense re-check grid is this many times finer than the nodes
     refinements: int = 4
     verbose: bool = False
-    backoff: float = 2e-3  # limits tightened by this fraction in the NLP
+    backoff: float | None = None  # limits tightened by this fraction; None: auto
     compile: CompileMode = CompileMode.AUTO
+    reachability_factor: int = 4  # geodesic minimum time: intervals per node
+
+    def backoff_for(self, exact: bool) -> float:
+        """The fraction the solve sees every limit tightened by: `backoff` where given; auto,
+        BACKOFF_NLP for an Ipopt transcription (its motion strays between nodes by up to about
+        a tenth of a percent of a limit) and BACKOFF_EXACT for the reachability solve
+        (`exact`: every solve point holds its limit exactly, and the motion between them
+        strays by a few millionths)."""
+        if self.backoff is not None:
+            return self.backoff
+        return BACKOFF_EXACT if exact else BACKOFF_NLP
 
 
 def read_solver(sec: Section | None) -> SolverConfig:
@@ -49,7 +64,20 @@ def read_solver(sec: Section | None) -> SolverConfig:
         why="the re-check grid has nodes x check_factor rows",
     )
     refinements = sec.integer("refinements", d.refinements, minimum=0, maximum=50)
-    backoff = sec.number("backoff", d.backoff, minimum=0.0, maximum=0.1)
+    backoff = sec.raw("backoff", "auto")
+    if backoff != "auto":
+        if not (isinstance(backoff, int | float) and not isinstance(backoff, bool)):
+            raise sec.error("backoff", "auto or a number in [0, 0.1]", backoff)
+        backoff = sec.number("backoff", minimum=0.0, maximum=0.1)
+    else:
+        backoff = None
+    reachability_factor = sec.integer(
+        "reachability_factor",
+        d.reachability_factor,
+        minimum=1,
+        maximum=64,
+        why="the geodesic minimum time solves on nodes x reachability_factor intervals",
+    )
     compile_ = sec.raw("compile", d.compile.value)
     if compile_ not in ("auto", True, False):
         raise sec.error("compile", "auto, true or false", compile_)
@@ -66,4 +94,5 @@ def read_solver(sec: Section | None) -> SolverConfig:
         verbose,
         backoff,
         CompileMode(str(compile_).lower()),
+        reachability_factor,
     )

@@ -73,16 +73,23 @@ def _guess_b(coef_knots, limits: LimitsConfig, s, junctions, objective, duration
     return 0.5 * max(bound, 1e-8) * shape
 
 
+def by_reachability(limits: LimitsConfig) -> bool:
+    """Whether the geodesic minimum time is solved by reachability: every limit linear in
+    (s_ddot, b), so no torque-speed envelope."""
+    return limits.stall_torque is None
+
+
 def solve_geodesic_min_time(
     model, task, limits: LimitsConfig, solver, path: GeodesicPath, extra=None, warm=None
 ):
     """Minimum time along `path`: by reachability (optimal.reachability, the same
-    transcription solved exactly by a backward and a forward pass) where every limit is linear
-    in (s_ddot, b); with the torque-speed envelope, by Ipopt."""
-    if limits.stall_torque is None:
+    transcription solved exactly by a backward and a forward pass, on nodes x
+    reachability_factor intervals since it costs a few microseconds per interval) where every
+    limit is linear in (s_ddot, b); with the torque-speed envelope, by Ipopt on `nodes`."""
+    if by_reachability(limits):
         from .reachability import solve_reachability
 
-        s, junctions = knots(path, solver.nodes)
+        s, junctions = knots(path, solver.nodes * solver.reachability_factor)
         fixed = np.zeros(s.size, bool)
         fixed[junctions] = True
         return solve_reachability(model, task, limits, path, s, fixed, extra, solver.compile)

@@ -11,6 +11,17 @@ from ..config import Objective
 from ..motion import GeodesicPath, PathPlan
 from .geodesic import solve_geodesic_min_time
 
+# The geodesic minimum time is solved on a finer grid than the free path's, and rides its
+# limits there; sampled at the free path's nodes it may break them a little. Slowed by 1 %,
+# it starts Ipopt inside the limits: measured on a roll-free pointing at 24 nodes, 26
+# iterations to the optimum against 369 to a worse local one that crosses a leg fold.
+GUESS_SLACK = 1.01
+
+
+def slowed(plan: PathPlan, factor: float) -> PathPlan:
+    """The same path `factor` times slower: t * factor, s_dot^2 and s_ddot / factor^2."""
+    return PathPlan(plan.path, plan.s, plan.b / factor**2, plan.u / factor**2, plan.t * factor)
+
 
 def free_guess(model, task, limits, solver, path, path_problem, say, result):
     """Initial guess for the free path: the geodesic minimum-time motion where it exists,
@@ -28,9 +39,10 @@ def free_guess(model, task, limits, solver, path, path_problem, say, result):
                 f"guess: geodesic minimum time {plan.duration:.6g} s "
                 f"({outcome.solve_time_s:.3g} s to solve)"
             )
+            result.notes.append(f"geodesic minimum time {plan.duration:.9g} s")
+            plan = slowed(plan, GUESS_SLACK)
             edges = np.flatnonzero(plan.b == 0)
             durations = [float(plan.t[edges[i + 1]] - plan.t[edges[i]]) for i in range(n_phases)]
-            result.notes.append(f"geodesic minimum time {plan.duration:.9g} s")
             return plan, durations
         say(
             f"guess: the geodesic minimum-time solve failed ({outcome.status}); "

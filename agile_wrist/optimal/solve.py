@@ -21,7 +21,7 @@ from ..model import Model
 from ..model.compiled import CompilerUnavailable
 from ..motion import GeodesicPath
 from .free_path import plan_phase_durations, solve_free
-from .geodesic import path_problem, solve_geodesic, solve_geodesic_min_time
+from .geodesic import by_reachability, path_problem, solve_geodesic, solve_geodesic_min_time
 from .guess import free_guess
 from .limits import backed_off
 from .recheck import evaluate_plan, hidden_margin_points, merge_points, violated_points
@@ -48,10 +48,16 @@ def optimize(
         from .tracking import optimize_tracking
 
         return optimize_tracking(model, config, progress)
-    # The NLP sees limits tightened by solver.backoff, so that the motion between nodes keeps
-    # the true limits, which the dense re-check (and `agile-wrist report`) hold it to.
-    nlp_limits, nlp_task = backed_off(limits, task, solver.backoff)
-    refine_level = 1 - solver.backoff / 2 if solver.backoff > 0 else 1 + REFINE
+    # The solve sees limits tightened by the back-off, so that the motion between its points
+    # keeps the true limits, which the dense re-check (and `agile-wrist report`) hold it to.
+    exact = (
+        task.path is PathKind.GEODESIC
+        and task.objective is Objective.MIN_TIME
+        and by_reachability(limits)
+    )
+    backoff = solver.backoff_for(exact)
+    nlp_limits, nlp_task = backed_off(limits, task, backoff)
+    refine_level = 1 - backoff / 2 if backoff > 0 else 1 + REFINE
     result = OptimizationResult(
         SolveStatus.FAILED, "", task.objective, task.path, nodes=solver.nodes
     )

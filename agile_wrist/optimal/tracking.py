@@ -498,8 +498,9 @@ def optimize_tracking(
     path = TargetPath(task.target)
     n, h = solver.nodes, task.duration / solver.nodes
     t = h * np.arange(n + 1)
-    nlp_limits, nlp_task = backed_off(limits, task, solver.backoff)
-    refine_level = 1 - solver.backoff / 2 if solver.backoff > 0 else 1.001
+    backoff = solver.backoff_for(exact=False)
+    nlp_limits, nlp_task = backed_off(limits, task, backoff)
+    refine_level = 1 - backoff / 2 if backoff > 0 else 1.001
     guess_alpha = pointing_guess(path, task.camera_axis, start_alpha, t)
     guess_alpha[0] = start_alpha
     guess_v = np.gradient(guess_alpha, h, axis=0)

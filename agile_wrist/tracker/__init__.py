@@ -141,7 +141,7 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
     alpha0 = euler_from_matrix(start_wp.orientation)
     build_start = time.perf_counter()
     loop = ClosedLoop(config, alpha0)
-    nlp_limits, nlp_task = backed_off(config.limits, task, config.solver.backoff)
+    nlp_limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
     n, h = tr.horizon, tr.interval
     compiled = config.solver.compile.value != "false"
     # the first plan, solved to convergence before the loop starts (a controller's start-up);

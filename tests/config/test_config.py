@@ -158,6 +158,9 @@ TASK_OK = "robot: {}\ntask:\n  objective: min_time\n  goal: {euler_deg: [1, 2, 3
             ["task.objectve", "unknown key"],
         ),
         (TASK_OK + "solver: {nodes: 2}\n", ["solver.nodes", ">= 4"]),
+        (TASK_OK + "solver: {backoff: high}\n", ["solver.backoff", "auto or a number", "high"]),
+        (TASK_OK + "solver: {backoff: 0.5}\n", ["solver.backoff", "<= 0.1"]),
+        (TASK_OK + "solver: {reachability_factor: 0}\n", ["solver.reachability_factor", ">= 1"]),
         (TASK_OK + "limits: {stall_torque: [1, 1, 1]}\n", ["limits.no_load_speed", "both"]),
         (TASK_OK + "limits: {min_conditioning: 1.5}\n", ["limits.min_conditioning", "< 1"]),
         (TASK_OK + "limits: {speed: [1, 1]}\n", ["limits.speed", "3 numbers"]),
@@ -195,3 +198,11 @@ def test_exponent_without_decimal_point_is_a_number(tmp_path):
     robot = load_config(write(tmp_path, text)).robot
     assert robot.payload.inertia[0, 0] == 2e-5 and robot.payload.mass == 0.05
     assert robot.radius == 0.074 and robot.payload.com[2] == 0.03
+
+
+def test_backoff_auto_tightens_ipopt_more_than_the_exact_solve(tmp_path):
+    auto = load_config(write(tmp_path, TASK_OK), require_task=True).solver
+    assert auto.backoff is None
+    assert auto.backoff_for(exact=False) == 2e-3 and auto.backoff_for(exact=True) == 1e-4
+    given = load_config(write(tmp_path, TASK_OK + "solver: {backoff: 0.01}\n"), require_task=True)
+    assert given.solver.backoff_for(exact=True) == given.solver.backoff_for(exact=False) == 0.01

@@ -180,25 +180,34 @@ def test_roll_free_pointing_no_slower_than_fixed_roll():
 
 
 # -- independent reference: TOPP-RA -----------------------------------------------------------
-def test_geodesic_min_time_agrees_with_toppra(geodesic_min_time):
+def test_geodesic_min_time_at_the_default_settings_is_within_0_05_percent_of_toppra(
+    geodesic_min_time,
+):
+    """TOPP-RA on 3201 grid points (its collocation scheme converges from below) against ours
+    with every solver setting at its default (60 nodes, automatic back-off): ours is never
+    faster than the converged optimum, and at most 0.05 % slower (0.036 % measured)."""
     toppra = pytest.importorskip("toppra")
     from oracles.toppra_geodesic import EulerGeodesic, torque_box
 
     model = Model(parse_config({"robot": {}}).robot)
     path = GeodesicPath([euler_to_matrix([0, 0, 0]), euler_to_matrix(np.radians([10, 20, 30]))])
-    constraint = torque_box(model, 0.5)
     algo = toppra.algorithm.TOPPRA(
-        [constraint],
+        [torque_box(model, 0.5)],
         EulerGeodesic(path),
-        gridpoints=np.linspace(0, 1, 801),
+        gridpoints=np.linspace(0, 1, 3201),
         solver_wrapper="seidel",
     )
     traj = algo.compute_trajectory(0, 0)
     assert traj is not None
     # the speed limits do not bind on this task (peak |w10| is well below 30 rad/s)
     assert max(s.max_usage for s in geodesic_min_time.usage if s.key.startswith("speed")) < 0.9
-    ours = solve(config({"path": "geodesic"}, nodes=200, backoff=0)).duration
-    assert ours == pytest.approx(traj.duration, rel=2e-3)  # 4e-4 measured at 200 nodes
+    cfg = parse_config(
+        {"robot": {}, "task": {**TASK, "path": "geodesic"}, "limits": LIMITS}, require_task=True
+    )
+    result = solve(cfg)
+    assert result.status is SolveStatus.SOLVED
+    assert 0 <= result.duration / traj.duration - 1 <= 5e-4
+    assert max(s.max_usage for s in result.usage) <= 1.0
 
 
 # -- fixed-duration objectives ----------------------------------------------------------------
