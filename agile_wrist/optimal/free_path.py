@@ -24,6 +24,8 @@ from .limits import LimitSet
 from .nlp import check_points, energy_regularisation, ipopt_options, solve_opti
 from .targets import Waypoint
 
+MIN_TIME_SCALE = 10.0  # the scaled objective of a free-path minimum time at the guessed duration
+
 
 def _serial_watch(state_fun, alpha, dalpha, level: float) -> set[int]:
     """Nodes of the guess where some leg's serial measure is below `level`."""
@@ -70,10 +72,12 @@ def solve_free(
     extra: dict[int, list[float]] | None = None,
     warm: bool = False,
     functions=None,
+    time_estimate: float | None = None,
 ):
     """Optimal free-path motion through `waypoints` (start, vias..., goal); returns
     (PiecewiseQuadratic, NlpOutcome). `guess` is any plan with `at_times`; the phases start
-    from `phase_durations`."""
+    from `phase_durations`. `time_estimate`: a minimum time the guess makes likely (the
+    geodesic one, or the last solve's), which scales a minimum-time objective."""
     build_start = time.perf_counter()
     if functions is None:  # (inverse_dynamics, state) Functions, as Model.nlp_functions gives
         functions = model.nlp_functions(task.camera_axis)
@@ -208,7 +212,17 @@ def solve_free(
                 + energy_regularisation(limits, duration) * integral_sq
             )
 
-    opti.solver("ipopt", ipopt_options(solver, warm=warm))
+    opts = ipopt_options(solver, warm=warm)
+    if objective is Objective.MIN_TIME and time_estimate is not None:
+        # The duration is a tenth of a second, beside a log barrier over hundreds of rows: at
+        # Ipopt's first barrier parameter (0.1) the barrier outweighs it, and the first steps
+        # walk far from a good guess (measured: 0.08 s guess, 0.47 s at iteration 6, then a
+        # worse local optimum). Scaled to 10 at the estimate, the guess is kept, and the
+        # adaptive barrier update reaches the optimum in 17-24 iterations instead of 25-43.
+        opts["ipopt.obj_scaling_factor"] = MIN_TIME_SCALE / time_estimate
+        if not warm:
+            opts["ipopt.mu_strategy"] = "adaptive"
+    opti.solver("ipopt", opts)
     value, outcome = solve_opti(opti, build_start)
     t_sol = np.concatenate([[0.0], np.cumsum(np.asarray(value(h), float).ravel())])
     plan = PiecewiseQuadratic(

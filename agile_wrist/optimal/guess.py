@@ -11,21 +11,11 @@ from ..config import Objective
 from ..motion import GeodesicPath, PathPlan
 from .geodesic import solve_geodesic_min_time
 
-# The geodesic minimum time is solved on a finer grid than the free path's, and rides its
-# limits there; sampled at the free path's nodes it may break them a little. Slowed by 1 %,
-# it starts Ipopt inside the limits: measured on a roll-free pointing at 24 nodes, 26
-# iterations to the optimum against 369 to a worse local one that crosses a leg fold.
-GUESS_SLACK = 1.01
-
-
-def slowed(plan: PathPlan, factor: float) -> PathPlan:
-    """The same path `factor` times slower: t * factor, s_dot^2 and s_ddot / factor^2."""
-    return PathPlan(plan.path, plan.s, plan.b / factor**2, plan.u / factor**2, plan.t * factor)
-
 
 def free_guess(model, task, limits, solver, path, path_problem, say, result):
-    """Initial guess for the free path: the geodesic minimum-time motion where it exists,
-    else the geodesic (or a straight Euler-angle line) on a cosine time law."""
+    """Initial guess for the free path: (plan, phase durations, minimum-time estimate or
+    None). The geodesic minimum-time motion where it exists (its duration the estimate), else
+    the geodesic (or a straight Euler-angle line) on a cosine time law."""
     n_phases = path.n_segments
     duration = task.duration
     if task.objective is Objective.MIN_TIME and path_problem is None:
@@ -40,10 +30,9 @@ def free_guess(model, task, limits, solver, path, path_problem, say, result):
                 f"({outcome.solve_time_s:.3g} s to solve)"
             )
             result.notes.append(f"geodesic minimum time {plan.duration:.9g} s")
-            plan = slowed(plan, GUESS_SLACK)
             edges = np.flatnonzero(plan.b == 0)
             durations = [float(plan.t[edges[i + 1]] - plan.t[edges[i]]) for i in range(n_phases)]
-            return plan, durations
+            return plan, durations, sum(durations)
         say(
             f"guess: the geodesic minimum-time solve failed ({outcome.status}); "
             "starting from a cosine time law"
@@ -53,7 +42,7 @@ def free_guess(model, task, limits, solver, path, path_problem, say, result):
     if path_problem:
         result.notes.append(f"initial guess off the geodesic: {path_problem}")
     durations = [duration / n_phases] * n_phases
-    return cosine_timing(path, durations), durations
+    return cosine_timing(path, durations), durations, None
 
 
 def cosine_timing(path: GeodesicPath, durations) -> PathPlan:

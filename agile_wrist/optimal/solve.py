@@ -101,14 +101,14 @@ def optimize(
                 warm=warm,
             )
     else:
-        guess, durations = free_guess(
+        guess, durations, estimate = free_guess(
             model, nlp_task, nlp_limits, solver, path, problem, say, result
         )
         say(
             f"free-path {task.objective.value}: {solver.nodes} nodes, {len(waypoints) - 1} "
             f"phase(s), guess duration {sum(durations):.4g} s"
         )
-        state = {"guess": guess, "durations": durations}
+        state = {"guess": guess, "durations": durations, "estimate": estimate}
         functions = nlp_functions(model, task, solver, result, say)
 
         def solve(extra, warm):
@@ -122,6 +122,7 @@ def optimize(
                 duration=task.duration,
                 guess=state["guess"],
                 phase_durations=state["durations"],
+                time_estimate=state["estimate"],
                 extra=extra,
                 warm=warm is not None,
                 functions=functions,
@@ -162,6 +163,7 @@ def optimize(
         if task.path is PathKind.FREE:
             state["guess"] = plan
             state["durations"] = plan_phase_durations(plan, len(waypoints) - 1, solver.nodes)
+            state["estimate"] = plan.duration
         say(
             f"  refinement {result.refinements}: {sum(len(v) for v in more.values())} "
             f"points between nodes broke a limit; adding them"
