@@ -344,6 +344,40 @@ class Model:
             )
         return cache[key]
 
+    def node_function(self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False) -> ca.Function:
+        """ "node": (alpha, dalpha) -> (M9[9], h[3], w10[3], margin, reach[3], camera[3],
+        serial[3]): what a transcription needs at one state. tau = M ddalpha + h for any
+        ddalpha (M = mass_matrix_function, column-major in M9; h the torques at ddalpha = 0),
+        so the torques at both ends of two intervals meeting at a node, each with its own
+        ddalpha, come from one evaluation; the other outputs as in state_function. With
+        `compiled`, C with its first and second derivatives (built once, cached on disk)."""
+        key = ("node", compiled) + tuple(float(x) for x in camera_axis)
+        cache = self.__dict__.setdefault("_compiled_cache", {})
+        if key not in cache:
+            g = self._graph
+            m, h = self._affine
+            state = self.state_function(camera_axis)
+            w10, margin, reach, camera, serial = state(g.alpha, g.dalpha)
+            f = self._function(
+                "node",
+                ("alpha", "dalpha"),
+                [
+                    ("M9", ca.reshape(m, 9, 1)),
+                    ("h", h),
+                    ("w10", w10),
+                    ("margin", margin),
+                    ("reach", reach),
+                    ("camera", camera),
+                    ("serial", serial),
+                ],
+            )
+            if compiled:
+                from .compiled import with_derivatives
+
+                f = with_derivatives(f)
+            cache[key] = f
+        return cache[key]
+
     def compiled_path_form(self, camera_axis=(0.0, 0.0, 1.0)):
         """path_form_function compiled to C (CompiledFunction: `.batch(alpha, dalpha,
         ddalpha)` on (n, 3) arrays), built once and cached on disk. Raises

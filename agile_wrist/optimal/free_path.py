@@ -79,8 +79,8 @@ def solve_free(
     from `phase_durations`. `time_estimate`: a minimum time the guess makes likely (the
     geodesic one, or the last solve's), which scales a minimum-time objective."""
     build_start = time.perf_counter()
-    if functions is None:  # (inverse_dynamics, state) Functions, as Model.nlp_functions gives
-        functions = model.nlp_functions(task.camera_axis)
+    if functions is None:  # the "node" Function, as Model.node_function gives
+        functions = model.node_function(task.camera_axis)
     phases = phase_layout(solver.nodes, len(waypoints) - 1)
     n = sum(phases)
     phase_of = np.repeat(np.arange(len(phases)), phases)
@@ -141,13 +141,21 @@ def solve_free(
     tau_h = ca.repmat(ca.DM(pth).T, 3, 1) * h3[:, list(pk)]
     a_pts = alpha[:, list(pk)] + v[:, list(pk)] * tau_h + 0.5 * u[:, list(pk)] * tau_h**2
     v_pts = v[:, list(pk)] + u[:, list(pk)] * tau_h
-    tau_fun, state_fun = functions
-    tau = tau_fun.map(pk.size)(a_pts, v_pts, u[:, list(pk)])
-    # speeds and pose limits depend on the state only: the nodes and the extra points
+    # The model is evaluated once per state: at the nodes and at the extra points inside
+    # intervals. tau = M ddalpha + h, so the torques at both ends of an interval, and at the
+    # two sides of a node (each with its interval's ddalpha), share the state's M and h.
     xk = 2 * n + np.flatnonzero((pth[2 * n :] > 0) & (pth[2 * n :] < 1))  # inside intervals
+    at_state = np.where(np.isin(pth, (0.0, 1.0)), pk + pth.astype(int), 0)
+    at_state[xk] = n + 1 + np.arange(xk.size)  # check point -> its state's column
     s_alpha = ca.horzcat(alpha, a_pts[:, list(xk)]) if xk.size else alpha
     s_vel = ca.horzcat(v, v_pts[:, list(xk)]) if xk.size else v
-    state = state_fun.map(n + 1 + xk.size).call({"alpha": s_alpha, "dalpha": s_vel})
+    node_fun = functions
+    state = node_fun.map(n + 1 + xk.size).call({"alpha": s_alpha, "dalpha": s_vel})
+    m9, h_free = state["M9"][:, list(at_state)], state["h"][:, list(at_state)]
+    u_pts = u[:, list(pk)]
+    tau = ca.vertcat(
+        *[sum(m9[i + 3 * j, :] * u_pts[j, :] for j in range(3)) + h_free[i, :] for i in range(3)]
+    )
     w, margin, serial = state["w10"], state["margin"], state["serial"]
     limit_set = LimitSet.from_config(limits, task)
     for i, motor in enumerate(limit_set.motors):
@@ -156,13 +164,10 @@ def solve_free(
         if motor.speed is not None:
             opti.subject_to(opti.bounded(-1, motor.speed.scaled(w[i, :]), 1))
         if motor.envelope is not None:
-            # the speed of each torque point: node k for (k, 0), node k+1 for (k, 1)
-            node_of = np.where(pth[: 2 * n] == 0, pk[: 2 * n], pk[: 2 * n] + 1)
-            w_at = (
-                ca.horzcat(w[i, list(node_of)], w[i, n + 1 :]) if xk.size else w[i, list(node_of)]
-            )
-            t_at = ca.horzcat(tau[i, : 2 * n], tau[i, list(xk)]) if xk.size else tau[i, : 2 * n]
-            for row in motor.envelope.rows(t_at, w_at):
+            # each torque point with the speed of its state (the extras on nodes repeat)
+            points = list(range(2 * n)) + list(xk)
+            rows = motor.envelope.rows(tau[i, points], w[i, list(at_state[points])])
+            for row in rows:
                 opti.subject_to(row)
     if limit_set.margin is not None:
         for row in limit_set.margin.rows(margin):
@@ -171,7 +176,7 @@ def solve_free(
         # imposed where the guess comes near it and at every point the refinement adds;
         # the dense re-check finds any other point. Imposed everywhere, these rows, though
         # never active, cost Ipopt five times the iterations (140 against 28 at 50 nodes).
-        watch = _serial_watch(state_fun, a0, v0, 5 * limits.min_conditioning)
+        watch = _serial_watch(node_fun, a0, v0, 5 * limits.min_conditioning)
         watch |= {
             int(k) + int(th)
             for k, th in zip(pk[2 * n :], pth[2 * n :], strict=True)

@@ -196,18 +196,18 @@ def optimize(
 
 
 def nlp_functions(model, task, solver, result, say):
-    """The model Functions the free-path NLP calls: compiled with their derivatives unless
-    solver.compile is false (or, for auto, no C compiler works)."""
+    """The model Function the free-path NLP calls (Model.node_function): compiled with its
+    derivatives unless solver.compile is false (or, for auto, no C compiler works)."""
     if solver.compile is CompileMode.OFF:
-        return model.nlp_functions(task.camera_axis)
+        return model.node_function(task.camera_axis)
     start = time.perf_counter()
     try:
-        functions = model.nlp_functions(task.camera_axis, compiled=True)
+        functions = model.node_function(task.camera_axis, compiled=True)
     except CompilerUnavailable as exc:
         if solver.compile is CompileMode.ON:
             raise
         result.notes.append(f"NLP derivatives evaluated by the CasADi VM: {exc}")
-        return model.nlp_functions(task.camera_axis)
+        return model.node_function(task.camera_axis)
     elapsed = time.perf_counter() - start
     result.build_time_s += elapsed
     if elapsed > 0.5:

@@ -189,3 +189,16 @@ def test_compiled_path_form_equals_the_vm(asym_model, rng, states):
     for name, r, g in zip(f.name_out(), ref, got, strict=True):
         r = np.asarray(r).T
         assert np.abs(g - r).max() <= 1e-15 * max(1, np.abs(r).max()), name
+
+
+@needs_cc
+def test_compiled_node_function_equals_the_vm(asym_model, rng, states):
+    alpha, dalpha, _ = states(asym_model, rng)
+    vm = asym_model.node_function()
+    cc = asym_model.node_function(compiled=True)
+    assert cc.name_out() == vm.name_out()
+    ref = vm.map(len(alpha))(alpha.T, dalpha.T)
+    got = cc.map(len(alpha))(alpha.T, dalpha.T)
+    for name, r, g in zip(vm.name_out(), ref, got, strict=True):
+        r, g = np.asarray(r), np.asarray(g)
+        assert np.abs(g - r).max() <= 1e-14 * max(1, np.abs(r).max()), name

@@ -217,3 +217,28 @@ def test_path_form_reassembles_the_inverse_dynamics(
         assert_close(np.asarray(out["w_hat"]).ravel() * sd, w, 1e-12, "w10 from the path form")
         for key in ("margin", "reach", "camera", "serial"):
             assert_close(out[key], state(alpha=al, dalpha=d1)[key], 1e-15, key)
+
+
+def test_node_function_reassembles_the_inverse_dynamics(
+    asym_robot, rng, assert_close, cone_poses, well_conditioned
+):
+    """M ddalpha + h from one evaluation per state is the inverse dynamics for any ddalpha
+    (both sides of a node in the free-path transcription), and the state outputs are
+    state_function's."""
+    model = Model(asym_robot)
+    f, state, node = (
+        model.inverse_dynamics_function(),
+        model.state_function(),
+        model.node_function(),
+    )
+    for al in well_conditioned(model, cone_poses(rng, 15, tilt_deg=25, roll_deg=25)):
+        dal = rng.normal(scale=2.0, size=3)
+        out = node(alpha=al, dalpha=dal)
+        m = np.asarray(out["M9"]).reshape(3, 3, order="F")
+        for _ in range(2):
+            ddal = rng.normal(scale=20.0, size=3)
+            tau = np.asarray(f(al, dal, ddal)).ravel()
+            assert_close(m @ ddal + np.asarray(out["h"]).ravel(), tau, 1e-12, "M ddalpha + h")
+        ref = state(alpha=al, dalpha=dal)
+        for key in ("w10", "margin", "reach", "camera", "serial"):
+            assert_close(out[key], ref[key], 1e-15, key)
