@@ -250,6 +250,20 @@ def test_fixed_duration_objectives_beat_a_quintic(path, objective, measure):
     assert rms(result.trajectory.t, result.trajectory.tau).max() > 0
 
 
+def test_min_energy_converges_where_an_unscaled_objective_stalled():
+    """Turning to (30, -10, 0) deg in 0.4 s at 100 nodes: with the integral (about 3e-4 J)
+    left unscaled, Ipopt declared the task infeasible after 517 iterations; scaled at the
+    guess it solves, and beats the minimum-torque motion of the same duration (feasible for
+    it) on positive work."""
+    task = {"objective": "min_energy", "goal": {"euler_deg": [30, -10, 0]}, "duration": 0.4}
+    energy = solve(config(task, nodes=100))
+    assert energy.status is SolveStatus.SOLVED, energy.message
+    torque = solve(config({**task, "objective": "min_torque"}, nodes=100))
+    assert torque.status is SolveStatus.SOLVED, torque.message
+    slack = 1e-3 / (0.5 * 0.4) * _integral_sq(torque.trajectory)  # the regularisation
+    assert _positive_work(energy.trajectory) <= _positive_work(torque.trajectory) + slack
+
+
 # -- convergence, vias, cones, envelope ---------------------------------------------------------
 @pytest.mark.slow
 def test_min_time_converges_as_nodes_grow():
