@@ -21,11 +21,16 @@ from ..model.frames import platform_rotation
 from ..model.orientation import orthonormal_complement
 from ..motion import PiecewiseQuadratic
 from .limits import LimitSet
-from .nlp import check_points, energy_regularisation, ipopt_options, solve_opti
+from .nlp import (
+    FIXED_DURATION_SCALE,
+    check_points,
+    energy_regularisation,
+    ipopt_options,
+    solve_opti,
+)
 from .targets import Waypoint
 
 MIN_TIME_SCALE = 10.0  # the scaled objective of a free-path minimum time at the guessed duration
-FIXED_DURATION_SCALE = 100.0  # the scaled objective of the other objectives at the guess
 
 
 def _serial_watch(state_fun, alpha, dalpha, level: float) -> set[int]:

@@ -8,6 +8,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+# A fixed-duration objective (an integral of about 1e-3 J or N^2 m^2 s) is scaled to this at
+# the guess: unscaled, Ipopt's first barrier terms outweigh it and the solve wanders.
+FIXED_DURATION_SCALE = 100.0
+
 
 @dataclass(frozen=True)
 class NlpOutcome:
