@@ -184,28 +184,25 @@ def bench_simulation(args) -> None:
 
 def bench_geodesic(args) -> None:
     """Geodesic minimum time, the paper's robot to Euler (10, 20, 30) deg under 0.5 N m: ours by
-    reachability and by the Ipopt path form on the same knots, beside TOPP-RA (seidel) on the
-    same path and inverse dynamics, in the same run; medians, warm."""
-    from agile_wrist.config import Objective, parse_config
+    reachability (path coefficients on the CasADi VM and compiled to C) and by the Ipopt path
+    form on the same knots, beside TOPP-RA (seidel) on the same path and inverse dynamics with
+    its default (collocation) and its interpolation discretisation (our rows), in the same
+    run; medians, warm. Last, `optimize` at the default settings against TOPP-RA's converged
+    value (3201 grid points)."""
+    from agile_wrist.config import CompileMode, Objective, parse_config
     from agile_wrist.model import Model
     from agile_wrist.model.orientation import euler_to_matrix
     from agile_wrist.motion import GeodesicPath
+    from agile_wrist.optimal import optimize
     from agile_wrist.optimal.geodesic import knots, solve_geodesic
     from agile_wrist.optimal.reachability import solve_reachability
 
-    cfg = parse_config(
-        {
-            "robot": {},
-            "task": {
-                "objective": "min_time",
-                "path": "geodesic",
-                "goal": {"euler_deg": [10, 20, 30]},
-            },
-            "limits": {"torque": [0.5] * 3},
-            "solver": {"nodes": 100},
-        },
-        require_task=True,
-    )
+    data = {
+        "robot": {},
+        "task": {"objective": "min_time", "path": "geodesic", "goal": {"euler_deg": [10, 20, 30]}},
+        "limits": {"torque": [0.5] * 3},
+    }
+    cfg = parse_config({**data, "solver": {"nodes": 100}}, require_task=True)
     model = Model(cfg.robot)
     path = GeodesicPath([euler_to_matrix([0, 0, 0]), euler_to_matrix(np.radians([10, 20, 30]))])
     rows = []
@@ -213,35 +210,27 @@ def bench_geodesic(args) -> None:
         s, junctions = knots(path, nodes)
         fixed = np.zeros(s.size, bool)
         fixed[junctions] = True
+        for mode, label in ((CompileMode.OFF, "VM"), (CompileMode.AUTO, "C")):
+
+            def reach(s=s, fixed=fixed, mode=mode):
+                return solve_reachability(model, cfg.task, cfg.limits, path, s, fixed, None, mode)
+
+            rows.append(
+                (
+                    f"reachability ({label}), {nodes} nodes",
+                    median_time(reach, 7),
+                    reach()[0].duration,
+                )
+            )
         solver = type(cfg.solver)(nodes=nodes)
-        reach = solve_reachability(model, cfg.task, cfg.limits, path, s, fixed)[0]
-        rows.append(
-            (
-                f"reachability, {nodes} nodes",
-                median_time(
-                    lambda s=s, fixed=fixed: solve_reachability(
-                        model, cfg.task, cfg.limits, path, s, fixed
-                    ),
-                    5,
-                ),
-                reach.duration,
+
+        def ipopt(solver=solver):
+            return solve_geodesic(
+                model, cfg.task, cfg.limits, solver, path, objective=Objective.MIN_TIME
             )
-        )
-        ipopt = solve_geodesic(
-            model, cfg.task, cfg.limits, solver, path, objective=Objective.MIN_TIME
-        )[0]
-        rows.append(
-            (
-                f"Ipopt path form, {nodes} nodes",
-                median_time(
-                    lambda solver=solver: solve_geodesic(
-                        model, cfg.task, cfg.limits, solver, path, objective=Objective.MIN_TIME
-                    ),
-                    3,
-                ),
-                ipopt.duration,
-            )
-        )
+
+        rows.append((f"Ipopt path form, {nodes} nodes", median_time(ipopt, 3), ipopt()[0].duration))
+    converged = None
     try:
         import toppra
 
@@ -249,30 +238,46 @@ def bench_geodesic(args) -> None:
     except ImportError:
         toppra = None
     if toppra is not None:
-        constraint = oracle.torque_box(model, 0.5)
-        for points in (101, 401, 3201):
+        for interpolation, points_list in ((False, (101, 401, 3201)), (True, (101, 401))):
+            constraint = oracle.torque_box(model, 0.5, interpolation=interpolation)
+            name = "interpolation" if interpolation else "collocation"
+            for points in points_list:
 
-            def run(points=points):
-                algo = toppra.algorithm.TOPPRA(
-                    [constraint],
-                    oracle.EulerGeodesic(path),
-                    gridpoints=np.linspace(0, 1, points),
-                    solver_wrapper="seidel",
-                )
-                return algo.compute_trajectory(0, 0)
+                def run(points=points, constraint=constraint):
+                    algo = toppra.algorithm.TOPPRA(
+                        [constraint],
+                        oracle.EulerGeodesic(path),
+                        gridpoints=np.linspace(0, 1, points),
+                        solver_wrapper="seidel",
+                    )
+                    return algo.compute_trajectory(0, 0)
 
-            traj = run()
-            rows.append(
-                (
-                    f"TOPP-RA (seidel), {points} grid points",
-                    median_time(run, 3 if points < 3201 else 1),
-                    traj.duration,
-                )
-            )
-    print(f"| {'geodesic minimum time':<36} | {'time [ms]':>9} | {'duration [s]':>13} |")
-    print(f"|{'-' * 38}|{'-' * 11}|{'-' * 15}|")
+                traj = run()
+                seconds = median_time(run, 3 if points < 3201 else 1)
+                rows.append((f"TOPP-RA {name}, {points} points", seconds, traj.duration))
+                if points == 3201:
+                    converged = traj.duration
+    default = parse_config(data, require_task=True)
+    result = optimize(model, default, progress=lambda m: None)
+    rows.append(
+        (
+            "optimize, default settings",
+            median_time(lambda: optimize(model, default, progress=lambda m: None), 5),
+            result.duration,
+        )
+    )
+    print(f"| {'geodesic minimum time':<38} | {'time [ms]':>9} | {'duration [s]':>13} |")
+    print(f"|{'-' * 40}|{'-' * 11}|{'-' * 15}|")
     for name, seconds, duration in rows:
-        print(f"| {name:<36} | {1e3 * seconds:>9.2f} | {duration:>13.7f} |", flush=True)
+        print(f"| {name:<38} | {1e3 * seconds:>9.2f} | {duration:>13.7f} |", flush=True)
+    times = dict((name, seconds) for name, seconds, _ in rows)
+    if converged is not None:
+        ratio = times["reachability (C), 100 nodes"] / times["TOPP-RA collocation, 101 points"]
+        print(
+            f"reachability (C) at 100 nodes / TOPP-RA at 101 points: {ratio:.2f}; optimize at "
+            f"the defaults {100 * (result.duration / converged - 1):+.4f} % from TOPP-RA's "
+            "converged minimum time"
+        )
 
 
 def bench_tracking(args) -> None:

@@ -11,11 +11,13 @@ then a half-plane in (x, y): stage k is a convex polygon
 
 Backward, the controllable sets K_k = [lo_k, hi_k] (the b_k from which the end, at rest, can
 be reached within the limits) are the x-extent of P_k cut to y in K_k+1; forward, the largest
-y in K_k+1 reachable from the chosen x is the greedy minimum-time step. Both need only a few
-numbers per stage, computed for all stages at once from the polygons' vertices (numpy, no
-general LP solver): the polygon's y-extent and the y at its extreme x. Along y, the largest x
-in P_k is the concave function X_max(y) = min over rows with p > 0 of (r - q y) / p (and X_min
-likewise convex), so its maximum over an interval of y is at the clipped maximiser.
+y in K_k+1 reachable from the chosen x is the greedy minimum-time step. Along y, the largest x
+in P_k is the concave function X_max(y) = min over rows with p > 0 of (r - q y) / p (X_min
+likewise convex), so its maximum over an interval of y is at the clipped maximiser. Each
+stage's LP then needs only its polygon's y-extent and the y where X_max peaks and X_min dips:
+computed for all stages at once from pairs of rows (numpy, no general LP solver), which
+leaves the passes a clip and one envelope evaluation per stage. The result is exact for the
+transcription: TOPP-RA with its interpolation discretisation (the same rows) agrees to 1e-9.
 
 The torque-speed envelope is not linear in b (it involves sqrt(b)): those tasks stay with
 Ipopt.
@@ -139,7 +141,7 @@ def time_optimal(p, q, r, ds):
         y = min(max(y_xmin[k], a), b)
         lo[k] = max(float(np.max(dn_c[k] - dn_d[k] * y)), 0.0)
         hi[k] = max(hi[k], lo[k])
-    if lo[0] > TOL:
+    if lo[0] > TOL * (hi[0] + 1.0):
         return None, 0
     b = np.zeros(n + 1)
     for k in range(n):
