@@ -385,9 +385,14 @@ class Model:
         key = ("path_form_c",) + tuple(float(x) for x in camera_axis)
         cache = self.__dict__.setdefault("_compiled_cache", {})
         if key not in cache:
-            from .compiled import CompiledFunction
+            from .compiled import CompiledFunction, CompilerUnavailable
 
-            cache[key] = CompiledFunction(self.path_form_function(camera_axis))
+            try:
+                cache[key] = CompiledFunction(self.path_form_function(camera_axis))
+            except CompilerUnavailable as exc:
+                cache[key] = exc  # a failed build is not retried on every solve
+        if isinstance(cache[key], Exception):
+            raise cache[key]
         return cache[key]
 
     def pointing_function(self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False):

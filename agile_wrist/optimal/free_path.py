@@ -237,8 +237,9 @@ def solve_free(
             opts["ipopt.mu_strategy"] = "adaptive"
     elif objective is not Objective.MIN_TIME:
         # Likewise the integrals, about 1e-3 (J, N^2 m^2 s): scaled to 100 at the guess.
-        # Measured on three fixed-duration tasks: minimum energy converges, in 21-66
-        # iterations (were 69-85, one failure), to optima up to 7 % lower.
+        # Measured on three fixed-duration tasks at 50 and 100 nodes: minimum energy
+        # converges in 21-51 iterations (were 36-83, and one failure after 517), to optima up
+        # to 14 % lower.
         guess_value = abs(float(opti.debug.value(opti.f, opti.initial())))
         if guess_value > 0:
             opts["ipopt.obj_scaling_factor"] = FIXED_DURATION_SCALE / guess_value

@@ -136,3 +136,16 @@ def test_an_impossible_path_is_reported_not_raised():
     )
     plan, outcome = solve_reachability(model, cfg.task, cfg.limits, path, s, fixed)
     assert plan is None and not outcome.success
+
+
+def test_without_a_working_compiler_auto_falls_back_and_on_says_why(tmp_path, monkeypatch):
+    from agile_wrist.model.compiled import CompilerUnavailable
+
+    monkeypatch.setenv("AGILE_WRIST_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", shutil.which("false") or "/bin/false")
+    cfg, model, path, s, fixed = setup({}, {"torque": [0.5] * 3}, [[0, 0, 0], [10, 20, 30]], 20)
+    vm = solve_reachability(model, cfg.task, cfg.limits, path, s, fixed)[0]
+    auto = solve_reachability(model, cfg.task, cfg.limits, path, s, fixed, None, CompileMode.AUTO)
+    assert auto[1].success and np.array_equal(auto[0].b, vm.b)
+    with pytest.raises(CompilerUnavailable, match="failed"):
+        solve_reachability(model, cfg.task, cfg.limits, path, s, fixed, None, CompileMode.ON)
