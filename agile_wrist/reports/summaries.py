@@ -41,10 +41,14 @@ def optimize_summary(result: OptimizationResult, leg_names) -> str:
     lines = [f"status: {result.status.value}: {result.message}"]
     if result.trajectory is not None:
         traj = result.trajectory
+        how = (
+            "by reachability (no Ipopt)"
+            if result.ipopt_status == "reachability"
+            else f"{result.iterations} Ipopt iterations"
+        )
         lines.append(
             f"solve {result.solve_time_s:.3g} s (+ build {result.build_time_s:.3g} s), "
-            f"{result.iterations} Ipopt iterations, {result.refinements} refinement(s), "
-            f"{traj.t.size} rows re-checked"
+            f"{how}, {result.refinements} refinement(s), {traj.t.size} rows re-checked"
         )
         lines.append("")
         lines.append(

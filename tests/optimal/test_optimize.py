@@ -160,6 +160,24 @@ def test_written_trajectory_keeps_limits_when_re_evaluated(tmp_path):
         assert (tmp_path / "out" / png).stat().st_size > 10_000
 
 
+def test_geodesic_min_time_output_passes_the_report_with_the_same_limits(tmp_path, capsys):
+    """The reachability solve backs off only 1e-4 (its points hold their limits exactly): the
+    written motion, speed-bound so that the motion between knots matters, still passes
+    `agile-wrist report` with the same limits, and the summary says how it was solved."""
+    cfg_path = tmp_path / "task.yaml"
+    limits = {"torque": [0.5] * 3, "speed": [3, 3, 3]}
+    task = {**TASK, "path": "geodesic"}
+    cfg_path.write_text(json.dumps({"robot": {}, "task": task, "limits": limits}))
+    assert main(["optimize", str(cfg_path), "--out", str(tmp_path / "o")]) == 0
+    assert "by reachability (no Ipopt)" in capsys.readouterr().out
+    trajectory = str(tmp_path / "o" / "trajectory.csv")
+    report_out = tmp_path / "r"
+    args = ["report", str(cfg_path), "--trajectory", trajectory, "--out", str(report_out)]
+    assert main([*args, "--no-plots"]) == 0
+    report = json.loads((report_out / "report.json").read_text())
+    assert report["feasible"], report["verdict"]
+
+
 def test_free_path_no_slower_than_geodesic(free_min_time, geodesic_min_time):
     assert geodesic_min_time.status is SolveStatus.SOLVED
     assert free_min_time.duration <= geodesic_min_time.duration * (1 + 1e-6)
