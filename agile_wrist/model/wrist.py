@@ -310,6 +310,13 @@ class Model:
             )
         return cache[key]
 
+    def _state_outputs(self, camera_axis) -> list[tuple[str, ca.SX]]:
+        """state_function's outputs as (name, expression) in the model's symbols, for the
+        Functions that add to them."""
+        state = self.state_function(camera_axis)
+        values = state(self._graph.alpha, self._graph.dalpha)
+        return list(zip(state.name_out(), values, strict=True))
+
     def path_form_function(self, camera_axis=(0.0, 0.0, 1.0)) -> ca.Function:
         """ "path_form": (alpha, dalpha, ddalpha) -> (a[3], B[3], c[3], w_hat[3], margin,
         reach[3], camera[3], serial[3]), the coefficients of a motion along a path alpha(s),
@@ -326,21 +333,11 @@ class Model:
             g = self._graph
             m, h = self._affine
             c = ca.substitute(h, g.dalpha, ca.SX.zeros(3))
-            state = self.state_function(camera_axis)
-            w10, margin, reach, camera, serial = state(g.alpha, g.dalpha)
+            state = [("w_hat" if n == "w10" else n, v) for n, v in self._state_outputs(camera_axis)]
             cache[key] = self._function(
                 "path_form",
                 ("alpha", "dalpha", "ddalpha"),
-                [
-                    ("a", m @ g.dalpha),
-                    ("B", m @ g.ddalpha + h - c),
-                    ("c", c),
-                    ("w_hat", w10),
-                    ("margin", margin),
-                    ("reach", reach),
-                    ("camera", camera),
-                    ("serial", serial),
-                ],
+                [("a", m @ g.dalpha), ("B", m @ g.ddalpha + h - c), ("c", c), *state],
             )
         return cache[key]
 
@@ -354,22 +351,11 @@ class Model:
         key = ("node", compiled) + tuple(float(x) for x in camera_axis)
         cache = self.__dict__.setdefault("_compiled_cache", {})
         if key not in cache:
-            g = self._graph
             m, h = self._affine
-            state = self.state_function(camera_axis)
-            w10, margin, reach, camera, serial = state(g.alpha, g.dalpha)
             f = self._function(
                 "node",
                 ("alpha", "dalpha"),
-                [
-                    ("M9", ca.reshape(m, 9, 1)),
-                    ("h", h),
-                    ("w10", w10),
-                    ("margin", margin),
-                    ("reach", reach),
-                    ("camera", camera),
-                    ("serial", serial),
-                ],
+                [("M9", ca.reshape(m, 9, 1)), ("h", h), *self._state_outputs(camera_axis)],
             )
             if compiled:
                 from .compiled import with_derivatives
