@@ -15,6 +15,7 @@ import contextlib
 import ctypes
 import os
 import shutil
+import signal
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -29,23 +30,45 @@ def default_mode(directory: bool = False) -> int:
     return (0o777 if directory else 0o666) & ~mask
 
 
+_HELD = {signal.SIGINT, signal.SIGTERM}
+
+
+def _hold_signals():
+    """Hold Ctrl-C and SIGTERM until _release_signals: between creating a temporary and
+    entering the `try` that removes it, an interruption would leave it behind. Returns the
+    mask to restore (None where the platform cannot hold signals)."""
+    if not hasattr(signal, "pthread_sigmask"):
+        return None
+    return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+
+
+def _release_signals(previous) -> None:
+    """Deliver what _hold_signals held (its handler runs here)."""
+    if previous is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 @contextlib.contextmanager
 def atomic_file(path: str | Path, *, executable: bool = False) -> Iterator[Path]:
     """Yield a fresh temporary path in the folder of `path` (same suffix, so writers that go
     by the extension pick the right format); rename it onto `path` on success, with the
     permissions a plain open() would give (plus execute bits where `executable`)."""
     path = Path(path)
-    fd, name = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent
-    )
-    os.close(fd)
-    tmp = Path(name)
+    held, tmp = _hold_signals(), None
     try:
+        fd, name = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent
+        )
+        os.close(fd)
+        tmp = Path(name)
+        _release_signals(held)  # a held interruption arrives here, with tmp to remove
+        held = None
         yield tmp
         os.chmod(tmp, default_mode(directory=executable))
         os.replace(tmp, path)
     finally:
-        if tmp.exists():
+        _release_signals(held)
+        if tmp is not None and tmp.exists():
             tmp.unlink()
 
 
@@ -165,10 +188,14 @@ class OutputFolder:
 def output_folder(out: str | Path) -> Iterator[OutputFolder]:
     """Write into `folder.path`; on success it is published as `out` (`folder.files`)."""
     out = check_path(str(out))
-    folder = OutputFolder(_temporary_folder(out))
+    held, folder = _hold_signals(), None
     try:
+        folder = OutputFolder(_temporary_folder(out))
+        _release_signals(held)  # a held interruption arrives here, with the folder to remove
+        held = None
         yield folder
         folder.files = _move_into(folder.path, out)
     finally:
-        if folder.path.exists():
+        _release_signals(held)
+        if folder is not None and folder.path.exists():
             shutil.rmtree(folder.path, ignore_errors=True)

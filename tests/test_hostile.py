@@ -252,6 +252,43 @@ def test_an_interrupted_run_leaves_no_temporary_folder(tmp_path, sig, code):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"]
 
 
+@pytest.mark.parametrize("what", ["folder", "file"])
+def test_a_signal_right_after_the_temporary_is_created_still_removes_it(
+    tmp_path, monkeypatch, what
+):
+    """The race the test above can hit: SIGTERM arriving between the creation of the
+    temporary and the `try` that removes it. Here it arrives at that very moment, every
+    time: the temporary is made, then the process signals itself."""
+    import os
+    import tempfile
+
+    from agile_wrist import publish
+
+    def terminate(signum, frame):
+        raise SystemExit(143)
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    name = "mkdtemp" if what == "folder" else "mkstemp"
+    make = getattr(tempfile, name)
+
+    def make_then_signal(*args, **kwargs):
+        made = make(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return made
+
+    monkeypatch.setattr(tempfile, name, make_then_signal)
+    try:
+        with pytest.raises(SystemExit):
+            if what == "folder":
+                with publish.output_folder(tmp_path / "out"):
+                    pass
+            else:
+                publish.atomic_write_text(tmp_path / "f.txt", "x")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_two_runs_onto_one_folder_end_with_one_whole_result(tmp_path):
     procs, expected = [], []
     for i, amplitude in enumerate(([5, 10, 15], [1, 2, 3])):
