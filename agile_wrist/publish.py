@@ -17,6 +17,7 @@ import os
 import shutil
 import signal
 import tempfile
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -30,22 +31,43 @@ def default_mode(directory: bool = False) -> int:
     return (0o777 if directory else 0o666) & ~mask
 
 
-_HELD = {signal.SIGINT, signal.SIGTERM}
+_HELD = (signal.SIGINT, signal.SIGTERM)
 
 
 def _hold_signals():
     """Hold Ctrl-C and SIGTERM until _release_signals: between creating a temporary and
-    entering the `try` that removes it, an interruption would leave it behind. Returns the
-    mask to restore (None where the platform cannot hold signals)."""
-    if not hasattr(signal, "pthread_sigmask"):
+    entering the `try` that removes it, an interruption would leave it behind. Their handlers
+    are swapped for one that only notes the signal (a signal mask would not do: with other
+    threads running, the process-wide signal goes to one of them, and Python still runs the
+    handler at once). Only the main thread can do this; elsewhere nothing is held."""
+    if threading.current_thread() is not threading.main_thread():
         return None
-    return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    noted: list[tuple[int, object]] = []
+    previous = {}
+    for signum in _HELD:
+        handler = signal.getsignal(signum)
+        if handler is not None:  # None: installed outside Python, left alone
+            previous[signum] = handler
+            signal.signal(signum, lambda s, frame: noted.append((s, frame)))
+    return previous, noted
 
 
-def _release_signals(previous) -> None:
-    """Deliver what _hold_signals held (its handler runs here)."""
-    if previous is not None:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+def _release_signals(held) -> None:
+    """Put the handlers back and deliver what came meanwhile (their exception rises here)."""
+    if held is None:
+        return
+    previous, noted = held
+    handlers = dict(previous)
+    previous.clear()  # released once: a second call (from a `finally`) does nothing
+    for signum, handler in handlers.items():
+        signal.signal(signum, handler)
+    while noted:
+        signum, frame = noted.pop(0)
+        handler = handlers[signum]
+        if callable(handler):
+            handler(signum, frame)
+        elif handler == signal.SIG_DFL:
+            signal.raise_signal(signum)
 
 
 @contextlib.contextmanager

@@ -258,9 +258,11 @@ def test_a_signal_right_after_the_temporary_is_created_still_removes_it(
 ):
     """The race the test above can hit: SIGTERM arriving between the creation of the
     temporary and the `try` that removes it. Here it arrives at that very moment, every
-    time: the temporary is made, then the process signals itself."""
+    time: the temporary is made, then the process signals itself, with another thread alive
+    (which a signal mask would let take the signal)."""
     import os
     import tempfile
+    import threading
 
     from agile_wrist import publish
 
@@ -277,6 +279,9 @@ def test_a_signal_right_after_the_temporary_is_created_still_removes_it(
         return made
 
     monkeypatch.setattr(tempfile, name, make_then_signal)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
     try:
         with pytest.raises(SystemExit):
             if what == "folder":
@@ -285,6 +290,7 @@ def test_a_signal_right_after_the_temporary_is_created_still_removes_it(
             else:
                 publish.atomic_write_text(tmp_path / "f.txt", "x")
     finally:
+        stop.set()
         signal.signal(signal.SIGTERM, previous)
     assert list(tmp_path.iterdir()) == []
 
