@@ -102,14 +102,10 @@ def read_body(sec: Section, *, need_all: bool = False) -> BodyData:
     has_com, has_inertia = sec.has("com"), sec.has("inertia")
     if need_all and not (has_com and has_inertia):
         missing = "com" if not has_com else "inertia"
-        raise ConfigError(
-            sec.key_path(missing),
+        raise sec.missing(
+            missing,
             "mass, com and inertia together",
-            None,
-            sec.line,
-            source=sec.source,
-            message=f"required key is missing: a payload needs mass, com and "
-            f"inertia (no {missing} given)",
+            f"a payload needs mass, com and inertia (no {missing} given)",
         )
     sec.require_pair(
         "com",

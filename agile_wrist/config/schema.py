@@ -61,6 +61,19 @@ class Section:
             message=message,
         )
 
+    def missing(
+        self, key: str, expected: str = "this key to be given", why: str = ""
+    ) -> ConfigError:
+        """The error of a required `key` this section lacks (named at the section's line)."""
+        return ConfigError(
+            self.key_path(key),
+            expected,
+            None,
+            self.line,
+            source=self.source,
+            message="required key is missing" + (f": {why}" if why else ""),
+        )
+
     def has(self, key: str) -> bool:
         return key in self.data
 
@@ -69,14 +82,7 @@ class Section:
         if key in self.data:
             return self.data[key]
         if default is _MISSING:
-            raise ConfigError(
-                self.key_path(key),
-                "this key to be given",
-                None,
-                self.line,
-                source=self.source,
-                message="required key is missing",
-            )
+            raise self.missing(key)
         return default
 
     def section(self, key: str, *, required: bool = False) -> Section | None:

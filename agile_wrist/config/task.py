@@ -230,14 +230,10 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
         if duration < 1e-6:
             raise sec.error("duration", "a duration of at least 1e-6 s", duration)
     elif objective is not Objective.MIN_TIME:
-        raise ConfigError(
-            sec.key_path("duration"),
+        raise sec.missing(
+            "duration",
             "a duration [s]",
-            None,
-            sec.line,
-            source=sec.source,
-            message=f"required key is missing: objective {objective.value} "
-            "optimises over a fixed duration",
+            f"objective {objective.value} optimises over a fixed duration",
         )
     target, roll, weights = None, RollMode.FREE, TrackingWeights()
     if tracking:
