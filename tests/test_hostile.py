@@ -23,6 +23,7 @@ from agile_wrist.config import load_config, parse_config, read_sweep
 from agile_wrist.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
+CLI = [sys.executable, "-m", "agile_wrist"]  # the command line, as a user runs it
 VALID = {
     "robot": {
         "radius": 0.074,
@@ -217,9 +218,7 @@ def _slow_workspace(tmp_path):
     seconds more, inside its temporary output folder."""
     cfg = write(tmp_path / "c.yaml", "robot: {}\n")
     return [
-        sys.executable,
-        "-m",
-        "agile_wrist",
+        *CLI,
         "workspace",
         str(cfg),
         "--out",
@@ -305,9 +304,7 @@ def test_two_runs_onto_one_folder_end_with_one_whole_result(tmp_path):
         ref = tmp_path / f"ref{i}"
         subprocess.run(
             [
-                sys.executable,
-                "-m",
-                "agile_wrist",
+                *CLI,
                 "torques",
                 str(cfg),
                 "--out",
@@ -321,9 +318,7 @@ def test_two_runs_onto_one_folder_end_with_one_whole_result(tmp_path):
         expected.append((ref / "torques.csv").read_text())
         procs.append(
             [
-                sys.executable,
-                "-m",
-                "agile_wrist",
+                *CLI,
                 "torques",
                 str(cfg),
                 "--out",
