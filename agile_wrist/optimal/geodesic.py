@@ -127,11 +127,13 @@ def solve_geodesic(
     pk, pth = check_points(n, extra)
     s_pts = s[pk] + pth * ds[pk]
     coef = path_coefficients(model, task.camera_axis, path, s_pts, solver.compile)
-    coef_knots = path_coefficients(model, task.camera_axis, path, s, solver.compile)
 
     if warm is not None:
         b0 = warm.b.copy()
     else:
+        # the knots are among the check points: (k, 0) for every interval, then (n - 1, 1)
+        at_knots = np.append(np.arange(0, 2 * n, 2), 2 * n - 1)
+        coef_knots = {key: value[at_knots] for key, value in coef.items()}
         b0 = _guess_b(coef_knots, limits, s, junctions, objective, duration, path.angles)
     b_scale = max(float(np.max(b0)), 1e-12)
     u0 = np.diff(b0) / (2 * ds)
