@@ -21,13 +21,7 @@ from ..model.frames import platform_rotation
 from ..model.orientation import orthonormal_complement
 from ..motion import PiecewiseQuadratic
 from .limits import LimitSet
-from .nlp import (
-    FIXED_DURATION_SCALE,
-    check_points,
-    energy_regularisation,
-    ipopt_options,
-    solve_opti,
-)
+from .nlp import check_points, energy_regularisation, ipopt_options, scale_at_guess, solve_opti
 from .targets import Waypoint
 
 MIN_TIME_SCALE = 10.0  # the scaled objective of a free-path minimum time at the guessed duration
@@ -240,9 +234,7 @@ def solve_free(
         # Measured on three fixed-duration tasks at 50 and 100 nodes: minimum energy
         # converges in 21-51 iterations (were 36-83, and one failure after 517), to optima up
         # to 14 % lower.
-        guess_value = abs(float(opti.debug.value(opti.f, opti.initial())))
-        if guess_value > 0:
-            opts["ipopt.obj_scaling_factor"] = FIXED_DURATION_SCALE / guess_value
+        scale_at_guess(opti, opts)
     opti.solver("ipopt", opts)
     value, outcome = solve_opti(opti, build_start)
     t_sol = np.concatenate([[0.0], np.cumsum(np.asarray(value(h), float).ravel())])

@@ -19,13 +19,7 @@ import numpy as np
 from ..config import LimitsConfig, Objective
 from ..motion import GeodesicPath, PathPlan
 from .limits import LimitSet
-from .nlp import (
-    FIXED_DURATION_SCALE,
-    check_points,
-    energy_regularisation,
-    ipopt_options,
-    solve_opti,
-)
+from .nlp import check_points, energy_regularisation, ipopt_options, scale_at_guess, solve_opti
 from .path_form import knots, path_coefficients
 
 
@@ -217,9 +211,7 @@ def solve_geodesic(
     opts = ipopt_options(solver, warm=warm is not None)
     opts.update({"detect_simple_bounds": True, "ipopt.bound_relax_factor": 0.0})
     if objective is not Objective.MIN_TIME:  # the integrals scaled at the guess, as free_path
-        guess_value = abs(float(opti.debug.value(opti.f, opti.initial())))
-        if guess_value > 0:
-            opts["ipopt.obj_scaling_factor"] = FIXED_DURATION_SCALE / guess_value
+        scale_at_guess(opti, opts)
     opti.solver("ipopt", opts)
     value, outcome = solve_opti(opti, build_start)
     b_sol = np.maximum(np.asarray(value(b), float).ravel(), 0.0)

@@ -49,6 +49,14 @@ def ipopt_options(solver, warm: bool = False) -> dict:
     return opts
 
 
+def scale_at_guess(opti: ca.Opti, opts: dict, scale: float = FIXED_DURATION_SCALE) -> None:
+    """Set Ipopt's objective scaling so that the objective is `scale` at the initial guess
+    (left alone where it is 0 there)."""
+    guess_value = abs(float(opti.debug.value(opti.f, opti.initial())))
+    if guess_value > 0:
+        opts["ipopt.obj_scaling_factor"] = scale / guess_value
+
+
 def solve_opti(opti: ca.Opti, build_start: float):
     """Solve; return (value function for variables/expressions, outcome). Never raises on a
     solver failure: the last iterate and Ipopt's status are returned instead."""
