@@ -26,6 +26,33 @@ from .targets import Waypoint
 
 MIN_TIME_SCALE = 10.0  # the scaled objective of a free-path minimum time at the guessed duration
 
+# Minimum energy. Its optimum sits where most power products m10 w10 are 0 (the motors coast
+# with no torque between a short push and a short brake), and Ipopt's barrier problems there
+# are strongly indefinite (m10 w10 is a saddle): some 40 iterations at one barrier value.
+# Measured on the paper's robot under 0.5 N m and 30 rad/s, turning to Euler angles
+# (10, 20, 30) deg in 0.3 and 0.6 s, (30, -10, 0) in 0.4 s and (-20, 15, 10) in 0.35 s, at 50,
+# 100 and 200 nodes: with the torques lifted into variables (_lift_torques), the rows on one
+# variable passed to Ipopt as bounds, a first barrier parameter of 1e-3 and each barrier
+# problem solved to 30 mu instead of 10 mu, the twelve solves take 415 iterations instead of
+# 665 (5.6 s instead of 12.6 s); none ends higher and eight reach optima 0.4-17 % lower. The
+# options without the lifting: 477 iterations (8.4 s); the lifting and bounds without the
+# options: 1108. Tried and no better: the other barrier updates, smoothing max(0, m10 w10),
+# Gauss-Newton or no Hessian for the power rows, lifting the speeds too, warm starts.
+ENERGY_OPTIONS = {"detect_simple_bounds": True, "ipopt.barrier_tol_factor": 30.0}
+ENERGY_COLD_START = {"ipopt.mu_init": 1e-3}
+
+
+def _lift_torques(opti: ca.Opti, tau, limits: LimitsConfig):
+    """The motor torques as decision variables, in units of the largest torque limit (1 N m
+    where none), tied to the model's M ddalpha + h by equality rows; returns them in N m.
+    The torque limits become bounds on single variables, and the power products of minimum
+    energy act on variables instead of on the model's expressions."""
+    ref = float(np.max(limits.torque)) if limits.torque is not None else 1.0
+    lifted = opti.variable(*tau.shape)
+    opti.subject_to(ca.vec(lifted - tau / ref) == 0)
+    opti.set_initial(lifted, np.asarray(opti.debug.value(tau, opti.initial())) / ref)
+    return ref * lifted
+
 
 def _serial_watch(state_fun, alpha, dalpha, level: float) -> set[int]:
     """Nodes of the guess where some leg's serial measure is below `level`."""
@@ -156,6 +183,8 @@ def solve_free(
     tau = ca.vertcat(
         *[sum(m9[i + 3 * j, :] * u_pts[j, :] for j in range(3)) + h_free[i, :] for i in range(3)]
     )
+    if objective is Objective.MIN_ENERGY:
+        tau = _lift_torques(opti, tau, limits)
     w, margin, serial = state["w10"], state["margin"], state["serial"]
     limit_set = LimitSet.from_config(limits, task)
     for i, motor in enumerate(limit_set.motors):
@@ -235,6 +264,10 @@ def solve_free(
         # converges in 21-51 iterations (were 36-83, and one failure after 517), to optima up
         # to 14 % lower.
         scale_at_guess(opti, opts)
+    if objective is Objective.MIN_ENERGY:
+        opts.update(ENERGY_OPTIONS)
+        if not warm:
+            opts.update(ENERGY_COLD_START)
     opti.solver("ipopt", opts)
     value, outcome = solve_opti(opti, build_start)
     t_sol = np.concatenate([[0.0], np.cumsum(np.asarray(value(h), float).ravel())])

@@ -282,6 +282,35 @@ def test_min_energy_converges_where_an_unscaled_objective_stalled():
     assert _positive_work(energy.trajectory) <= _positive_work(torque.trajectory) + slack
 
 
+def test_min_energy_objective_is_the_positive_work_of_its_plan():
+    """The free-path minimum energy solves with the torques as variables tied to the model
+    by equality rows; its reported objective must still be the trapezoid of sum max(0, m10 w10)
+    plus eps * sum m10^2 over both ends of every interval, recomputed here from the plan by
+    the model's own inverse dynamics (a wrong scale or pairing of the lifted torques shows)."""
+    from agile_wrist.optimal.limits import backed_off
+    from agile_wrist.optimal.nlp import energy_regularisation
+
+    cfg = config({"objective": "min_energy", "duration": 0.3}, nodes=30)
+    result = solve(cfg)
+    assert result.status is SolveStatus.SOLVED, result.message
+    plan = result.plan
+    n = plan.n_intervals
+    k = np.repeat(np.arange(n), 2)
+    t, alpha, dalpha, ddalpha = plan.at(k, np.tile([0.0, 1.0], n))
+    traj = Model(cfg.robot).evaluate(t, alpha, dalpha, ddalpha)
+    power = np.maximum(traj.tau * traj.motor_speed, 0).sum(axis=1)
+    square = (traj.tau**2).sum(axis=1)
+    h = np.diff(plan.t)
+    nlp_limits, _ = backed_off(cfg.limits, cfg.task, cfg.solver.backoff_for(False))
+    eps = energy_regularisation(nlp_limits, 0.3)
+    expected = (
+        np.dot(h, power[0::2] + power[1::2]) / 2 + eps * np.dot(h, square[0::2] + square[1::2]) / 2
+    )
+    # The lifted torques equal the model's to Ipopt's constraint tolerance (1e-9 N m); the
+    # work slacks exceed max(0, m10 w10) by what is left of the barrier (measured 8e-7).
+    assert result.objective_value == pytest.approx(expected, rel=5e-6)
+
+
 # -- convergence, vias, cones, envelope ---------------------------------------------------------
 @pytest.mark.slow
 def test_min_time_converges_as_nodes_grow():
