@@ -405,9 +405,10 @@ def bench_optimisation(args) -> None:
     print(
         "|" + "|".join("-" * (len(c) + 2) for c in header.strip("| ").split(" | ")) + "|--------|"
     )
+    table = {}
     for objective, path in cases:
         repeats = args.repeats if path == "geodesic" else args.free_repeats
-        times = []
+        times = table[objective, path] = []
         for n in nodes:
             task = {
                 "objective": objective,
@@ -435,6 +436,11 @@ def bench_optimisation(args) -> None:
         growth = np.log(times[-1] / times[0]) / np.log(nodes[-1] / nodes[0])
         cells = " | ".join(f"{t:>11.3f}" for t in times)
         print(f"| {objective:<11} | {path:<9} | {cells} | {growth:>6.2f} |", flush=True)
+    ratios = np.array(table["min_energy", "free"]) / np.array(table["min_time", "free"])
+    print(
+        "free path, minimum energy / minimum time: "
+        + ", ".join(f"{r:.2f} at {n}" for r, n in zip(ratios, nodes, strict=True))
+    )
 
 
 def stagewise_min_time(model, solver_name, nodes, tol):
