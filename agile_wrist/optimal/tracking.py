@@ -80,6 +80,10 @@ class _Evaluator:
         self._trigger()
         return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]
 
+    def stats(self) -> dict:
+        """The last evaluation's statistics (for a solver: success, return status)."""
+        return self._buffer.stats()
+
 
 class TrackingNlp:
     """The transcription, built once: `solve(x0, targets, guess)` for any start state and
@@ -240,17 +244,25 @@ class TrackingNlp:
         Condensed (the tracker's default): the double integrator is linear, so the states are
         exact affine functions of the start state and the accelerations, w = S u + b(x0), and
         the QP is posed in u alone (3 n variables, no dynamics rows): the sparse Jacobians are
-        evaluated as they are and multiplied by the constant S."""
+        multiplied by the constant S inside the Function (nonzeros times S, not the dense
+        Jacobians' zeros in numpy)."""
+        nw = w.shape[0]
+        if self.condensed:
+            self._s_matrix = self._condensing_matrix()
+            s_matrix = ca.DM(self._s_matrix)
+            constraints = constraints[self._n_dynamics :]  # the dynamics hold by construction
+            self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
+            jac_r = ca.densify(ca.mtimes(ca.jacobian(residual, w), s_matrix))
+            jac_c = ca.densify(ca.mtimes(ca.jacobian(constraints, w), s_matrix))
+        else:
+            self._lbq, self._ubq = self.lbg, self.ubg
+            jac_r = ca.densify(ca.jacobian(residual, w))
+            jac_c = ca.densify(ca.jacobian(constraints, w))
         self._linearised = _Evaluator(
             ca.Function(
                 "tracking_linearised",
                 [w, p],
-                [
-                    residual,
-                    ca.densify(ca.jacobian(residual, w)),
-                    constraints,
-                    ca.densify(ca.jacobian(constraints, w)),
-                ],
+                [residual, jac_r, constraints, jac_c],
                 ["w", "p"],
                 ["r", "J", "c", "G"],
             )
@@ -259,19 +271,24 @@ class TrackingNlp:
             ca.Function("tracking_values", [w, p], [ca.sumsqr(residual), constraints])
         )
         self._mu = options.get("regularisation", 1e-10)
-        nw = w.shape[0]
-        if self.condensed:
-            self._s_matrix = self._condensing_matrix()
-            nu, rows = self._s_matrix.shape[1], constraints.shape[0] - self._n_dynamics
-            h_sp, a_sp = ca.Sparsity.dense(nu, nu), ca.Sparsity.dense(rows, nu)
-            self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
-        else:
-            h_sp = ca.Sparsity.dense(nw, nw)
-            a_sp = self._linearised.sparsity_out("G")
-            self._lbq, self._ubq = self.lbg, self.ubg
+        nu = self._s_matrix.shape[1] if self.condensed else nw
+        h_sp, a_sp = ca.Sparsity.dense(nu, nu), ca.Sparsity.dense(constraints.shape[0], nu)
         qp_opts = {"error_on_fail": False, **options.get("qpsol_options", {})}
-        self._qp = ca.conic(
-            "tracking_qp", options.get("qpsol", "daqp"), {"h": h_sp, "a": a_sp}, qp_opts
+        # Called through its buffer: a plain call converts the dense H and A (19k numbers at
+        # horizon 20) to casadi.DM, which took 1.0 of DAQP's 1.3-1.7 ms per QP.
+        self._qp = _Evaluator(
+            ca.conic("tracking_qp", options.get("qpsol", "daqp"), {"h": h_sp, "a": a_sp}, qp_opts)
+        )
+        nx, na = h_sp.size1(), a_sp.size1()
+        # the conic's other inputs: lbx, ubx, x0, lam_x0, lam_a0, q, p
+        self._qp_rest = (
+            np.full(nx, -np.inf),
+            np.full(nx, np.inf),
+            np.zeros(nx),
+            np.zeros(nx),
+            np.zeros(na),
+            np.zeros(0),
+            np.zeros(0),
         )
         self._max_iter = max_iter
 
@@ -292,16 +309,11 @@ class TrackingNlp:
 
     def _full(self, u_scaled) -> np.ndarray:
         """The full vector (alpha, vel, acc) of scaled accelerations from the last x0."""
-        alpha, dalpha, _ = self.unpack(u_scaled)
-        return np.concatenate(
-            [np.ravel(alpha), np.ravel(dalpha) / V_SCALE, np.asarray(u_scaled, float)]
-        )
+        return self._s_matrix @ u_scaled + self._offset
 
-    def _violation(self, c, skip: int = 0) -> float:
-        """l1 violation of constraint values c (the rows after the first `skip`)."""
-        c = np.asarray(c, float).ravel()
-        lo, hi = self.lbg[skip:], self.ubg[skip:]
-        return float(np.sum(np.maximum(lo - c, 0) + np.maximum(c - hi, 0)))
+    def _violation(self, c) -> float:
+        """l1 violation of the QP's constraint values c (condensed: no dynamics rows)."""
+        return float(np.sum(np.maximum(self._lbq - c, 0) + np.maximum(c - self._ubq, 0)))
 
     def _solve_rti(self, guess, p, max_iter):
         """Up to max_iter Gauss-Newton SQP steps, each shortened by a backtracking line search
@@ -309,37 +321,34 @@ class TrackingNlp:
         the iterates do not cycle between active sets where torques bang on their limits."""
         x = np.asarray(guess, float).copy()
         success, iterations, f = False, 0, np.nan
-        rho, dyn = 0.0, self._n_dynamics if self.condensed else 0
+        rho = 0.0
 
         def full(z):
             return self._full(z) if self.condensed else z
 
         def merit_of(z):
             f_z, c_z = self._values(full(z), p)
-            return float(f_z) + rho * self._violation(c_z[dyn:], dyn)
+            return float(f_z) + rho * self._violation(c_z)
 
         for iterations in range(1, max_iter + 1):  # noqa: B007 (reported after the loop)
             r, jac, c, gjac = self._linearised(full(x), p)
-            c = c[dyn:]
-            if self.condensed:
-                jac, gjac = jac @ self._s_matrix, gjac[dyn:] @ self._s_matrix
             f = float(r @ r)
             hess = 2 * jac.T @ jac + self._mu * np.eye(jac.shape[1])
             grad = 2 * jac.T @ r
-            sol = self._qp(h=hess, g=grad, a=gjac, lba=self._lbq - c, uba=self._ubq - c)
-            step = np.asarray(sol["x"], float).ravel()
+            step, _, lam, _ = self._qp(
+                hess, grad, gjac.ravel(order="F"), self._lbq - c, self._ubq - c, *self._qp_rest
+            )
             if not (self._qp.stats().get("success", False) and np.all(np.isfinite(step))):
                 break
-            lam = np.asarray(sol["lam_a"], float).ravel()
             rho = max(rho, 1.1 * float(np.abs(lam).max(initial=0.0)))
-            viol = self._violation(c, dyn)
+            viol = self._violation(c)
             merit = f + rho * viol
             slope = float(grad @ step) - rho * viol
             # the full step where it stays feasible and lowers f (near the solution SQP steps are
             # good even where they raise the merit by round-off, the Maratos effect); else
             # backtracking on the merit
             f_full, c_full = self._values(full(x + step), p)
-            feasible = self._violation(c_full[dyn:], dyn) <= max(1e-6, viol)
+            feasible = self._violation(c_full) <= max(1e-6, viol)
             t = 1.0
             if not (feasible and f_full <= f + 1e-10 * max(1.0, abs(f))):
                 noise = 1e-10 * max(1.0, abs(merit))
@@ -353,9 +362,8 @@ class TrackingNlp:
             if np.abs(t * step).max() < STEP_TOL:
                 success = True
                 break
-        c_end = self._values(full(x), p)[1][dyn:]
         if not success:
-            success = self._violation(c_end, dyn) < 1e-6
+            success = self._violation(self._values(full(x), p)[1]) < 1e-6
         return x, success, iterations, f
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -385,6 +393,11 @@ class TrackingNlp:
         midpoints (n, 3), warm-started from the solution vector `guess`."""
         start = time.perf_counter()
         self._x0 = np.asarray(x0, float).copy()  # the condensed states start here
+        if self.condensed:  # the states of zero accelerations from x0
+            alpha, dalpha, _ = self.unpack(np.zeros(self._sizes[2]))
+            self._offset = np.concatenate(
+                [np.ravel(alpha), np.ravel(dalpha) / V_SCALE, np.zeros(self._sizes[2])]
+            )
         p = [
             x0,
             np.ravel(np.asarray(targets).T, order="F"),

@@ -155,6 +155,47 @@ def test_online_with_full_preview_is_within_2x_of_the_offline_optimum():
     assert np.isfinite(online.table()[1]).all()
 
 
+def test_real_time_iterations_converge_to_the_ipopt_optimum_of_the_same_horizon():
+    """The tracker's Gauss-Newton SQP on the condensed problem (Jacobians times the condensing
+    matrix inside the Function, QPs called through their buffers) iterated to convergence
+    reaches the KKT point Ipopt finds on the full transcription of the same horizon, from the
+    same start: a wrong condensing matrix, Jacobian or QP layout would stop elsewhere."""
+    from agile_wrist.model.orientation import euler_from_matrix
+    from agile_wrist.optimal.limits import backed_off
+    from agile_wrist.optimal.targets import resolve_targets
+    from agile_wrist.optimal.tracking import TrackingNlp, pointing_guess
+
+    cfg = config()
+    model = Model(cfg.robot)
+    limits, task = backed_off(cfg.limits, cfg.task, 2e-3)
+    n, h = 10, 0.01
+    ipopt = TrackingNlp(model, task, limits, n, h, tol=1e-12)
+    rti = TrackingNlp(model, task, limits, n, h, max_iter=100, method="rti", condensed=True)
+    path = TargetPath(cfg.task.target)
+    alpha0 = euler_from_matrix(resolve_targets(cfg.task)[0].orientation)
+    nodes = h * np.arange(n + 1)
+
+    def targets(t0):
+        return path.at(t0 + nodes), path.at(t0 + nodes[:-1] + h / 2)
+
+    # the tracker's start: Ipopt from the pointing guess; then one interval on, both methods
+    # from that plan shifted (as every re-plan starts)
+    guess_alpha = pointing_guess(path, cfg.task.camera_axis, alpha0, nodes)
+    guess_alpha[0] = alpha0
+    guess_v = np.gradient(guess_alpha, h, axis=0)
+    guess = ipopt.pack(guess_alpha, guess_v, np.diff(guess_v, axis=0) / h)
+    first = ipopt.solve(np.r_[alpha0, 0.0, 0.0, 0.0], *targets(0.0), guess).plan
+    shifted = [np.vstack([x[1:], x[-1:]]) for x in (first.alpha, first.dalpha, first.u)]
+    x0 = np.r_[first.alpha[1], first.dalpha[1]]
+    a = ipopt.solve(x0, *targets(h), ipopt.pack(*shifted), t0=h)
+    b = rti.solve(x0, *targets(h), rti.pack(*shifted), t0=h)
+    assert a.success and b.success and b.iterations < 100
+    # RTI stops at a step below 1e-4 rad/s^2, which moves the end of the horizon by 5e-7 rad
+    assert np.abs(b.plan.alpha - a.plan.alpha).max() < 5e-7
+    assert np.abs(b.plan.u - a.plan.u).max() < 1e-5 * np.abs(a.plan.u).max()
+    assert b.objective == pytest.approx(a.objective, rel=1e-8)
+
+
 @pytest.mark.slow
 def test_constant_velocity_prediction_lags_full_preview_within_a_bound():
     """On a sinusoid (8 and 5 deg at 1.5 and 0.8 Hz), extrapolating the target at constant
