@@ -8,9 +8,10 @@ with a line search) on the condensed horizon problem (the accelerations only: th
 integrator is linear), warm-started from the last plan shifted by one interval; each step one
 dense convex QP (DAQP). The first plan is solved to convergence by Ipopt before the loop
 starts, as a controller would at start-up, and is not counted among the re-plans. A re-plan
-whose iteration fails (a QP the linearised limits make infeasible) is re-solved by Ipopt from
-the failed iterate: slower, so it shows in the solve times and deadline misses, and counted
-in `rescued_replans`.
+that ends with a limit broken goes on for up to CATCH_UP_ITERATIONS more iterations
+(`catch_up_replans`); one whose iteration still fails (a QP the linearised limits make
+infeasible) is re-solved by Ipopt from the failed iterate: slower, so it shows in the solve
+times and deadline misses, and counted in `rescued_replans`.
 """
 
 from __future__ import annotations
@@ -30,6 +31,13 @@ from ..optimal.tracking import TrackingNlp, pointing_guess, tracking_metrics
 from ..simulation.run import ClosedLoop
 
 __all__ = ["TrackResult", "track"]
+
+# Real-time iterations a re-plan may add, before Ipopt, where max_iterations leave a limit
+# broken. Measured with max_iterations 1 on the bench's 60 deg/s target: 3 of 199 re-plans
+# (t = 0.03, 0.35 and 0.40 s, while the wrist catches up), where the shifted plan's last
+# interval brakes twice over a torque limit, converge in 10-20 more (18-32 ms), where Ipopt
+# took 52 ms.
+CATCH_UP_ITERATIONS = 20
 
 
 @dataclass
@@ -174,7 +182,7 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
     samples = {k: [] for k in ("x", "tau")}
     solve_t, iters, ok_flags, t_plans = [], [], [], []
     wall_start = time.perf_counter()
-    stopped, initial_solve, rescues = "", 0.0, 0
+    stopped, initial_solve, rescues, catch_ups = "", 0.0, 0, 0
     for j in range(replans):
         t0 = j * h
         x_now = s[:6]
@@ -188,6 +196,14 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
             initial_solve = sol.solve_time_s
         else:
             sol = nlp.solve(x_now, targets, mids, guess, t0=t0, warm=True)
+            if not sol.success:  # limits still broken: more of the same iterations first
+                more = nlp.solve(
+                    x_now, targets, mids, sol.w, t0=t0, warm=True, max_iter=CATCH_UP_ITERATIONS
+                )
+                more.solve_time_s += sol.solve_time_s
+                more.iterations += sol.iterations
+                sol = more
+                catch_ups += 1
             if not sol.success:  # the real-time iteration lost its way: re-solve robustly
                 rescue = first.solve(x_now, targets, mids, _as_full(first, sol.plan), t0=t0)
                 rescue.solve_time_s += sol.solve_time_s
@@ -258,6 +274,7 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
         "preview": tr.preview.value,
         "max_iterations": tr.max_iterations,
         "initial_solve_time_s": initial_solve,
+        "catch_up_replans": catch_ups,
         "rescued_replans": rescues,
         "control_rate": sim.control_rate,
     }

@@ -17,7 +17,7 @@ from agile_wrist.model import Model
 from agile_wrist.model.orientation import euler_to_matrix
 from agile_wrist.optimal import optimize
 from agile_wrist.optimal.targets import TargetPath
-from agile_wrist.tracker import track
+from agile_wrist.tracker import CATCH_UP_ITERATIONS, track
 
 LIMITS = {"torque": [0.5, 0.5, 0.5], "speed": [30, 30, 30], "min_conditioning": 0.05}
 CONSTANT_RATE = {
@@ -194,6 +194,20 @@ def test_real_time_iterations_converge_to_the_ipopt_optimum_of_the_same_horizon(
     assert np.abs(b.plan.alpha - a.plan.alpha).max() < 5e-7
     assert np.abs(b.plan.u - a.plan.u).max() < 1e-5 * np.abs(a.plan.u).max()
     assert b.objective == pytest.approx(a.objective, rel=1e-8)
+
+
+def test_one_iteration_per_replan_catches_up_where_a_limit_stays_broken():
+    """With max_iterations 1, a few re-plans while the wrist catches the target end with a
+    torque limit broken (the shifted plan's last interval brakes too hard); they go on with
+    more real-time iterations instead of Ipopt, are counted, and every re-plan ends within
+    the limits."""
+    result = track(config(duration=0.5, tracking={"preview": "full", "max_iterations": 1}))
+    j = result.to_json()
+    replan_iterations = result.replan_iterations[1:]  # the first is the start-up Ipopt solve
+    assert j["catch_up_replans"] >= 1 and j["rescued_replans"] == 0
+    assert j["catch_up_replans"] == int((replan_iterations > 1).sum())
+    assert replan_iterations.max() <= 1 + CATCH_UP_ITERATIONS
+    assert j["unconverged_replans"] == 0 and result.replan_success.all()
 
 
 @pytest.mark.slow
