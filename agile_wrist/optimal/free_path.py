@@ -54,6 +54,17 @@ def _lift_torques(opti: ca.Opti, tau, limits: LimitsConfig):
     return ref * lifted
 
 
+def _acceleration_scale(node_fun, alpha, limits: LimitsConfig) -> float | None:
+    """The Euler acceleration the torque limits give at rest at pose `alpha`: the largest
+    limit over the largest singular value of M (tau = M ddalpha + h); None without torque
+    limits."""
+    if limits.torque is None:
+        return None
+    m9 = np.asarray(call_mapped(node_fun, alpha[None, :], np.zeros((1, 3)))["M9"], float)
+    norm = float(np.linalg.norm(m9.reshape(3, 3), 2))
+    return float(np.max(limits.torque)) / norm if norm > 0 else None
+
+
 def _serial_watch(state_fun, alpha, dalpha, level: float) -> set[int]:
     """Nodes of the guess where some leg's serial measure is below `level`."""
     serial = call_mapped(state_fun, alpha, dalpha)["serial"]
@@ -224,8 +235,15 @@ def solve_free(
     starts, ends = list(range(0, base, 2)), list(range(1, base, 2))
     if objective is Objective.MIN_TIME:
         # On singular arcs the duration does not decide the control; a tiny penalty on its
-        # changes (1e-6 of the guessed duration per unit scaled change) picks the smooth one.
-        smooth = 1e-6 * sum(phase_durations) * ca.sumsqr(acc[:, 1:] - acc[:, :-1])
+        # changes (1e-6 of the guessed duration per change of the guess's largest
+        # acceleration) picks the smooth one. Where the guess is no minimum-time motion (the
+        # 1 s cosine law), its accelerations are far too small a unit: the penalty made 6 % of
+        # the objective and the optimum 3.4 % longer (sweep example, proximal arc 105 deg);
+        # there the unit is the acceleration the torque limits give.
+        u_ref = u_scale
+        if time_estimate is None:
+            u_ref = _acceleration_scale(node_fun, a0[0], limits) or u_scale
+        smooth = 1e-6 * sum(phase_durations) * ca.sumsqr((u[:, 1:] - u[:, :-1]) / u_ref)
         opti.minimize(ca.sum1(t_phase) + smooth)
     else:
         sq = ca.sum1(tau[:, :base] ** 2)
@@ -249,13 +267,15 @@ def solve_free(
             )
 
     opts = ipopt_options(solver, warm=warm)
-    if objective is Objective.MIN_TIME and time_estimate is not None:
+    if objective is Objective.MIN_TIME:
         # The duration is a tenth of a second, beside a log barrier over hundreds of rows: at
         # Ipopt's first barrier parameter (0.1) the barrier outweighs it, and the first steps
         # walk far from a good guess (measured: 0.08 s guess, 0.47 s at iteration 6, then a
         # worse local optimum). Scaled to 10 at the estimate, the guess is kept, and the
         # adaptive barrier update reaches the optimum in 17-24 iterations instead of 25-43.
-        opts["ipopt.obj_scaling_factor"] = MIN_TIME_SCALE / time_estimate
+        # Without an estimate (the 1 s cosine law), scaled at the guess's duration: unscaled,
+        # one task ended at 0.38 s against 0.1076 s from the geodesic timing.
+        opts["ipopt.obj_scaling_factor"] = MIN_TIME_SCALE / (time_estimate or sum(phase_durations))
         if not warm:
             opts["ipopt.mu_strategy"] = "adaptive"
     elif objective is not Objective.MIN_TIME:

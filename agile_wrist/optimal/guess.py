@@ -14,22 +14,34 @@ from .geodesic import solve_geodesic_min_time
 
 def free_guess(model, task, limits, solver, path, path_problem, say, result):
     """Initial guess for the free path: (plan, phase durations, minimum-time estimate or
-    None). The geodesic minimum-time motion where it exists (its duration the estimate), else
-    the geodesic (or a straight Euler-angle line) on a cosine time law."""
+    None). For minimum time, the geodesic minimum-time motion under the torque and speed
+    limits (its duration the estimate), also where the geodesic breaks a pose limit (the
+    singularity margin, the tilt cone): the free path leaves it there. Else, or where the
+    geodesic leaves the legs' reach, the geodesic on a cosine time law.
+
+    Measured on the sweep example (nine robots): where the geodesic passes within the
+    singularity margin (proximal arc 105 deg), the cosine law of 1 s took 31, 37 and 439
+    Ipopt iterations and ended 3.4 % above the optimum for two payloads (the smoothing term,
+    scaled by the guess's accelerations, outweighed the time); from the geodesic timing, 22-24
+    iterations to the optimum."""
     n_phases = path.n_segments
     duration = task.duration
-    if task.objective is Objective.MIN_TIME and path_problem is None:
+    if path_problem:
+        result.notes.append(f"initial guess off the geodesic: {path_problem}")
+    if task.objective is Objective.MIN_TIME:
         plan, outcome = solve_geodesic_min_time(
             model, task, limits, replace(solver, nodes=max(solver.nodes, 20)), path
         )
         result.solve_time_s += outcome.solve_time_s
         result.build_time_s += outcome.build_time_s
-        if outcome.success:
+        if outcome.success and plan is not None:
             say(
                 f"guess: geodesic minimum time {plan.duration:.6g} s "
                 f"({outcome.solve_time_s:.3g} s to solve)"
+                + (f", though {path_problem}" if path_problem else "")
             )
-            result.notes.append(f"geodesic minimum time {plan.duration:.9g} s")
+            if not path_problem:
+                result.notes.append(f"geodesic minimum time {plan.duration:.9g} s")
             edges = np.flatnonzero(plan.b == 0)
             durations = [float(plan.t[edges[i + 1]] - plan.t[edges[i]]) for i in range(n_phases)]
             return plan, durations, sum(durations)
@@ -39,8 +51,6 @@ def free_guess(model, task, limits, solver, path, path_problem, say, result):
         )
     if duration is None:
         duration = 1.0
-    if path_problem:
-        result.notes.append(f"initial guess off the geodesic: {path_problem}")
     durations = [duration / n_phases] * n_phases
     return cosine_timing(path, durations), durations, None
 

@@ -311,6 +311,60 @@ def test_min_energy_objective_is_the_positive_work_of_its_plan():
     assert result.objective_value == pytest.approx(expected, rel=5e-6)
 
 
+@pytest.mark.parametrize("robot", [{}, {"beta_deg": 105}], ids=["paper", "beta105"])
+def test_free_min_time_from_a_cosine_guess_reaches_the_optimum_of_the_geodesic_guess(robot):
+    """Where the geodesic timing is no guess (the geodesic leaves the legs' reach, or its
+    solve fails), the free-path minimum time starts from the geodesic on a 1 s cosine law.
+    From there it must reach the optimum found from the geodesic timing: before, the
+    unscaled duration let the barrier walk to 0.38 s (paper's robot), and the smoothing
+    penalty in units of the slow guess's accelerations cost 1.7 % (beta 105 deg)."""
+    from agile_wrist.config import Objective
+    from agile_wrist.optimal.free_path import solve_free
+    from agile_wrist.optimal.geodesic import solve_geodesic_min_time
+    from agile_wrist.optimal.guess import cosine_timing
+    from agile_wrist.optimal.limits import backed_off
+    from agile_wrist.optimal.targets import resolve_targets
+
+    cfg = config(robot=robot)
+    model = Model(cfg.robot)
+    limits, task = backed_off(cfg.limits, cfg.task, cfg.solver.backoff_for(False))
+    waypoints = resolve_targets(cfg.task)
+    path = GeodesicPath([w.orientation for w in waypoints])
+    timing, _ = solve_geodesic_min_time(model, task, limits, cfg.solver, path)
+    common = (model, task, limits, cfg.solver, waypoints)
+    kw = {"objective": Objective.MIN_TIME, "duration": None}
+    ref, a = solve_free(
+        *common, guess=timing, phase_durations=[timing.duration],
+        time_estimate=timing.duration, **kw,
+    )  # fmt: skip
+    slow, b = solve_free(*common, guess=cosine_timing(path, [1.0]), phase_durations=[1.0], **kw)
+    assert a.success and b.success
+    assert slow.duration == pytest.approx(ref.duration, rel=1e-4)  # measured 2e-5, 3e-6
+
+
+def test_free_min_time_starts_from_the_geodesic_timing_where_the_geodesic_breaks_the_margin():
+    """The sweep example's robot with a 105 deg proximal arc and a 0.1 kg camera: the
+    geodesic passes within the singularity margin near the goal. Its minimum-time profile
+    under the torque and speed limits is still the guess (the free path leaves the geodesic
+    there): measured 23 Ipopt iterations to 0.0881156 s, where the 1 s cosine law took 37 to
+    0.0911924 s (and 439 with a 0.2 kg camera)."""
+    from pathlib import Path
+
+    from agile_wrist.config.yamlio import load_yaml
+
+    data = load_yaml(Path(__file__).parents[2] / "configs" / "reorient_example.yaml")
+    data["robot"]["beta_deg"] = 105
+    data["robot"]["payload"]["mass"] = 0.1
+    cfg = parse_config(data, require_task=True)
+    lines = []
+    result = optimize(Model(cfg.robot), cfg, progress=lines.append)
+    assert result.status is SolveStatus.SOLVED, result.message
+    assert any("guess: geodesic minimum time" in line and "margin" in line for line in lines)
+    assert any("initial guess off the geodesic" in note for note in result.notes)
+    assert result.duration < 0.0885
+    assert result.iterations < 60
+
+
 # -- convergence, vias, cones, envelope ---------------------------------------------------------
 @pytest.mark.slow
 def test_min_time_converges_as_nodes_grow():
