@@ -243,7 +243,8 @@ def solve_free(
         u_ref = u_scale
         if time_estimate is None:
             u_ref = _acceleration_scale(node_fun, a0[0], limits) or u_scale
-        smooth = 1e-6 * sum(phase_durations) * ca.sumsqr((u[:, 1:] - u[:, :-1]) / u_ref)
+        change = (u_scale / u_ref) * (acc[:, 1:] - acc[:, :-1])  # in units of u_ref
+        smooth = 1e-6 * sum(phase_durations) * ca.sumsqr(change)
         opti.minimize(ca.sum1(t_phase) + smooth)
     else:
         sq = ca.sum1(tau[:, :base] ** 2)
