@@ -449,7 +449,10 @@ def stagewise_min_time(model, solver_name, nodes, tol):
     torque limits at both interval ends, the singularity margin at the nodes."""
     import casadi as ca
 
-    tau_f, state_f = model.nlp_functions(compiled=True)
+    from agile_wrist.model.compiled import with_derivatives
+
+    tau_f = with_derivatives(model.inverse_dynamics_function())
+    state_f = with_derivatives(model.state_function())
     goal, t0, lim, u_scale = np.radians([10, 20, 30]), 0.11, 0.5, 300.0
     opti = ca.Opti()
     xs, us = [], []

@@ -162,20 +162,6 @@ class Model:
         compiled.CompilerUnavailable without a C compiler."""
         return self._compiled_inverse_dynamics
 
-    def nlp_functions(self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False):
-        """(inverse_dynamics, state) for an NLP: the VM Functions, or with `compiled` the same
-        compiled to C with their first and second derivatives (built once, cached on disk)."""
-        tau, state = self.inverse_dynamics_function(), self.state_function(camera_axis)
-        if not compiled:
-            return tau, state
-        from .compiled import with_derivatives
-
-        key = ("nlp",) + tuple(float(x) for x in camera_axis)
-        cache = self.__dict__.setdefault("_compiled_cache", {})
-        if key not in cache:
-            cache[key] = (with_derivatives(tau), with_derivatives(state))
-        return cache[key]
-
     def inverse_dynamics_function(self) -> ca.Function:
         """casadi.Function "inverse_dynamics": (alpha[3], dalpha[3], ddalpha[3]) -> tau[3].
 

@@ -21,7 +21,14 @@ from ..model.frames import platform_rotation
 from ..model.orientation import orthonormal_complement
 from ..motion import PiecewiseQuadratic
 from .limits import LimitSet
-from .nlp import check_points, energy_regularisation, ipopt_options, scale_at_guess, solve_opti
+from .nlp import (
+    check_points,
+    energy_regularisation,
+    ipopt_options,
+    model_at_check_points,
+    scale_at_guess,
+    solve_opti,
+)
 from .targets import Waypoint
 
 MIN_TIME_SCALE = 10.0  # the scaled objective of a free-path minimum time at the guessed duration
@@ -177,23 +184,8 @@ def solve_free(
     # torques at the check points (k, theta): both ends of every interval and the extras
     pk, pth = check_points(n, extra)
     tau_h = ca.repmat(ca.DM(pth).T, 3, 1) * h3[:, list(pk)]
-    a_pts = alpha[:, list(pk)] + v[:, list(pk)] * tau_h + 0.5 * u[:, list(pk)] * tau_h**2
-    v_pts = v[:, list(pk)] + u[:, list(pk)] * tau_h
-    # The model is evaluated once per state: at the nodes and at the extra points inside
-    # intervals. tau = M ddalpha + h, so the torques at both ends of an interval, and at the
-    # two sides of a node (each with its interval's ddalpha), share the state's M and h.
-    xk = 2 * n + np.flatnonzero((pth[2 * n :] > 0) & (pth[2 * n :] < 1))  # inside intervals
-    at_state = np.where(np.isin(pth, (0.0, 1.0)), pk + pth.astype(int), 0)
-    at_state[xk] = n + 1 + np.arange(xk.size)  # check point -> its state's column
-    s_alpha = ca.horzcat(alpha, a_pts[:, list(xk)]) if xk.size else alpha
-    s_vel = ca.horzcat(v, v_pts[:, list(xk)]) if xk.size else v
     node_fun = functions
-    state = node_fun.map(n + 1 + xk.size).call({"alpha": s_alpha, "dalpha": s_vel})
-    m9, h_free = state["M9"][:, list(at_state)], state["h"][:, list(at_state)]
-    u_pts = u[:, list(pk)]
-    tau = ca.vertcat(
-        *[sum(m9[i + 3 * j, :] * u_pts[j, :] for j in range(3)) + h_free[i, :] for i in range(3)]
-    )
+    tau, state, at_state, xk = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
     if objective is Objective.MIN_ENERGY:
         tau = _lift_torques(opti, tau, limits)
     w, margin, serial = state["w10"], state["margin"], state["serial"]

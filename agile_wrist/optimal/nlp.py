@@ -1,4 +1,5 @@
-"""Pieces shared by the transcriptions: Ipopt options, solve outcome, check points."""
+"""Pieces shared by the transcriptions: Ipopt options, solve outcome, check points and the
+model evaluated at them."""
 
 from __future__ import annotations
 
@@ -94,6 +95,34 @@ def check_points(n_intervals: int, extra: dict[int, list[float]] | None):
             k.append(int(kk))
             theta.append(float(th))
     return np.array(k, int), np.array(theta, float)
+
+
+def model_at_check_points(node_fun: ca.Function, alpha, v, u, tau_h, pk, pth):
+    """The model at the check points (k, theta) of a transcription with states alpha, v at
+    the N+1 nodes and ddalpha = u constant on each interval; tau_h (3 x points) the time from
+    each point's node. Evaluated once per state, at the nodes and at the points inside
+    intervals: tau = M ddalpha + h, so the torques at both ends of an interval, and on the two
+    sides of a node (each with its interval's ddalpha), share the state's M and h.
+
+    Returns (tau (3 x points), the node Function's outputs (columns: the N+1 nodes, then the
+    points inside intervals), at_state (each point's column), inner (the indices of the
+    points inside intervals))."""
+    n = u.shape[1]
+    inner = np.flatnonzero((pth > 0) & (pth < 1))
+    at_state = np.where(np.isin(pth, (0.0, 1.0)), pk + pth.astype(int), 0)
+    at_state[inner] = n + 1 + np.arange(inner.size)
+    s_alpha, s_vel = alpha, v
+    if inner.size:
+        k, th = list(pk[inner]), tau_h[:, list(inner)]
+        s_alpha = ca.horzcat(alpha, alpha[:, k] + v[:, k] * th + 0.5 * u[:, k] * th**2)
+        s_vel = ca.horzcat(v, v[:, k] + u[:, k] * th)
+    state = node_fun.map(n + 1 + inner.size).call({"alpha": s_alpha, "dalpha": s_vel})
+    m9, h = state["M9"][:, list(at_state)], state["h"][:, list(at_state)]
+    u_pts = u[:, list(pk)]
+    tau = ca.vertcat(
+        *[sum(m9[i + 3 * j, :] * u_pts[j, :] for j in range(3)) + h[i, :] for i in range(3)]
+    )
+    return tau, state, at_state, inner
 
 
 def energy_regularisation(limits, duration: float) -> float:

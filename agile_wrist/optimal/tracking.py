@@ -35,7 +35,7 @@ from ..model.compiled import CompilerUnavailable
 from ..model.orientation import angle_between, euler_from_matrix, pointing_matrix
 from ..motion import PiecewiseQuadratic
 from .limits import LimitSet, backed_off
-from .nlp import check_points
+from .nlp import check_points, model_at_check_points
 from .recheck import evaluate_plan, merge_points, violated_points
 from .result import OptimizationResult, SolveStatus
 from .targets import TargetPath, holding_problem, resolve_targets
@@ -110,10 +110,10 @@ class TrackingNlp:
         start = time.perf_counter()
         camera_axis = task.camera_axis
         try:
-            tau_fun, state_fun = model.nlp_functions(camera_axis, compiled=compiled)
+            node_fun = model.node_function(camera_axis, compiled=compiled)
             point_fun = model.pointing_function(camera_axis, compiled=compiled)
         except CompilerUnavailable:
-            tau_fun, state_fun = model.nlp_functions(camera_axis)
+            node_fun = model.node_function(camera_axis)
             point_fun = model.pointing_function(camera_axis)
         acc = ca.MX.sym("acc", 3, n)
         x0 = ca.MX.sym("x0", 6)
@@ -138,16 +138,10 @@ class TrackingNlp:
         w = ca.vertcat(ca.vec(alpha), ca.vec(vel), ca.vec(acc))
 
         pk, pth = check_points(n, extra)
-        tau_h = ca.DM(pth).T * h
-        rows = list(pk)
-        a_pts = (
-            alpha[:, rows]
-            + v[:, rows] * ca.repmat(tau_h, 3, 1)
-            + 0.5 * u[:, rows] * ca.repmat(tau_h, 3, 1) ** 2
-        )
-        v_pts = v[:, rows] + u[:, rows] * ca.repmat(tau_h, 3, 1)
-        tau = tau_fun.map(pk.size)(a_pts, v_pts, u[:, rows])
-        state = state_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
+        tau_h = ca.repmat(ca.DM(pth).T * h, 3, 1)
+        tau, model_out, _, _ = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
+        nodes = ("w10", "margin", "serial", "reach", "camera")  # the limits held at the nodes
+        state = {key: model_out[key][:, : n + 1] for key in nodes}
         point = point_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
         limit_set = LimitSet.from_config(limits, task)
         node_of = np.where(pth == 0, pk, pk + 1)  # the node whose speed goes with a torque
