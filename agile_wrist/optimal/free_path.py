@@ -43,8 +43,12 @@ MIN_TIME_SCALE = 10.0  # the scaled objective of a free-path minimum time at the
 # problem solved to 30 mu instead of 10 mu, the twelve solves take 415 iterations instead of
 # 665 (5.6 s instead of 12.6 s); none ends higher and eight reach optima 0.4-17 % lower. The
 # options without the lifting: 477 iterations (8.4 s); the lifting and bounds without the
-# options: 1108. Tried and no better: the other barrier updates, smoothing max(0, m10 w10),
-# Gauss-Newton or no Hessian for the power rows, lifting the speeds too, warm starts.
+# options: 1108. On twelve random tasks (goals within 35 deg, durations 1.5-3 x the minimum,
+# vias and torque-speed envelopes among them, 50 nodes) 12.1 s became 10.5 s, and the local
+# optimum reached moved both ways: three 0.6-4.1 % lower, three 0.6-3.0 % higher (the
+# positive work has many local minima; which one Ipopt reaches depends on its path). Tried
+# and no better: the other barrier updates, smoothing max(0, m10 w10), Gauss-Newton or no
+# Hessian for the power rows, lifting the speeds too, warm starts.
 ENERGY_OPTIONS = {"detect_simple_bounds": True, "ipopt.barrier_tol_factor": 30.0}
 ENERGY_COLD_START = {"ipopt.mu_init": 1e-3}
 
