@@ -131,12 +131,18 @@ def _temporary_folder(out: Path) -> Path:
         tmp.chmod(default_mode(directory=True))
         return tmp
     except OSError as exc:
-        raise ConfigError(
-            "--out",
-            "a folder that can be created",
-            str(out),
-            message=f"cannot create {out} ({exc.strerror})",
-        ) from None
+        raise cannot_create(out, exc) from None
+
+
+def cannot_create(out: Path, exc: OSError) -> ConfigError:
+    """The error for an --out folder the system refuses to create (permissions, a file in
+    the way, a full disk), naming the folder and the system's reason."""
+    return ConfigError(
+        "--out",
+        "a folder that can be created",
+        str(out),
+        message=f"cannot create {out} ({exc.strerror})",
+    )
 
 
 def _exchange(a: Path, b: Path) -> bool:

@@ -179,6 +179,23 @@ def test_outputs_and_sizes_on_the_command_line(tmp_path, capsys, monkeypatch, ar
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"]
 
 
+@pytest.mark.parametrize("command", ["torques", "sweep"])
+def test_an_out_folder_behind_a_file_is_refused_with_the_reason(tmp_path, capsys, command):
+    """--out below a regular file: the system refuses the folder; the message names it and
+    the system's reason, exit 2, and the file is left as it was."""
+    cfg = write(tmp_path / "c.yaml", yaml.safe_dump({k: VALID[k] for k in ("robot", "motion")}))
+    if command == "sweep":
+        cfg = write(
+            tmp_path / "s.yaml", "base: c.yaml\nrun: torques\nvary: {robot.radius: [0.07, 0.08]}\n"
+        )
+    blocker = write(tmp_path / "blocker", "not a folder\n")
+    out = blocker / "sub" / "out"
+    code, err = run([command, cfg, "--out", out], capsys)
+    assert code == 2 and f"cannot create {out}" in err and "Not a directory" in err, err
+    assert blocker.read_text() == "not a folder\n"
+    assert "Traceback" not in err
+
+
 def test_animate_onto_a_folder_leaves_nothing(tmp_path, capsys):
     cfg = write(tmp_path / "c.yaml", yaml.safe_dump({k: VALID[k] for k in ("robot", "motion")}))
     (tmp_path / "movie.gif").mkdir()

@@ -19,6 +19,7 @@ from ..config import parse_config
 from ..config.sweep import Plot, SweepSpec, read_sweep
 from ..config.yamlio import load_yaml
 from ..errors import ConfigError
+from ..publish import cannot_create
 from .case import run_case, with_values
 
 __all__ = ["SweepResult", "pareto", "plot_file_name", "sweep"]
@@ -208,12 +209,7 @@ def sweep(
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ConfigError(
-            "--out",
-            "a folder that can be created",
-            str(out),
-            message=f"cannot create {out} ({exc.strerror})",
-        ) from None
+        raise cannot_create(out, exc) from None
     cases = spec.cases()
     store = CaseStore(db, list(spec.vary), spec.metrics)
     done = store.done()
