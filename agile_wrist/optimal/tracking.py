@@ -140,8 +140,8 @@ class TrackingNlp:
         pk, pth = check_points(n, extra)
         tau_h = ca.repmat(ca.DM(pth).T * h, 3, 1)
         tau, model_out, _, _ = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
-        nodes = ("w10", "margin", "serial", "reach", "camera")  # the limits held at the nodes
-        state = {key: model_out[key][:, : n + 1] for key in nodes}
+        node_keys = ("w10", "margin", "serial", "reach", "camera")  # limits held at the nodes
+        state = {key: model_out[key][:, : n + 1] for key in node_keys}
         point = point_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
         limit_set = LimitSet.from_config(limits, task)
         node_of = np.where(pth == 0, pk, pk + 1)  # the node whose speed goes with a torque
