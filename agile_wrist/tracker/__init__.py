@@ -34,9 +34,11 @@ __all__ = ["TrackResult", "track"]
 
 # Real-time iterations a re-plan may add, before Ipopt, where max_iterations leave a limit
 # broken. Measured with max_iterations 1 on the bench's 60 deg/s target: 3 of 199 re-plans
-# (t = 0.03, 0.35 and 0.40 s, while the wrist catches up), where the shifted plan's last
-# interval brakes twice over a torque limit, converge in 10-20 more (18-32 ms), where Ipopt
-# took 52 ms.
+# (t = 0.03, 0.35 and 0.40 s, while the wrist catches up), where one step from the shifted
+# plan leaves a torque limit broken on the horizon's last interval, converge in 10-20 more
+# (18-32 ms), where Ipopt took 52 ms. Handing such plans over instead (the interval that
+# runs holds every limit) was measured worse: the broken tails piled up until one re-plan
+# needed Ipopt, 255 ms.
 CATCH_UP_ITERATIONS = 20
 
 
