@@ -78,6 +78,21 @@ def violated_points(usage, k, theta, level) -> dict[int, list[float]]:
     return extra
 
 
+def arc_midpoints(usage, k, level: float, near: float) -> dict[int, list[float]]:
+    """The midpoints of the intervals where a limit that exceeds `level` somewhere on the
+    dense grid is above `near` (within the back-off of its bound). On an arc where a limit is
+    held, the motion bulges over it between the nodes of every interval; refining only the
+    worst interval moves the bulge to a neighbour (measured on one arc of motor A's torque:
+    intervals 29, 28 and 31 in three refinements). Over 27 random minimum-time tasks this
+    cut the refinements from 25 to 18 at 40 nodes (9.9 -> 8.5 s) and from 11 to 8 at 60
+    (7.7 -> 7.6 s)."""
+    mark = np.zeros(k.size, bool)
+    for series in usage:
+        if np.any(series.usage > level):
+            mark |= series.usage > near
+    return {int(kk): [0.5] for kk in np.unique(k[mark])}
+
+
 def merge_points(extra, more) -> dict[int, list[float]]:
     """The union of two sets of points (interval -> sorted fractions)."""
     out = {k: list(v) for k, v in extra.items()}

@@ -24,7 +24,13 @@ from .free_path import plan_phase_durations, solve_free
 from .geodesic import by_reachability, path_problem, solve_geodesic, solve_geodesic_min_time
 from .guess import free_guess
 from .limits import backed_off
-from .recheck import evaluate_plan, hidden_margin_points, merge_points, violated_points
+from .recheck import (
+    arc_midpoints,
+    evaluate_plan,
+    hidden_margin_points,
+    merge_points,
+    violated_points,
+)
 from .result import OptimizationResult, SolveStatus
 from .targets import holding_problem, resolve_targets
 
@@ -157,7 +163,9 @@ def optimize(
         )
         if not more or round_ == solver.refinements:
             break
-        extra = merge_points(extra, more)
+        broke = sum(len(v) for v in more.values())
+        arcs = arc_midpoints(usage, k, refine_level, 1 - backoff)
+        extra = merge_points(extra, merge_points(more, arcs))
         result.refinements += 1
         warm = plan
         if task.path is PathKind.FREE:
@@ -165,8 +173,9 @@ def optimize(
             state["durations"] = plan_phase_durations(plan, len(waypoints) - 1, solver.nodes)
             state["estimate"] = plan.duration
         say(
-            f"  refinement {result.refinements}: {sum(len(v) for v in more.values())} "
-            f"points between nodes broke a limit; adding them"
+            f"  refinement {result.refinements}: {broke} points between nodes broke a limit; "
+            f"adding them and the midpoints of the {len(arcs)} intervals where that limit is "
+            "held"
         )
 
     result.plan, result.trajectory, result.usage, result.camera = plan, traj, usage, camera

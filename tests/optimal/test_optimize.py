@@ -365,6 +365,35 @@ def test_free_min_time_starts_from_the_geodesic_timing_where_the_geodesic_breaks
     assert result.iterations < 60
 
 
+def test_a_refinement_adds_the_midpoints_of_the_arc_where_the_broken_limit_is_held():
+    """Unit: midpoints go to every interval where a limit that broke is above the back-off
+    level, not where another limit merely is; end to end: the task whose bulge wandered over
+    intervals 29, 28 and 31 of one torque arc (three refinements) now needs one."""
+    from agile_wrist.optimal.limits import LimitSeries
+    from agile_wrist.optimal.recheck import arc_midpoints
+
+    k = np.repeat(np.arange(8), 4)
+    held = np.full(k.size, 0.9)
+    held[(k >= 2) & (k <= 5)] = 0.9985
+    held[k == 3] = [0.9985, 0.9995, 0.9996, 0.9985]  # the bulge over 0.999
+    near_only = np.where(k == 7, 0.9985, 0.5)  # within the back-off, never over 0.999
+
+    def series(u):
+        return LimitSeries("torque_A", "motor A torque", "N m", u, 1.0, u)
+
+    got = arc_midpoints([series(held), series(near_only)], k, 0.999, 0.998)
+    assert got == {2: [0.5], 3: [0.5], 4: [0.5], 5: [0.5]}
+    assert arc_midpoints([series(near_only)], k, 0.999, 0.998) == {}
+
+    cfg = config({"goal": {"euler_deg": [-30.1, 13.6, 11.8]}}, nodes=40)
+    cfg = replace(cfg, limits=replace(cfg.limits, min_conditioning=0.05))
+    lines = []
+    result = optimize(Model(cfg.robot), cfg, progress=lines.append)
+    assert result.status is SolveStatus.SOLVED, result.message
+    assert result.refinements == 1, "\n".join(lines)
+    assert max(s.max_usage for s in result.usage) <= 1 - 1e-3
+
+
 # -- convergence, vias, cones, envelope ---------------------------------------------------------
 @pytest.mark.slow
 def test_min_time_converges_as_nodes_grow():
