@@ -20,7 +20,7 @@ from ..config import LimitsConfig, Objective
 from ..motion import GeodesicPath, PathPlan
 from .limits import LimitSet
 from .nlp import check_points, energy_regularisation, ipopt_options, scale_at_guess, solve_opti
-from .path_form import knots, path_coefficients
+from .path_form import knot_times, knots, path_coefficients
 
 
 def path_problem(model, task, limits, path: GeodesicPath) -> str | None:
@@ -217,8 +217,4 @@ def solve_geodesic(
     b_sol = np.maximum(np.asarray(value(b), float).ravel(), 0.0)
     b_sol[is_fixed] = 0.0
     u_sol = np.asarray(value(u), float).ravel()
-    sq = np.sqrt(b_sol)
-    with np.errstate(divide="ignore"):
-        dt_sol = 2 * ds / (sq[:-1] + sq[1:])
-    t = np.concatenate([[0.0], np.cumsum(dt_sol)])
-    return PathPlan(path, s, b_sol, u_sol, t), outcome
+    return PathPlan(path, s, b_sol, u_sol, knot_times(b_sol, ds)), outcome

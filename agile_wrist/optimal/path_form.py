@@ -48,3 +48,12 @@ def knots(path: GeodesicPath, nodes: int) -> tuple[np.ndarray, np.ndarray]:
         ]
     )
     return s, np.arange(0, s.size, per)
+
+
+def knot_times(b: np.ndarray, ds: np.ndarray) -> np.ndarray:
+    """The times at the knots of a profile b = s_dot^2 with s_ddot constant on each interval:
+    the interval takes 2 ds / (sqrt(b_k) + sqrt(b_k+1)), inf where both ends are at rest."""
+    sq = np.sqrt(b)
+    with np.errstate(divide="ignore"):
+        dt = 2 * ds / (sq[:-1] + sq[1:])
+    return np.concatenate([[0.0], np.cumsum(dt)])

@@ -32,7 +32,7 @@ import numpy as np
 from ..motion import GeodesicPath, PathPlan
 from .limits import LimitSet
 from .nlp import NlpOutcome, check_points
-from .path_form import path_coefficients
+from .path_form import knot_times, path_coefficients
 
 BIG = 1e12  # b <= BIG keeps every stage polygon bounded (far beyond any motion)
 TOL = 1e-12  # relative slack of the cuts of the passes
@@ -166,9 +166,6 @@ def solve_reachability(
     elapsed = time.perf_counter() - start - build
     if b is None:
         return None, NlpOutcome(False, f"no profile from knot {u} on", 0, elapsed, build, np.nan)
-    sq = np.sqrt(b)
-    with np.errstate(divide="ignore"):
-        dt = 2 * ds / (sq[:-1] + sq[1:])
-    t = np.concatenate([[0.0], np.cumsum(dt)])
+    t = knot_times(b, ds)
     plan = PathPlan(path, s, b, u, t)
     return plan, NlpOutcome(True, "reachability", 2 * n, elapsed, build, float(t[-1]))
