@@ -11,26 +11,26 @@ recursive matrix method, as CasADi graphs.
     result = agile_wrist.simulate(config)            # the closed loop on the plant as built
 
 The subpackages follow the flow config -> model -> motion -> optimal -> simulation ->
-tracker -> reports, with tools (forward kinematics, workspace maps, MuJoCo export) beside; the
-public functions (simulate, track, report) are named apart from the subpackages that hold
-them. See the README's Layout section.
+tracker -> reports, with tools (forward kinematics, workspace maps, MuJoCo export) and the
+sweep engine beside; above them the use cases (one module per command), the rendering room
+and the command line. The public functions (simulate, track, report) are named apart from
+the subpackages that hold them. See the README's Layout section.
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 __version__ = "0.1.0"
 
 from .config import Config, RobotConfig, load_config  # noqa: E402
 from .errors import AgileWristError, ConfigError, MotionError  # noqa: E402
-from .model import Model, Trajectory  # noqa: E402
+from .model import Model, Trajectory, load  # noqa: E402
 from .optimal import OptimizationResult, SolveStatus, optimize  # noqa: E402
 from .reports import ReportData, report  # noqa: E402
 from .simulation import SimulationResult, SimulationStatus, simulate  # noqa: E402
-from .sweeps import SweepResult, sweep  # noqa: E402
+from .sweeps import SweepResult  # noqa: E402
 from .tools import ForwardKinematics, workspace_map  # noqa: E402
 from .tracker import TrackResult, track  # noqa: E402
+from .usecases import sweep_cases as sweep  # noqa: E402
 
 __all__ = [
     "AgileWristError",
@@ -57,8 +57,3 @@ __all__ = [
     "track",
     "workspace_map",
 ]
-
-
-def load(path: str | Path) -> Model:
-    """The model of the robot described by the YAML config at `path` (its `robot` section)."""
-    return Model(load_config(path).robot)

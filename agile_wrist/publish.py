@@ -118,6 +118,31 @@ def check_path(text: str, option: str = "--out") -> Path:
     return path
 
 
+def check_file(text: str, option: str, suffixes: tuple[str, ...], expected: str) -> Path:
+    """An output file path with one of `suffixes` (lower case, with the dot), not a folder."""
+    path = check_path(text, option)
+    if path.suffix.lower() not in suffixes or not path.stem:
+        raise ConfigError(option, expected, str(path))
+    if path.is_dir():
+        raise ConfigError(option, "a file path", str(path), message=f"{path} is a folder")
+    return path
+
+
+def make_parent(path: Path, option: str) -> None:
+    """The folder of an output file, made where missing and probed for writing."""
+    try:
+        path.absolute().parent.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=path.absolute().parent, prefix=".probe-")
+        probe.close()
+    except OSError as exc:
+        raise ConfigError(
+            option,
+            "a place that can be written",
+            str(path),
+            message=f"cannot write {path} ({exc.strerror})",
+        ) from None
+
+
 def _temporary_folder(out: Path) -> Path:
     """A fresh temporary folder beside `out`."""
     if out.exists() and not out.is_dir():

@@ -1,9 +1,11 @@
 """The package's rooms and the direction of their imports.
 
 Data flows config -> model -> motion -> optimal -> simulation -> tracker -> reports, with tools
-and sweeps beside, plotting and the command line at the end. A module may import from its
-own room and from the rooms before it, never from one after it, and no modules import each
-other in a circle. Every import counts, those inside functions too.
+and the sweep engine beside; then the use cases (one module per command), the rendering room
+and the command line at the end. A module may import from its own room and from the rooms
+before it, never from one after it, and no modules import each other in a circle. A room
+talks to another through the names its `__init__` exports, never into its modules. Every
+import counts, those inside functions too.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ LAYERS = [
     ("reports",),
     ("tools",),
     ("sweeps",),
-    ("plotting",),
+    ("usecases",),
+    ("render",),
     ("cli", "__init__", "__main__"),
 ]
 RANK = {room: i for i, rooms in enumerate(LAYERS) for room in rooms}
@@ -67,6 +70,26 @@ def imports_of(path: Path, root: Path) -> set[str]:
     return out
 
 
+def reaches_of(path: Path, root: Path) -> set[str]:
+    """The modules inside other packages that `path` names itself (`from ..model.frames
+    import x`, `import pkg.model.frames`); `from ..model import frames` goes through the
+    package's exports and is not one."""
+    name = module_name(path, root)
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.split(".")[0] == root.name}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                out.add(".".join(base + ([node.module] if node.module else [])))
+            elif (node.module or "").split(".")[0] == root.name:
+                out.add(node.module)
+    return {t for t in out if len(t.split(".")) > 2}
+
+
 def room_of(module: str) -> str:
     parts = module.split(".")
     return "__init__" if len(parts) == 1 else parts[1]
@@ -87,6 +110,12 @@ def check(root: Path) -> list[str]:
             other = room_of(target)
             if other in RANK and RANK[other] > RANK[room]:
                 problems.append(f"{name} imports {target}: {other!r} comes after {room!r}")
+        for target in sorted(reaches_of(path, root)):
+            if room_of(target) != room:
+                problems.append(
+                    f"{name} imports {target}: a module inside {room_of(target)!r}; import the "
+                    f"names that {root.name}.{room_of(target)} exports"
+                )
 
     # circles between modules (a package imports its own modules: that edge is not a circle)
     def edges(m):
@@ -116,13 +145,24 @@ def test_imports_only_flow_down_and_never_in_a_circle():
     assert check(PACKAGE) == []
 
 
-def test_only_plotting_imports_matplotlib():
+def test_only_the_rendering_room_imports_matplotlib():
     for path in PACKAGE.rglob("*.py"):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
         names |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         if any(n.split(".")[0] == "matplotlib" for n in names):
-            assert path.name == "plotting.py", f"{path} imports matplotlib"
+            room = path.relative_to(PACKAGE).parts[0]
+            assert room == "render", f"{path} imports matplotlib"
+
+
+def test_init_files_hold_no_logic():
+    """An `__init__.py` only re-exports: a docstring, imports, `__all__` and constants."""
+    for init in PACKAGE.rglob("__init__.py"):
+        for node in ast.parse(init.read_text(encoding="utf-8")).body:
+            allowed = (ast.Import, ast.ImportFrom, ast.Expr, ast.Assign, ast.AnnAssign)
+            assert isinstance(node, allowed), f"{init}:{node.lineno}: {type(node).__name__}"
+            if isinstance(node, ast.Expr):
+                assert isinstance(node.value, ast.Constant), f"{init}:{node.lineno}"
 
 
 def test_every_room_says_what_it_owns_and_may_import():
@@ -139,6 +179,7 @@ def test_every_room_says_what_it_owns_and_may_import():
         ({"model/a.py": "def f():\n    from ..tools import x\n", "tools/x.py": ""}, "after"),
         ({"model/a.py": "from . import b\n", "model/b.py": "from .a import f\n"}, "circle"),
         ({"kitchen/a.py": ""}, "not in the layer list"),
+        ({"optimal/a.py": "from ..model.b import f\n", "model/b.py": ""}, "a module inside"),
     ],
 )
 def test_the_check_finds_upward_imports_and_circles(tmp_path, files, expected):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agile_wrist.plotting import DRAW_REACH, history_figure, limit_note
+from agile_wrist.render import DRAW_REACH, history_figure, limit_note
 
 
 def panels(fig):

@@ -43,7 +43,7 @@ def test_workspace_reports_every_chunk_and_chunking_changes_no_number(monkeypatc
 
 
 def test_animation_reports_each_frame(tmp_path, capsys):
-    from agile_wrist import plotting
+    from agile_wrist import render as plotting
     from agile_wrist.tools import frames_at, poses
 
     config = load_config(STAICU)

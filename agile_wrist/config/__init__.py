@@ -4,12 +4,12 @@ limits, task, solver, motors, simulate, tracking). Imports nothing of the packag
 
 from .limits import DEFAULT_MIN_CONDITIONING, LimitsConfig
 from .loader import Config, load_config, parse_config
-from .motion import MotionConfig, MotionLaw
-from .motors import Motor, MotorSet
+from .motion import MAX_SAMPLES, SAMPLE_COST, MotionConfig, MotionLaw
+from .motors import Motor, MotorSet, ratings
 from .robot import LEG_NAMES, BodyData, LegConfig, RobotConfig
 from .simulate import ControllerConfig, SimulateConfig
 from .solver import CompileMode, SolverConfig
-from .sweep import RunKind, SweepSpec, read_sweep
+from .sweep import Plot, RunKind, SweepSpec, read_sweep
 from .task import (
     DEFAULT_CAMERA_AXIS,
     Objective,
@@ -23,9 +23,12 @@ from .task import (
     TrackingWeights,
 )
 from .tracking import Preview, TrackingConfig
-from .yamlio import LineDict, load_yaml
+from .yamlio import LineDict, load_yaml, merge_over
 
 __all__ = [
+    "MAX_SAMPLES",
+    "SAMPLE_COST",
+    "ratings",
     "DEFAULT_CAMERA_AXIS",
     "DEFAULT_MIN_CONDITIONING",
     "LEG_NAMES",
@@ -48,6 +51,7 @@ __all__ = [
     "RunKind",
     "SimulateConfig",
     "SolverConfig",
+    "Plot",
     "SweepSpec",
     "Target",
     "TargetKind",
@@ -58,6 +62,7 @@ __all__ = [
     "TrackingWeights",
     "load_config",
     "load_yaml",
+    "merge_over",
     "parse_config",
     "read_sweep",
 ]

@@ -1,13 +1,10 @@
-"""Motor data for feasibility reports: the `motors` config section and a motor library.
+"""Motor data: the `motors` config section and a motor library.
 
-With motor data, the torque a motor must deliver at its shaft is (gear ratio N: the motor
-turns N times per turn of the proximal link; friction and rotor inertia on the motor side)
-
-    tau_m = m10 / N + J_rotor N dw10/dt + b N w10 + tau_c sign(w10),   motor speed = N w10,
-
-and every rating of the entry (peak_torque, rated_torque, max_speed, stall_torque,
-no_load_speed) is at the motor shaft. Without an entry for a motor, its torque is the joint
-torque m10 and its ratings are the `limits` section's.
+Every field of an entry is on the motor side (gear ratio N: the motor turns N times per turn
+of the proximal link), and every rating (peak_torque, rated_torque, max_speed, stall_torque,
+no_load_speed) is at the motor shaft. The law that turns them into torques is the model
+room's `MotorLaw`. Without an entry for a motor, its torque is the joint torque m10 and its
+ratings are the `limits` section's.
 """
 
 from __future__ import annotations
@@ -58,17 +55,6 @@ class Motor:
             or self.viscous_friction > 0
             or self.coulomb_friction > 0
         )
-
-    def shaft(self, m10: np.ndarray, w10: np.ndarray, dw10: np.ndarray):
-        """(torque the motor must deliver [N m], shaft speed [rad/s]) for joint m10, w10, dw10."""
-        n = self.gear_ratio
-        tau = (
-            m10 / n
-            + self.rotor_inertia * n * dw10
-            + self.viscous_friction * n * w10
-            + self.coulomb_friction * np.sign(w10)
-        )
-        return tau, n * w10
 
 
 @dataclass(frozen=True)

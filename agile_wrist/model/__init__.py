@@ -4,22 +4,66 @@ Imports `config` and `errors` only.
 """
 
 from ..config import LEG_NAMES
+from .compiled import CompiledFunction, CompilerUnavailable, build, generate_c, with_compiler
+from .frames import leg_constants, platform_rotation
 from .inertia import Body, RobotBodies, robot_bodies
+from .kinematics import euler_rate_matrix, inverse_3x3_rows, leg_inverse_kinematics
+from .limits import LimitSeries, LimitSet, SingularityMargin, TiltCone, limit_series
+from .motors import MotorLaw
+from .orientation import (
+    angle_between,
+    axis_angle_matrix,
+    euler_from_matrix,
+    euler_to_matrices,
+    euler_to_matrix,
+    matrix_to_euler,
+    matrix_to_rotvec,
+    orthonormal_complement,
+    pointing_matrix,
+    rotation_angle,
+)
 from .singularity import NEAR_SINGULAR, inverse_condition_numbers, near_singular_warning
 from .trajectory import Trajectory, rms
-from .wrist import Model, call_mapped, split_mapped
+from .wrist import Model, call_mapped, load, split_mapped
 
 __all__ = [
+    "build",
+    "leg_constants",
+    "platform_rotation",
+    "euler_rate_matrix",
+    "inverse_3x3_rows",
+    "leg_inverse_kinematics",
+    "angle_between",
+    "axis_angle_matrix",
+    "euler_from_matrix",
+    "euler_to_matrices",
+    "euler_to_matrix",
+    "matrix_to_euler",
+    "matrix_to_rotvec",
+    "orthonormal_complement",
+    "pointing_matrix",
+    "rotation_angle",
     "LEG_NAMES",
     "NEAR_SINGULAR",
+    "SingularityMargin",
+    "TiltCone",
     "Body",
+    "CompiledFunction",
+    "CompilerUnavailable",
+    "LimitSeries",
+    "LimitSet",
     "Model",
+    "MotorLaw",
     "RobotBodies",
     "Trajectory",
     "call_mapped",
+    "generate_c",
     "inverse_condition_numbers",
+    "limit_series",
+    "load",
     "near_singular_warning",
     "rms",
     "robot_bodies",
     "split_mapped",
+    "with_compiler",
 ]

@@ -7,6 +7,9 @@
   ~/.cache/agile-wrist), named by a hash of the code and flags, so each is compiled once.
 - `CompiledFunction`: the library as a casadi Function (`.function`) and as a batch call on
   numpy arrays with no copies (`.batch`).
+- `with_compiler(build, fallback, mode)`: the one policy for a missing C compiler, which
+  every caller follows: `false` never compiles; `true` fails with the compiler's reason;
+  `auto` falls back to the CasADi virtual machine and says so once in the log.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..config import CompileMode
 from ..errors import AgileWristError
 from ..publish import atomic_file
 
@@ -32,6 +36,26 @@ FLAGS = ("-O3", "-fPIC", "-shared")
 
 class CompilerUnavailable(AgileWristError):
     """No working C compiler (set CC, or install gcc/clang)."""
+
+
+_WARNED: set[str] = set()
+
+
+def with_compiler(build, fallback, mode: CompileMode = CompileMode.AUTO, what: str = "the model"):
+    """(`build()`, None) where C can be compiled, else (`fallback()`, the reason): `mode` OFF
+    never calls `build`, ON lets CompilerUnavailable through, AUTO falls back to the CasADi
+    virtual machine and logs it once per `what`."""
+    if mode is CompileMode.OFF:
+        return fallback(), None
+    try:
+        return build(), None
+    except CompilerUnavailable as exc:
+        if mode is CompileMode.ON:
+            raise
+        if what not in _WARNED:
+            _WARNED.add(what)
+            log.warning("%s on the CasADi virtual machine (slower): %s", what, exc)
+        return fallback(), exc
 
 
 def _batch_source(f: ca.Function) -> str:

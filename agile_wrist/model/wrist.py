@@ -501,3 +501,10 @@ class Model:
                 t=float(t[i]),
                 leg="A,B,C",
             )
+
+
+def load(path) -> Model:
+    """The model of the robot described by the YAML config at `path` (its `robot` section)."""
+    from ..config import load_config
+
+    return Model(load_config(path).robot)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..model.orientation import axis_angle_matrix, matrix_to_euler, matrix_to_rotvec
+from ..model import axis_angle_matrix, matrix_to_euler, matrix_to_rotvec
 
 
 def dense_fractions(n_intervals: int, factor: int) -> tuple[np.ndarray, np.ndarray]:

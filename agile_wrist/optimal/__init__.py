@@ -1,20 +1,24 @@
-"""Optimal reorientation: targets, the limits (each written once), the free-path and
-geodesic transcriptions, initial guesses, the dense re-check and refinement, the driver and
-its result. Imports `config`, `model`, `motion` and `errors`.
+"""Optimal reorientation: targets, the free-path and geodesic transcriptions, initial
+guesses, the dense re-check and refinement, the solver's back-off, the driver and its result.
+The limits are the model room's, shared with the report. Imports `config`, `model`, `motion`
+and `errors`.
 """
 
-from .limits import LimitSeries, LimitSet, limit_series
+from .limits import backed_off
 from .result import OptimizationResult, SolveStatus
 from .solve import optimize
-from .targets import Waypoint, resolve_targets
+from .targets import TargetPath, Waypoint, resolve_targets
+from .tracking import TrackingNlp, pointing_guess, tracking_metrics
 
 __all__ = [
-    "LimitSeries",
-    "LimitSet",
     "OptimizationResult",
     "SolveStatus",
+    "TargetPath",
+    "TrackingNlp",
     "Waypoint",
-    "limit_series",
+    "backed_off",
     "optimize",
+    "pointing_guess",
     "resolve_targets",
+    "tracking_metrics",
 ]

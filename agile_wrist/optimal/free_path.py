@@ -16,11 +16,8 @@ import casadi as ca
 import numpy as np
 
 from ..config import LimitsConfig, Objective
-from ..model import call_mapped
-from ..model.frames import platform_rotation
-from ..model.orientation import orthonormal_complement
+from ..model import LimitSet, call_mapped, orthonormal_complement, platform_rotation
 from ..motion import PiecewiseQuadratic
-from .limits import LimitSet
 from .nlp import (
     check_points,
     energy_regularisation,

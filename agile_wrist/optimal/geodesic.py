@@ -17,8 +17,8 @@ import casadi as ca
 import numpy as np
 
 from ..config import LimitsConfig, Objective
+from ..model import LimitSet
 from ..motion import GeodesicPath, PathPlan
-from .limits import LimitSet
 from .nlp import check_points, energy_regularisation, ipopt_options, scale_at_guess, solve_opti
 from .path_form import knot_times, knots, path_coefficients
 

@@ -7,8 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import CompileMode
-from ..model import call_mapped
-from ..model.compiled import CompilerUnavailable
+from ..model import call_mapped, with_compiler
 from ..motion import GeodesicPath
 
 
@@ -21,17 +20,15 @@ def path_coefficients(
     VM without a C compiler."""
     alpha, d1, d2 = path.euler(s)
     f = model.path_form_function(camera_axis)
-    coef = None
-    if compile_mode is not None and compile_mode is not CompileMode.OFF:
-        try:
-            values = model.compiled_path_form(camera_axis).batch(alpha, d1, d2)
-        except CompilerUnavailable:
-            if compile_mode is CompileMode.ON:
-                raise
-        else:
-            coef = dict(zip(f.name_out(), values, strict=True))
-    if coef is None:
-        coef = {name: value.T for name, value in call_mapped(f, alpha, d1, d2).items()}
+
+    def compiled():
+        values = model.compiled_path_form(camera_axis).batch(alpha, d1, d2)
+        return dict(zip(f.name_out(), values, strict=True))
+
+    def vm():
+        return {name: value.T for name, value in call_mapped(f, alpha, d1, d2).items()}
+
+    coef, _ = with_compiler(compiled, vm, compile_mode or CompileMode.OFF, "the path form")
     coef["margin"] = coef["margin"].ravel()
     coef["alpha"] = alpha
     return coef

@@ -29,8 +29,8 @@ import time
 
 import numpy as np
 
+from ..model import LimitSet
 from ..motion import GeodesicPath, PathPlan
-from .limits import LimitSet
 from .nlp import NlpOutcome, check_points
 from .path_form import knot_times, path_coefficients
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import limit_series
 from ..motion import dense_fractions
-from .limits import limit_series
 
 
 def evaluate_plan(model, task, limits, plan, factor: int):

@@ -10,8 +10,7 @@ from enum import Enum
 import numpy as np
 
 from ..config import Objective, PathKind
-from ..model import Trajectory
-from .limits import LimitSeries
+from ..model import LimitSeries, Trajectory
 
 
 class SolveStatus(Enum):

@@ -17,8 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..config import CompileMode, Config, Objective, PathKind
-from ..model import Model
-from ..model.compiled import CompilerUnavailable
+from ..model import Model, with_compiler
 from ..motion import GeodesicPath
 from .free_path import plan_phase_durations, solve_free
 from .geodesic import by_reachability, path_problem, solve_geodesic, solve_geodesic_min_time
@@ -207,16 +206,17 @@ def optimize(
 def nlp_functions(model, task, solver, result, say):
     """The model Function the free-path NLP calls (Model.node_function): compiled with its
     derivatives unless solver.compile is false (or, for auto, no C compiler works)."""
-    if solver.compile is CompileMode.OFF:
-        return model.node_function(task.camera_axis)
     start = time.perf_counter()
-    try:
-        functions = model.node_function(task.camera_axis, compiled=True)
-    except CompilerUnavailable as exc:
-        if solver.compile is CompileMode.ON:
-            raise
-        result.notes.append(f"NLP derivatives evaluated by the CasADi VM: {exc}")
-        return model.node_function(task.camera_axis)
+    functions, failed = with_compiler(
+        lambda: model.node_function(task.camera_axis, compiled=True),
+        lambda: model.node_function(task.camera_axis),
+        solver.compile,
+        "NLP derivatives",
+    )
+    if failed is not None:
+        result.notes.append(f"NLP derivatives evaluated by the CasADi VM: {failed}")
+    if failed is not None or solver.compile is CompileMode.OFF:
+        return functions
     elapsed = time.perf_counter() - start
     result.build_time_s += elapsed
     if elapsed > 0.5:

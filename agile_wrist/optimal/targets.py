@@ -15,15 +15,15 @@ import numpy as np
 
 from ..config import Target, TargetKind, TargetLaw, TargetMotion, TaskConfig
 from ..errors import ConfigError
-from ..model import LEG_NAMES, Model
-from ..model.orientation import (
+from ..model import (
+    LEG_NAMES,
+    Model,
     euler_from_matrix,
     euler_to_matrix,
     orthonormal_complement,
     pointing_matrix,
 )
-from ..motion.spline import cubic_spline
-from ..motion.tables import read_direction_csv
+from ..motion import cubic_spline, read_direction_csv
 
 ROLL_SAMPLES = 72  # rolls tried where the roll is free (every 5 degrees)
 

@@ -29,12 +29,17 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..config import Config, Objective, PathKind, RollMode
-from ..model import Model
-from ..model.compiled import CompilerUnavailable
-from ..model.orientation import angle_between, euler_from_matrix, pointing_matrix
+from ..config import CompileMode, Config, Objective, PathKind, RollMode
+from ..model import (
+    LimitSet,
+    Model,
+    angle_between,
+    euler_from_matrix,
+    pointing_matrix,
+    with_compiler,
+)
 from ..motion import PiecewiseQuadratic
-from .limits import LimitSet, backed_off
+from .limits import backed_off
 from .nlp import check_points, model_at_check_points
 from .recheck import evaluate_plan, merge_points, violated_points
 from .result import OptimizationResult, SolveStatus
@@ -109,12 +114,15 @@ class TrackingNlp:
         self.n, self.h, self.condensed = n, h, condensed
         start = time.perf_counter()
         camera_axis = task.camera_axis
-        try:
-            node_fun = model.node_function(camera_axis, compiled=compiled)
-            point_fun = model.pointing_function(camera_axis, compiled=compiled)
-        except CompilerUnavailable:
-            node_fun = model.node_function(camera_axis)
-            point_fun = model.pointing_function(camera_axis)
+        (node_fun, point_fun), _ = with_compiler(
+            lambda: (
+                model.node_function(camera_axis, compiled=True),
+                model.pointing_function(camera_axis, compiled=True),
+            ),
+            lambda: (model.node_function(camera_axis), model.pointing_function(camera_axis)),
+            CompileMode.AUTO if compiled else CompileMode.OFF,
+            "the tracking transcription",
+        )
         acc = ca.MX.sym("acc", 3, n)
         x0 = ca.MX.sym("x0", 6)
         targets = ca.MX.sym("targets", 3, n + 1)
@@ -436,7 +444,7 @@ class TrackingNlp:
 def pointing_guess(path: TargetPath, camera_axis, start_alpha, t) -> np.ndarray:
     """Euler angles that point the camera along the target at times t, each roll the shortest
     turn from the orientation before (the first from the start pose)."""
-    from ..model.orientation import euler_to_matrix
+    from ..model import euler_to_matrix
 
     previous = euler_to_matrix(start_alpha)
     out = []

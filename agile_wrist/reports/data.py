@@ -10,10 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import LimitsConfig, MotorSet
-from ..config.motors import ratings
-from ..model import LEG_NAMES, Trajectory, rms
-from ..optimal.limits import LimitSeries, LimitSet, SingularityMargin
+from ..config import LimitsConfig, MotorSet, ratings
+from ..model import LEG_NAMES, LimitSeries, LimitSet, MotorLaw, SingularityMargin, Trajectory, rms
 from .findings import Finding, closure_findings, motor_findings, singularity_findings
 
 SCHEMA_ID = "agile-wrist-report/2"
@@ -210,7 +208,7 @@ def build_report(
     rate = ratings(motors, limits)
     dw = traj.ddphi[:, 0::3]
     shaft = [
-        entry.shaft(traj.tau[:, i], traj.motor_speed[:, i], dw[:, i])
+        MotorLaw.of_motor(entry).shaft(traj.tau[:, i], traj.motor_speed[:, i], dw[:, i])
         if entry is not None
         else (traj.tau[:, i].copy(), traj.motor_speed[:, i].copy())
         for i, entry in enumerate(motors.entries)

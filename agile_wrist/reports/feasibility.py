@@ -6,8 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import Config
-from ..config.motion import MAX_SAMPLES, SAMPLE_COST
+from ..config import MAX_SAMPLES, SAMPLE_COST, Config
 from ..errors import ConfigError, MotionError
 from ..model import Model
 from ..motion import SampledMotion, read_motion_csv, refine_table, sample_motion

@@ -15,8 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..config.motors import Motor
-from ..model import rms
+from ..config import Motor
+from ..model import MotorLaw, rms
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,7 @@ def _intervals_text(violations) -> str:
 
 def _passes(motor: Motor, m10, w10, dw10, t) -> bool:
     """Every rating the motor has, checked at the shaft for this joint motion."""
-    tau, w = motor.shaft(m10, w10, dw10)
+    tau, w = MotorLaw.of_motor(motor).shaft(m10, w10, dw10)
     a_tau, a_w = np.abs(tau), np.abs(w)
     if motor.peak_torque is not None and a_tau.max() > motor.peak_torque:
         return False

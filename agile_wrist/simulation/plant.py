@@ -1,19 +1,11 @@
 """The robot as built, with its motors: forward dynamics with gears, rotor inertia, friction and
 saturation, and the nominal model's feed-forward through the same motor equations.
 
-Motor X (gear ratio N: motor turns per link turn; rotor inertia J, viscous friction b and
-Coulomb friction c on the motor side) delivering the shaft torque tau_m turns its link with
-
-    m10 = N tau_m - (N^2 J dw10/dt + N^2 b w10 + N c tanh(N w10 / w_s))
-
-the term in brackets the torque the motor spends on itself (`motor_losses`). Coulomb friction
-c sign(w) is smoothed to c tanh(w / w_s) at the shaft speed scale w_s (simulate.coulomb_speed,
-default 0.01 rad/s) so that the fixed-step integrator sees a continuous right-hand side.
-
-Saturation: the shaft torque is clipped at the motor's peak torque and its torque-speed
-envelope at the current shaft speed, tau_m = clip(tau_cmd / N, +-min(peak, stall (1 - |N w10|
-/ no_load))), where tau_cmd is the controller's joint-side command; unrated limits are
-infinite.
+The motor law is the model room's `MotorLaw`: m10 = N tau_m - L, with Coulomb friction
+smoothed to c tanh(w / w_s) at the shaft speed scale w_s (simulate.coulomb_speed, default
+0.01 rad/s) so that the fixed-step integrator sees a continuous right-hand side. The shaft
+torque is the controller's joint-side command tau_cmd / N, clipped at the law's torque limit
+at the present shaft speed.
 
 The plant equation ID(alpha, dalpha, ddalpha) = m10 is affine in ddalpha (and so is dw10), so
 the accelerations follow from one 3 x 3 solve: (M + N^2 J P) ddalpha = drive - bias, with P the
@@ -22,66 +14,10 @@ Jacobian of dw10 in ddalpha.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 
-from ..config import LimitsConfig, MotorSet
-from ..config.motors import ratings
-from ..model import Model
-from ..model.kinematics import inverse_3x3_rows
-
-
-@dataclass(frozen=True)
-class MotorParameters:
-    """Per motor (3,): gear ratio, rotor inertia [kg m^2], viscous [N m s/rad] and Coulomb
-    [N m] friction (motor side); shaft ratings peak torque, stall torque [N m], no-load speed
-    [rad/s] (inf where not rated)."""
-
-    gear: np.ndarray
-    rotor_inertia: np.ndarray
-    viscous: np.ndarray
-    coulomb: np.ndarray
-    peak: np.ndarray
-    stall: np.ndarray
-    no_load: np.ndarray
-
-    @classmethod
-    def of(cls, motors: MotorSet, limits: LimitsConfig) -> MotorParameters:
-        def field(name, default):
-            return np.array(
-                [default if m is None else float(getattr(m, name)) for m in motors.entries]
-            )
-
-        rate = ratings(motors, limits)
-
-        def rated(x):
-            return np.where(np.isfinite(x), x, np.inf)
-
-        return cls(
-            field("gear_ratio", 1.0),
-            field("rotor_inertia", 0.0),
-            field("viscous_friction", 0.0),
-            field("coulomb_friction", 0.0),
-            rated(rate.peak_torque),
-            rated(rate.stall_torque),
-            rated(rate.no_load_speed),
-        )
-
-    def joint_limit(self) -> np.ndarray:
-        """The largest joint-side torque at rest, N min(peak, stall) [N m] (inf: unrated)."""
-        return self.gear * np.minimum(self.peak, self.stall)
-
-
-def motor_losses(p: MotorParameters, w10, dw10, coulomb_speed: float):
-    """The joint-side torque a motor spends on its own rotor and friction (module docstring)."""
-    n = ca.DM(p.gear)
-    return (
-        n**2 * ca.DM(p.rotor_inertia) * dw10
-        + n**2 * ca.DM(p.viscous) * w10
-        + n * ca.DM(p.coulomb) * ca.tanh(n * w10 / coulomb_speed)
-    )
+from ..model import Model, MotorLaw, inverse_3x3_rows
 
 
 def _motion_symbols(model: Model):
@@ -94,21 +30,18 @@ def _motion_symbols(model: Model):
 class Plant:
     """The closed chain of `model` driven by motors `params`, as CasADi Functions."""
 
-    def __init__(self, model: Model, params: MotorParameters, coulomb_speed: float):
+    def __init__(self, model: Model, params: MotorLaw, coulomb_speed: float):
         self.model, self.params, self.coulomb_speed = model, params, coulomb_speed
         alpha, dalpha, ddalpha, out = _motion_symbols(model)
         w10, dw10 = out["dphi"][0::3], out["ddphi"][0::3]
         # N tau_m = m10 + motor losses: affine in ddalpha, A ddalpha + bias
-        need = out["tau"] + motor_losses(params, w10, dw10, coulomb_speed)
+        need = out["tau"] + params.losses(w10, dw10, coulomb_speed)
         a_mat = ca.jacobian(need, ddalpha)
         bias = ca.substitute(need, ddalpha, ca.SX.zeros(3))
 
         tau_cmd = ca.SX.sym("tau_cmd", 3)
         n = ca.DM(params.gear)
-        limit = ca.fmin(
-            ca.DM(params.peak),
-            ca.DM(params.stall) * ca.fmax(0, 1 - ca.fabs(n * w10) / ca.DM(params.no_load)),
-        )
+        limit = params.torque_limit(w10)
         shaft_cmd = tau_cmd / n
         tau_m = ca.fmin(ca.fmax(shaft_cmd, -limit), limit)
         ddalpha_sol = inverse_3x3_rows(a_mat) @ (n * tau_m - bias)
@@ -131,14 +64,14 @@ class Plant:
         )
 
 
-def feedforward_function(model: Model, params: MotorParameters, coulomb_speed: float):
+def feedforward_function(model: Model, params: MotorLaw, coulomb_speed: float):
     """casadi.Function "feedforward": (alpha, dalpha, ddalpha) of the reference -> (tau_ff,
     phi10): the joint-side command under which the nominal motors make the nominal robot
     follow the reference (its torques m10 plus the motors' own losses), and the reference
     motor angles."""
     alpha, dalpha, ddalpha, out = _motion_symbols(model)
     w10, dw10 = out["dphi"][0::3], out["ddphi"][0::3]
-    tau_ff = out["tau"] + motor_losses(params, w10, dw10, coulomb_speed)
+    tau_ff = out["tau"] + params.losses(w10, dw10, coulomb_speed)
     return ca.Function(
         "feedforward",
         [alpha, dalpha, ddalpha],
@@ -148,7 +81,7 @@ def feedforward_function(model: Model, params: MotorParameters, coulomb_speed: f
     )
 
 
-def motor_side_inertia(model: Model, params: MotorParameters, alpha) -> np.ndarray:
+def motor_side_inertia(model: Model, params: MotorLaw, alpha) -> np.ndarray:
     """The diagonal of the inertia the motors see at rest at `alpha`, joint side [kg m^2]:
     tau = (M P^-1 + N^2 J) ddphi10 with P the Jacobian of the motor accelerations in ddalpha."""
     a, dalpha, ddalpha, out = _motion_symbols(model)

@@ -9,8 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import Config, MotionLaw
-from ..motion import SampledMotion, cosine_law, read_motion_csv, table_at
-from ..motion.tables import MotionTable
+from ..motion import MotionTable, SampledMotion, cosine_law, read_motion_csv, table_at
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,7 @@ from enum import Enum
 
 import numpy as np
 
-from ..model import LEG_NAMES, rms
-from ..model.orientation import angle_between, euler_to_matrices, rotation_angle
+from ..model import LEG_NAMES, angle_between, euler_to_matrices, rms, rotation_angle
 
 
 class SimulationStatus(Enum):

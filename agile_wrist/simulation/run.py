@@ -30,9 +30,8 @@ import numpy as np
 
 from ..config import Config, SimulateConfig
 from ..errors import ConfigError
-from ..model import Model
-from ..model.compiled import CompilerUnavailable, build, generate_c
-from .plant import MotorParameters, Plant, feedforward_function, motor_side_inertia
+from ..model import Model, MotorLaw, build, generate_c, with_compiler
+from .plant import Plant, feedforward_function, motor_side_inertia
 
 log = logging.getLogger(__name__)
 CHUNK = 500  # periods per mapaccum call: a progress report at least every 500 periods
@@ -40,7 +39,7 @@ MAX_STEPS = 5_000_000  # RK4 steps of one simulation (about 1 GB of reference sa
 PERIOD_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
-def gains(config: Config, model: Model, params: MotorParameters, alpha0) -> tuple:
+def gains(config: Config, model: Model, params: MotorLaw, alpha0) -> tuple:
     """(kp, kd) per motor: as given, or from simulate.controller.bandwidth_hz, critically
     damped on the nominal motor-side inertia I at the start pose: kp = I w^2, kd = 2 I w."""
     ctrl = config.simulate.controller
@@ -51,7 +50,7 @@ def gains(config: Config, model: Model, params: MotorParameters, alpha0) -> tupl
     return inertia * omega**2, 2 * inertia * omega
 
 
-def encoder_quantum(sim: SimulateConfig, params: MotorParameters) -> np.ndarray | None:
+def encoder_quantum(sim: SimulateConfig, params: MotorLaw) -> np.ndarray | None:
     """The joint-side angle of one encoder count per motor [rad], or None (exact angles)."""
     if sim.encoder_counts is None:
         return None
@@ -138,12 +137,12 @@ def period_function(
 
 def compiled(f: ca.Function) -> ca.Function:
     """`f` compiled to C (cached by its code), or `f` itself where no compiler works."""
-    try:
+
+    def c():
         code, _ = generate_c([f], f"{f.name()}_sim", batch=False)
         return ca.external(f.name(), str(build(code, f"{f.name()}_sim", PERIOD_FLAGS)))
-    except CompilerUnavailable as exc:
-        log.warning("simulating on the CasADi virtual machine (slower): %s", exc)
-        return f
+
+    return with_compiler(c, lambda: f, what="the simulation")[0]
 
 
 def run_periods(
@@ -183,8 +182,8 @@ class ClosedLoop:
         self.sim = sim
         self.nominal = Model(config.robot)
         self.plant_model = Model(config.plant_robot)
-        nominal_params = MotorParameters.of(config.motors, config.limits)
-        self.plant_params = MotorParameters.of(config.plant_motors, config.limits)
+        nominal_params = MotorLaw.of(config.motors, config.limits)
+        self.plant_params = MotorLaw.of(config.plant_motors, config.limits)
         self.kp, self.kd = gains(config, self.nominal, nominal_params, alpha0)
         self.quantum = encoder_quantum(sim, self.plant_params)
         self.plant = Plant(self.plant_model, self.plant_params, sim.coulomb_speed)

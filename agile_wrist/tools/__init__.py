@@ -4,6 +4,7 @@ drawing of the wrist shows. Import `config`, `model`, `motion` and `errors`.
 
 from .drawing import Frame, frames_at, poses
 from .fk import FkSolution, ForwardKinematics, solutions_table
+from .mujoco import mjcf
 from .workspace import MapQuantity, PointKind, WorkspaceMap, workspace_csv, workspace_map
 
 __all__ = [
@@ -14,6 +15,7 @@ __all__ = [
     "PointKind",
     "WorkspaceMap",
     "frames_at",
+    "mjcf",
     "poses",
     "solutions_table",
     "workspace_csv",

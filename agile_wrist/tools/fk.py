@@ -22,10 +22,15 @@ import casadi as ca
 import numpy as np
 
 from ..errors import MotionError
-from ..model import frames
-from ..model.compiled import CompiledFunction, CompilerUnavailable
-from ..model.kinematics import leg_inverse_kinematics
-from ..model.orientation import euler_from_matrix, euler_to_matrix, orthonormal_complement
+from ..model import (
+    CompiledFunction,
+    euler_from_matrix,
+    euler_to_matrix,
+    frames,
+    leg_inverse_kinematics,
+    orthonormal_complement,
+    with_compiler,
+)
 
 
 @dataclass(frozen=True)
@@ -71,14 +76,15 @@ class ForwardKinematics:
     def _compiled_newton(track: ca.Function):
         """phi10(alpha) and its Jacobian as numpy, from compiled C where a compiler works
         (about 10x less per call than the CasADi VM), else from the VM."""
-        try:
-            compiled = CompiledFunction(track)
-        except CompilerUnavailable:
 
-            def vm(alpha):
-                phi10, jac = track(alpha)
-                return np.asarray(phi10, float).ravel(), np.asarray(jac, float)
+        def vm(alpha):
+            phi10, jac = track(alpha)
+            return np.asarray(phi10, float).ravel(), np.asarray(jac, float)
 
+        compiled, failed = with_compiler(
+            lambda: CompiledFunction(track), lambda: None, what="forward kinematics"
+        )
+        if failed is not None:
             return vm
 
         def fast(alpha):

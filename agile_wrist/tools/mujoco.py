@@ -26,8 +26,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..config import LimitsConfig, MotorSet, RobotConfig
-from ..model import LEG_NAMES, Body, robot_bodies
-from ..model.frames import leg_constants
+from ..model import LEG_NAMES, Body, MotorLaw, leg_constants, robot_bodies
 
 DEFAULT_TIMESTEP = 1e-4
 # Loop closures nearly rigid: a time constant of twice the step, full impedance.
@@ -112,11 +111,11 @@ def mjcf(
         extra = ""
         entry = motor_entries[i]
         if entry is not None:
-            n = entry.gear_ratio
+            law = MotorLaw.of_motor(entry)
             extra = (
-                f' armature="{_num(n**2 * entry.rotor_inertia)}"'
-                f' damping="{_num(n**2 * entry.viscous_friction)}"'
-                f' frictionloss="{_num(n * entry.coulomb_friction)}"'
+                f' armature="{_num(law.armature)}"'
+                f' damping="{_num(law.damping)}"'
+                f' frictionloss="{_num(law.frictionloss)}"'
             )
         return f'<joint name="phi10_{leg_name}" type="hinge" axis="0 0 1"{extra}/>'
 

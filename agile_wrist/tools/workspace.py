@@ -22,9 +22,14 @@ from enum import Enum
 
 import numpy as np
 
-from ..model import call_mapped, inverse_condition_numbers, split_mapped
-from ..model.kinematics import euler_rate_matrix
-from ..model.orientation import euler_from_matrix, pointing_matrix
+from ..model import (
+    call_mapped,
+    euler_from_matrix,
+    euler_rate_matrix,
+    inverse_condition_numbers,
+    pointing_matrix,
+    split_mapped,
+)
 
 SINGULAR_BELOW = 1e-3
 
@@ -102,16 +107,6 @@ class WorkspaceMap:
         """The quantities this map holds (the acceleration only with torque limits)."""
         return [q for q in MapQuantity if q is not MapQuantity.MAX_ACCELERATION] + (
             [MapQuantity.MAX_ACCELERATION] if self.max_acceleration is not None else []
-        )
-
-    def summary(self, source: str, tilt_max_deg: float, roll_deg) -> str:
-        kinds = self.kind()
-        return (
-            f"workspace of {source}: {kinds.size} orientations (tilt 0..{tilt_max_deg} "
-            f"deg, rolls {list(roll_deg)} deg): {int(self.reachable.sum())} reachable, "
-            f"{int((kinds == PointKind.SERIAL.value).sum())} serial and "
-            f"{int((kinds == PointKind.PARALLEL.value).sum())} parallel singular; conditioning "
-            f"{self.conditioning[self.reachable].min():.3g} .. {self.conditioning.max():.3g}"
         )
 
 

@@ -202,3 +202,27 @@ def test_compiled_node_function_equals_the_vm(asym_model, rng, states):
     for name, r, g in zip(vm.name_out(), ref, got, strict=True):
         r, g = np.asarray(r), np.asarray(g)
         assert np.abs(g - r).max() <= 1e-14 * max(1, np.abs(r).max()), name
+
+
+def test_one_policy_for_a_missing_compiler(caplog):
+    """false never compiles; true lets the compiler's reason through; auto falls back to the
+    virtual machine, returns the reason and logs it once."""
+    from agile_wrist.config import CompileMode
+    from agile_wrist.model import CompilerUnavailable, with_compiler
+
+    calls = []
+
+    def build():
+        calls.append("build")
+        raise CompilerUnavailable("no cc here")
+
+    assert with_compiler(build, lambda: "vm", CompileMode.OFF) == ("vm", None)
+    assert calls == []
+    with pytest.raises(CompilerUnavailable, match="no cc here"):
+        with_compiler(build, lambda: "vm", CompileMode.ON)
+    with caplog.at_level("WARNING"):
+        for _ in range(2):
+            value, reason = with_compiler(build, lambda: "vm", CompileMode.AUTO, "a test part")
+            assert value == "vm" and "no cc here" in str(reason)
+    assert sum("a test part" in r.getMessage() for r in caplog.records) == 1
+    assert with_compiler(lambda: "c", lambda: "vm", CompileMode.AUTO) == ("c", None)

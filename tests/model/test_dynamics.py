@@ -242,3 +242,50 @@ def test_node_function_reassembles_the_inverse_dynamics(
         ref = state(alpha=al, dalpha=dal)
         for key in ("w10", "margin", "reach", "camera", "serial"):
             assert_close(out[key], ref[key], 1e-15, key)
+
+
+def test_the_motor_law_is_one_law_in_numpy_casadi_and_the_shaft_form():
+    """The joint-side losses L (numpy and CasADi, sign and tanh) and the shaft torque
+    (m10 + L) / N are one law: each form against the others, term by term."""
+    import casadi as ca
+
+    from agile_wrist.config import Motor, MotorSet
+    from agile_wrist.config.limits import LimitsConfig
+    from agile_wrist.model import MotorLaw
+
+    motors = MotorSet(
+        (
+            Motor(gear_ratio=10, rotor_inertia=1e-5, viscous_friction=1e-4, coulomb_friction=3e-3),
+            None,
+            Motor(
+                gear_ratio=4,
+                coulomb_friction=1e-3,
+                peak_torque=0.1,
+                stall_torque=0.2,
+                no_load_speed=50.0,
+            ),
+        )
+    )
+    law = MotorLaw.of(motors, LimitsConfig())
+    rng = np.random.default_rng(3)
+    m10, w10, dw10 = (rng.normal(size=3) for _ in range(3))
+    exact = law.losses(w10, dw10)
+    w, dw = ca.SX.sym("w", 3), ca.SX.sym("dw", 3)
+    symbolic = ca.Function("L", [w, dw], [law.losses(w, dw)])
+    assert np.allclose(np.asarray(symbolic(w10, dw10)).ravel(), exact, rtol=1e-15, atol=0)
+    smooth = ca.Function("Ls", [w, dw], [law.losses(w, dw, coulomb_speed=1e-9)])
+    assert np.allclose(np.asarray(smooth(w10, dw10)).ravel(), exact, rtol=1e-12, atol=0)
+    for i, entry in enumerate(motors.entries):
+        if entry is None:
+            assert exact[i] == 0.0
+            continue
+        tau, speed = MotorLaw.of_motor(entry).shaft(m10[i], w10[i], dw10[i])
+        n = entry.gear_ratio
+        assert tau == pytest.approx((m10[i] + exact[i]) / n, rel=1e-13)
+        assert speed == pytest.approx(n * w10[i], rel=1e-15)
+    assert law.armature[0] == pytest.approx(100 * 1e-5) and law.damping[0] == pytest.approx(1e-2)
+    assert law.frictionloss[2] == pytest.approx(4e-3)
+    # the envelope: peak at rest, the line stall (1 - |N w| / no_load) beyond
+    limit = law.torque_limit(np.array([0.0, 0.0, 10.0]))
+    assert limit[2] == pytest.approx(min(0.1, 0.2 * (1 - 40 / 50)))
+    assert np.isinf(limit[1])

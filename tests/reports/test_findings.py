@@ -13,7 +13,7 @@ import pytest
 
 from agile_wrist.cli import main
 from agile_wrist.config.motors import Motor
-from agile_wrist.model import rms
+from agile_wrist.model import MotorLaw, rms
 from agile_wrist.reports.findings import passing_gear_ratios
 
 ROBOT = "robot: {}\n"
@@ -107,7 +107,7 @@ def test_passing_gear_ratios_brackets_the_boundary_of_every_rating():
     low, high = passing_gear_ratios(motor, m10, w10, dw10, t)
 
     def worst(n):
-        tau, w = Motor(gear_ratio=n, rotor_inertia=2e-4).shaft(m10, w10, dw10)
+        tau, w = MotorLaw.of_motor(Motor(gear_ratio=n, rotor_inertia=2e-4)).shaft(m10, w10, dw10)
         return max(np.abs(tau).max() / 0.1, np.abs(w).max() / 40.0)
 
     assert worst(low) <= 1 < worst(low * 0.999) and worst(high) <= 1 < worst(high * 1.001)

@@ -119,6 +119,7 @@ def test_friction_and_rotor_inertia_add_what_their_formulas_give(tmp_path, paper
 
 def test_motor_shaft_formula_term_by_term():
     from agile_wrist.config import Motor
+    from agile_wrist.model import MotorLaw
 
     m10, w10, dw10 = np.array([0.1, -0.2]), np.array([2.0, -3.0]), np.array([5.0, 7.0])
     base = Motor(gear_ratio=10)
@@ -127,8 +128,9 @@ def test_motor_shaft_formula_term_by_term():
         (Motor(gear_ratio=10, viscous_friction=1e-4), 1e-4 * 10 * w10),
         (Motor(gear_ratio=10, coulomb_friction=3e-3), 3e-3 * np.sign(w10)),
     ]:
-        tau, speed = motor.shaft(m10, w10, dw10)
-        assert np.allclose(tau - base.shaft(m10, w10, dw10)[0], extra, rtol=1e-14, atol=0)
+        tau, speed = MotorLaw.of_motor(motor).shaft(m10, w10, dw10)
+        base_tau = MotorLaw.of_motor(base).shaft(m10, w10, dw10)[0]
+        assert np.allclose(tau - base_tau, extra, rtol=1e-14, atol=0)
         assert np.array_equal(speed, 10 * w10)
 
 

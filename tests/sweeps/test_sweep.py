@@ -13,11 +13,11 @@ import time
 import pytest
 import yaml
 
+from agile_wrist import sweep
 from agile_wrist.cli import main
 from agile_wrist.config import read_sweep
 from agile_wrist.config.yamlio import load_yaml
-from agile_wrist.sweeps import sweep
-from agile_wrist.sweeps.case import run_case
+from agile_wrist.usecases.sweep import run_case
 
 distributed = pytest.importorskip("distributed")
 

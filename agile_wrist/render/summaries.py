@@ -1,12 +1,31 @@
-"""The text tables the command line prints: one per kind of result, for a person to read."""
+"""The text the command line prints on stdout: one summary per kind of result, for a person
+to read (`summary(result)`)."""
 
 from __future__ import annotations
+
+from functools import singledispatch
 
 import numpy as np
 
 from ..model import Trajectory, rms
 from ..optimal import OptimizationResult
-from .data import ReportData
+from ..reports import ReportData
+from ..sweeps import SweepResult
+from ..tools import PointKind, WorkspaceMap, solutions_table
+from ..usecases import (
+    AnimateResult,
+    CodegenResult,
+    CommandResult,
+    ExportResult,
+    FkResult,
+    OptimizeResult,
+    ReportResult,
+    SimulateResult,
+    SweepRunResult,
+    TorquesResult,
+    TrackingResult,
+    WorkspaceResult,
+)
 
 
 def torques_summary(traj: Trajectory, source: str, elapsed: float, leg_names) -> str:
@@ -149,4 +168,99 @@ def track_summary(result) -> str:
             f"{1e3 * st['p95']:.3g} ms, max {1e3 * st['max']:.3g} ms; {j['deadline_misses']} "
             f"deadline miss(es); {j['iterations']['mean']:.3g} iterations on average",
         ]
+    )
+
+
+def workspace_summary(ws: WorkspaceMap, source: str, tilt_max_deg: float, roll_deg) -> str:
+    """How many orientations are reachable, serial and parallel singular; the conditioning."""
+    kinds = ws.kind()
+    return (
+        f"workspace of {source}: {kinds.size} orientations (tilt 0..{tilt_max_deg} "
+        f"deg, rolls {list(roll_deg)} deg): {int(ws.reachable.sum())} reachable, "
+        f"{int((kinds == PointKind.SERIAL.value).sum())} serial and "
+        f"{int((kinds == PointKind.PARALLEL.value).sum())} parallel singular; conditioning "
+        f"{ws.conditioning[ws.reachable].min():.3g} .. {ws.conditioning.max():.3g}"
+    )
+
+
+def sweep_summary(result: SweepResult) -> str:
+    """The cases in the database by status, the best case per metric, the Pareto fronts."""
+    counts = result.counts()
+    lines = [
+        f"sweep {result.spec.source}: {len(result.rows)} of {result.total} cases in the "
+        f"database ({result.ran} run now on {result.workers} worker(s) in {result.wall_s:.3g} s"
+        f"{', interrupted' if result.interrupted else ''})",
+        "status: " + ", ".join(f"{k} {v}" for k, v in counts.items()),
+    ]
+    keys = list(result.spec.vary)
+    for metric, row in result.best().items():
+        where = ", ".join(f"{k} = {row[k]}" for k in keys)
+        lines.append(f"best {metric}: {row[metric]:.6g} (case {row['case_id']}: {where})")
+    for i, plot in enumerate(result.spec.plots):
+        if plot.value is None:
+            ids = ", ".join(str(r["case_id"]) for r in result.fronts.get(i, []))
+            lines.append(f"Pareto front of {plot.y} over {plot.x} (both minimised): {ids}")
+    return "\n".join(lines)
+
+
+@singledispatch
+def summary(result: CommandResult) -> str:
+    """What the command prints on stdout for `result`."""
+    return result.message
+
+
+@summary.register
+def _(result: TorquesResult) -> str:
+    return torques_summary(result.trajectory, result.source, result.elapsed_s, result.leg_names)
+
+
+@summary.register
+def _(result: OptimizeResult) -> str:
+    return optimize_summary(result.solution, result.leg_names)
+
+
+@summary.register
+def _(result: ReportResult) -> str:
+    return "" if result.data.reason is not None else report_summary(result.data)
+
+
+@summary.register
+def _(result: SimulateResult) -> str:
+    return simulate_summary(result.simulation)
+
+
+@summary.register
+def _(result: TrackingResult) -> str:
+    return track_summary(result.tracking)
+
+
+@summary.register
+def _(result: WorkspaceResult) -> str:
+    return workspace_summary(result.map, result.source, result.tilt_max_deg, result.roll_deg)
+
+
+@summary.register
+def _(result: SweepRunResult) -> str:
+    return sweep_summary(result.sweep)
+
+
+@summary.register
+def _(result: FkResult) -> str:
+    return solutions_table(result.motors, result.solutions)
+
+
+@summary.register
+def _(result: CodegenResult) -> str:
+    return result.message
+
+
+@summary.register
+def _(result: ExportResult) -> str:
+    return f"wrote {result.out}: {result.message}"
+
+
+@summary.register
+def _(result: AnimateResult) -> str:
+    return (
+        f"wrote {result.out} ({len(result.frames)} frame(s), {result.size[0]}x{result.size[1]} px)"
     )

@@ -1,0 +1,382 @@
+"""The commands: each one's words for the parser, and how its arguments become a call of
+its use case. Shared options (`--out`, `-q`, `--no-plots`) are declared in main.py, once."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import load_config
+from ..reports import DEFAULT_REFINE
+from ..usecases import (
+    CommandResult,
+    animate,
+    codegen,
+    export,
+    fk,
+    optimize,
+    report,
+    simulate,
+    sweep,
+    torques,
+    track,
+    workspace,
+)
+from .progress import Reporter, after_a_second, each_second
+from .types import angle_deg, finite, int_at_least, size, tilt
+
+Option = tuple[tuple[str, ...], dict]
+
+
+@dataclass(frozen=True)
+class Command:
+    """One subcommand. `output`: "folder" (an --out folder published whole), "file" (one
+    --out file), "journal" (the sweep's folder, written as cases finish) or None (stdout
+    only); `plots`: it draws figures (--no-plots); `progress`: the Reporter's words, where it
+    reports progress; `run(args, reporter)`: its use case."""
+
+    name: str
+    help: str
+    description: str
+    positional: tuple[str, str]
+    run: Callable[[argparse.Namespace, Reporter], CommandResult]
+    options: tuple[Option, ...] = ()
+    one_of: tuple[Option, ...] = ()  # a required choice of exactly one of these
+    output: str | None = "folder"
+    out_help: str = "output folder"
+    out_aliases: tuple[str, ...] = ()
+    plots: bool = False
+    progress: dict | None = None
+
+
+def _config(**requires):
+    return lambda args: load_config(args.config, **requires)
+
+
+def _torques(args, reporter):
+    return torques.run(_config(require_motion=True)(args))
+
+
+def _optimize(args, reporter):
+    return optimize.run(_config(require_task=True)(args), progress=reporter)
+
+
+def _report(args, reporter):
+    config = _config(require_motion=args.trajectory is None)(args)
+    return report.run(config, trajectory=args.trajectory, refine=args.refine)
+
+
+def _simulate(args, reporter):
+    config = _config(require_motion=args.trajectory is None)(args)
+    return simulate.run(config, trajectory=args.trajectory, progress=reporter)
+
+
+def _track(args, reporter):
+    return track.run(_config(require_task=True)(args), progress=reporter)
+
+
+def _sweep(args, reporter):
+    return sweep.run(
+        args.sweep,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        progress=reporter,
+    )
+
+
+def _export(args, reporter):
+    out = export.check_out(args.out, args.out_flag)  # before any work, named as typed
+    return export.run(_config()(args), out=out, plant=args.plant)
+
+
+def _codegen(args, reporter):
+    return codegen.run(_config()(args))
+
+
+def _fk(args, reporter):
+    motors = np.radians(args.motors_deg) if args.motors_deg else np.asarray(args.motors, float)
+    return fk.run(_config()(args), motors=motors)
+
+
+def _workspace(args, reporter):
+    return workspace.run(
+        _config()(args),
+        tilt_max_deg=args.tilt_max_deg,
+        tilt_steps=args.tilt_steps,
+        azimuth_steps=args.azimuth_steps,
+        roll_deg=tuple(args.roll_deg),
+        progress=reporter,
+    )
+
+
+def _animate(args, reporter):
+    animate.check_out(args.out, args.frames)  # before the config is read
+    return animate.run(
+        _config()(args),
+        out=args.out,
+        pose_deg=args.pose_deg,
+        trajectory=args.trajectory,
+        frames=args.frames,
+        fps=args.fps,
+        size=args.size,
+    )
+
+
+_CONFIG = "YAML config with a `robot` section"
+_TRAJECTORY = (("--trajectory",), {"metavar": "CSV", "help": "a trajectory file to follow"})
+
+COMMANDS = (
+    Command(
+        "torques",
+        "motor torques for the config's prescribed motion",
+        "Evaluate the config's `motion` with the inverse dynamic model and write "
+        "DIR/torques.csv and plots.",
+        ("config", "YAML config with `robot` and `motion` sections"),
+        _torques,
+        plots=True,
+    ),
+    Command(
+        "optimize",
+        "minimum-time / -torque / -energy reorientation (Ipopt)",
+        "Solve the config's `task` under its `limits` and write DIR/trajectory.csv, "
+        "DIR/solution.json and plots.",
+        ("config", "YAML config with `robot` and `task` (and `limits`, `solver`)"),
+        _optimize,
+        plots=True,
+        progress={"desc": "optimize: solves", "unit": "solve", "notes": True},
+    ),
+    Command(
+        "report",
+        "can these motors drive this motion? (exit 0 yes, 1 no)",
+        "Check the config's `motion`, or a trajectory CSV, against the motors of `limits` and "
+        "`motors`; write DIR/report.html and DIR/report.json.",
+        ("config", "YAML config with `robot` (and `limits`, `motors`, `motion`)"),
+        _report,
+        options=(
+            (("--trajectory",), {"metavar": "CSV", "help": "a trajectory file (t, alpha1..3)"}),
+            (
+                ("--refine",),
+                {
+                    "type": int_at_least(1),
+                    "default": DEFAULT_REFINE,
+                    "metavar": "F",
+                    "help": "instants checked per sample interval (1: the samples only)",
+                },
+            ),
+            (("--pdf",), {"action": "store_true", "help": "also write DIR/report.pdf"}),
+        ),
+        plots=True,
+    ),
+    Command(
+        "simulate",
+        "closed loop: does the plant as built follow the motion? (exit 0 yes, 1 no)",
+        "Drive the plant of the `simulate` section (the robot and motors as built) along the "
+        "config's `motion` or a trajectory file, with its controller at its rate; write "
+        "DIR/simulation.csv, DIR/simulation.json and plots.",
+        ("config", "YAML config with `robot`, `simulate` (and `motion`)"),
+        _simulate,
+        options=(_TRAJECTORY,),
+        plots=True,
+        progress={
+            "desc": "simulate",
+            "unit": "period",
+            "delay": 1.0,
+            "plain": after_a_second(lambda d, n: f"simulated {d} / {n} control periods"),
+        },
+    ),
+    Command(
+        "track",
+        "receding-horizon tracking of a moving target on the simulated plant",
+        "Keep the camera on task.target (objective: min_tracking), re-planning every "
+        "tracking.interval over tracking.horizon nodes, on the plant and controller of the "
+        "`simulate` section; write DIR/track.csv, DIR/track.json and plots.",
+        ("config", "YAML config with `robot`, `task` (min_tracking), `tracking`"),
+        _track,
+        plots=True,
+        progress={
+            "desc": "track: re-plans",
+            "unit": "plan",
+            "delay": 1.0,
+            "plain": after_a_second(lambda d, n: f"re-planned {d} / {n} times", every=50),
+        },
+    ),
+    Command(
+        "sweep",
+        "design sweeps: every case of a sweep file, on a local or your Dask cluster",
+        "Run the base config of SWEEP.yaml with the varied keys set, case by case, on Dask; "
+        "write DIR/sweep.db (SQLite, as cases finish), DIR/sweep.csv, plots.",
+        ("sweep", "YAML sweep file (base, run, vary, sample, plots)"),
+        _sweep,
+        options=(
+            (
+                ("--workers",),
+                {
+                    "type": int_at_least(1),
+                    "metavar": "N",
+                    "help": "local worker processes (default: one per core)",
+                },
+            ),
+            (
+                ("--scheduler",),
+                {"metavar": "ADDRESS", "help": "a running Dask scheduler, e.g. tcp://host:8786"},
+            ),
+            (("--resume",), {"action": "store_true", "help": "skip the cases in sweep.db"}),
+        ),
+        output="journal",
+        plots=True,
+        progress={"desc": "sweep", "unit": "case", "postfix": True, "plain": each_second("sweep")},
+    ),
+    Command(
+        "export",
+        "the robot as a MuJoCo model (MJCF)",
+        "Write the robot as MJCF: leg A in the tree up to the platform, legs B and C closed by "
+        "connect equalities, motors on the phi10 joints.",
+        ("config", _CONFIG),
+        _export,
+        options=(
+            (
+                ("--plant",),
+                {"action": "store_true", "help": "export simulate.plant (the robot as built)"},
+            ),
+        ),
+        output="file",
+        out_help="the MJCF file to write (FILE.xml)",
+        out_aliases=("--mjcf",),
+    ),
+    Command(
+        "codegen",
+        "the inverse dynamics as a self-contained C file (feed-forward of a controller)",
+        "Write DIR/inverse_dynamics.c and DIR/inverse_dynamics.h: the robot's inverse dynamics "
+        "in CasADi's calling convention, plus inverse_dynamics_batch().",
+        ("config", _CONFIG),
+        _codegen,
+    ),
+    Command(
+        "fk",
+        "forward kinematics: every platform orientation for three motor angles",
+        "Print every assembly mode (up to eight), the one reached from the home pose first.",
+        ("config", _CONFIG),
+        _fk,
+        options=((("--json",), {"action": "store_true", "help": "a JSON list of solutions"}),),
+        one_of=(
+            (
+                ("--motors",),
+                {
+                    "nargs": 3,
+                    "type": finite,
+                    "metavar": ("A", "B", "C"),
+                    "help": "motor angles phi10 [rad]",
+                },
+            ),
+            (
+                ("--motors-deg",),
+                {
+                    "nargs": 3,
+                    "type": finite,
+                    "metavar": ("A", "B", "C"),
+                    "help": "motor angles phi10 [deg]",
+                },
+            ),
+        ),
+        output=None,
+    ),
+    Command(
+        "workspace",
+        "workspace and singularity maps over a tilt cone",
+        "Conditioning, serial/parallel singularities, holding torque and (with limits.torque) "
+        "the acceleration from rest, over camera-axis tilt, azimuth and roll; "
+        "DIR/workspace.csv and polar maps.",
+        ("config", _CONFIG),
+        _workspace,
+        options=(
+            (
+                ("--tilt-max-deg",),
+                {
+                    "type": tilt,
+                    "default": workspace.DEFAULT_TILT_MAX_DEG,
+                    "help": "largest tilt of the camera axis from the base z axis [deg]",
+                },
+            ),
+            (
+                ("--tilt-steps",),
+                {
+                    "type": int_at_least(2),
+                    "default": workspace.DEFAULT_TILT_STEPS,
+                    "help": "tilts from 0 to the largest",
+                },
+            ),
+            (
+                ("--azimuth-steps",),
+                {
+                    "type": int_at_least(3),
+                    "default": workspace.DEFAULT_AZIMUTH_STEPS,
+                    "help": "azimuths around the circle",
+                },
+            ),
+            (
+                ("--roll-deg",),
+                {
+                    "type": angle_deg,
+                    "nargs": "+",
+                    "default": list(workspace.DEFAULT_ROLL_DEG),
+                    "help": "rolls about the camera axis, one map each [deg]",
+                },
+            ),
+        ),
+        plots=True,
+        progress={"desc": "workspace", "unit": "pt"},
+    ),
+    Command(
+        "animate",
+        "draw the wrist at a pose or animate a motion",
+        "A 3-D drawing (.png) at --pose-deg, or an animation (.gif, or .mp4 with ffmpeg) of "
+        "--trajectory or the config's motion.",
+        ("config", _CONFIG),
+        _animate,
+        options=(
+            (("--trajectory",), {"metavar": "CSV", "help": "a trajectory file to animate"}),
+            (
+                ("--pose-deg",),
+                {
+                    "type": finite,
+                    "nargs": 3,
+                    "metavar": ("A1", "A2", "A3"),
+                    "help": "one pose to draw: Euler angles alpha1..3 [deg]",
+                },
+            ),
+            (
+                ("--frames",),
+                {
+                    "type": int_at_least(1),
+                    "default": 60,
+                    "help": "frames, evenly spread over the motion",
+                },
+            ),
+            (
+                ("--fps",),
+                {
+                    "type": int_at_least(1, 240),
+                    "default": 20,
+                    "help": "frames per second of the animation",
+                },
+            ),
+            (
+                ("--size",),
+                {
+                    "type": size,
+                    "default": "640x480",
+                    "metavar": "WxH",
+                    "help": "picture size [pixels]",
+                },
+            ),
+        ),
+        output="file",
+        out_help="FILE.gif, FILE.mp4 or FILE.png",
+        progress={"desc": "animate", "unit": "frame"},
+    ),
+)

@@ -1,0 +1,119 @@
+"""`simulate`: drive the closed loop along the reference, then judge what the plant did
+(tracked, exceeded its pointing bound, or stopped at a singularity), with the errors."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..config import DEFAULT_CAMERA_AXIS, Config
+from ..errors import MotionError
+from .reference import reference_from
+from .result import SimulationResult, SimulationStatus, errors
+from .run import simulate_loop
+
+
+def simulate(
+    config: Config,
+    trajectory: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimulationResult:
+    """Drive the config's plant along the reference (a trajectory file, or the config's
+    `motion`) with the `simulate` section's controller. Never raises for a plant that fails
+    to follow: the result's status says (tracked, exceeded, singular) and why.
+    `progress(done, total)` is told the control periods simulated so far."""
+    sim = config.simulate
+    camera_axis = config.task.camera_axis if config.task is not None else DEFAULT_CAMERA_AXIS
+    reference = reference_from(config, trajectory)
+    raw = simulate_loop(config, reference, camera_axis=camera_axis, progress=progress)
+    s, ref = raw["samples"], raw["reference"]
+    t, x = s["t"], s["x"]
+
+    status, message = SimulationStatus.TRACKED, ""
+    finite = np.isfinite(x).all(axis=1) & np.isfinite(s["tau"]).all(axis=1)
+    keep = int(np.argmin(finite)) if not finite.all() else t.size
+    try:
+        raw["plant_model"].evaluate(
+            t[:keep],
+            x[:keep, :3],
+            x[:keep, 3:],
+            np.zeros((keep, 3)),
+            min_conditioning=sim.min_conditioning,
+        )
+    except MotionError as exc:
+        keep = int(np.searchsorted(t, exc.t))
+        status, message = SimulationStatus.SINGULAR, f"the plant stopped: {exc}"
+    if status is SimulationStatus.TRACKED and keep < t.size:
+        status = SimulationStatus.SINGULAR
+        message = (
+            f"the plant's state became non-finite at t = {t[keep]:.6g} s: a singularity "
+            "between two control samples, or the integration diverged (try a smaller step)"
+        )
+    keep = max(keep, 1)
+    cut = slice(0, keep)
+    alpha, alpha_ref = x[cut, :3], ref.alpha[cut]
+    pointing, orientation = errors(
+        alpha,
+        alpha_ref,
+        raw["plant_model"].camera_path(alpha, camera_axis),
+        raw["nominal_model"].camera_path(alpha_ref, camera_axis),
+    )
+    saturated = s["saturated"][cut] > 0.5
+    worst = int(np.argmax(pointing))
+    if status is SimulationStatus.TRACKED:
+        bound = sim.max_pointing_error
+        if bound is not None and pointing[worst] > bound:
+            status = SimulationStatus.EXCEEDED
+            message = (
+                f"the pointing error reaches {np.degrees(pointing[worst]):.4g} deg at t = "
+                f"{t[worst]:.4g} s, above simulate.max_pointing_error "
+                f"{np.degrees(bound):.4g} deg"
+            )
+        else:
+            message = (
+                f"the plant followed the reference: pointing error at most "
+                f"{np.degrees(pointing[worst]):.4g} deg (t = {t[worst]:.4g} s)"
+            )
+    busy = [leg for leg, on in zip("ABC", saturated.any(axis=0), strict=True) if on]
+    if busy:
+        message += f"; motor(s) {', '.join(busy)} saturated"
+    ctrl = sim.controller
+    info = {
+        "wall_time_s": raw["wall_time_s"],
+        "build_time_s": raw["build_time_s"],
+        "realtime_factor": float((t[keep - 1] - t[0]) / max(raw["wall_time_s"], 1e-12)),
+        "control_rate": sim.control_rate,
+        "step": sim.step,
+        "substeps": sim.substeps,
+        "controller": {
+            "feedforward": ctrl.feedforward,
+            "kp": raw["kp"].tolist(),
+            "kd": raw["kd"].tolist(),
+            "bandwidth_hz": ctrl.bandwidth_hz,
+            "derivative_cutoff_hz": ctrl.derivative_cutoff_hz,
+        },
+        "encoder_quantum_rad": None if raw["quantum"] is None else raw["quantum"].tolist(),
+        "coulomb_speed": sim.coulomb_speed,
+        "reference": reference.source,
+        "reference_duration_s": reference.duration,
+    }
+    return SimulationResult(
+        status,
+        message,
+        t[cut],
+        alpha,
+        x[cut, 3:],
+        alpha_ref,
+        s["phi10"][cut],
+        s["phi10_ref"][cut],
+        s["w10"][cut],
+        s["tau_cmd"][cut],
+        s["tau"][cut],
+        saturated,
+        pointing,
+        orientation,
+        raw["plant_params"].joint_limit(),
+        info,
+    )

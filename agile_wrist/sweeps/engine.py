@@ -1,0 +1,200 @@
+"""The sweep driver: submit every case to Dask (distributed.as_completed), journal each row
+as it comes, then write DIR/sweep.csv. The case function is given by the caller; the driver
+knows nothing of what a case runs."""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from ..config import Plot, SweepSpec, load_yaml, parse_config, read_sweep
+from ..errors import ConfigError
+from ..publish import cannot_create
+from .case import with_values
+from .result import SweepResult, pareto
+from .store import CaseStore
+
+
+def check_keys(spec: SweepSpec, base: dict) -> None:
+    """Every varied key must be a key of the config schema (exit 2 before anything runs); a
+    value of the right key that is invalid only makes its cases bad_input rows."""
+    try:
+        parse_config(base, source=spec.base)
+    except ConfigError as exc:
+        raise ConfigError(
+            "base",
+            "a valid config",
+            str(spec.base),
+            source=str(spec.source),
+            message=f"the base config is not valid: {exc}",
+        ) from None
+    for key, values in spec.vary.items():
+        first = values.start if hasattr(values, "start") else values[0]
+        try:
+            parse_config(with_values(base, {key: first}), source=spec.base)
+        except ConfigError as exc:
+            twin = key[:-4] if key.endswith("_deg") else key + "_deg"
+            if "unknown key" in str(exc) and exc.path in (key, twin):
+                raise ConfigError(
+                    f"vary.{key}",
+                    "a key of the config schema",
+                    key,
+                    spec.lines.get(key),
+                    source=str(spec.source),
+                    message=f"{key} is not a config key: {exc}",
+                ) from None
+
+
+def sweep(
+    spec: SweepSpec | str | Path,
+    out: str | Path,
+    case: Callable[..., dict],
+    *,
+    client=None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Callable[[int, int, int, float], None] | None = None,
+) -> SweepResult:
+    """Run `case(case_id, values, base, base_path, run)` for every case of `spec` on Dask (the
+    given `client`, the cluster at `scheduler`, or a LocalCluster of `workers`
+    single-threaded worker processes, one per core by default), writing DIR/sweep.db as cases
+    finish, then DIR/sweep.csv. `case` must be importable on the workers (a module-level
+    function) and return the case's row. `progress(done, failed, total, elapsed)` is told
+    each finished case. Ctrl-C keeps every finished row."""
+    from distributed import Client, LocalCluster, as_completed
+
+    spec = spec if isinstance(spec, SweepSpec) else read_sweep(spec)
+    base = load_yaml(spec.base)
+    check_keys(spec, base)
+    out = Path(out)
+    db = out / "sweep.db"
+    if db.exists() and not resume:
+        raise ConfigError(
+            "--out",
+            "a folder without a sweep.db, or --resume",
+            str(out),
+            message=f"{db} exists: give --resume to continue that sweep, or another --out",
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise cannot_create(out, exc) from None
+    cases = spec.cases()
+    store = CaseStore(db, list(spec.vary), spec.metrics)
+    done = store.done()
+    todo = [(i, c) for i, c in enumerate(cases) if i not in done]
+    cluster = None
+    own_client = client is None
+    quiet = {name: logging.getLogger(name) for name in ("distributed", "tornado", "bokeh")}
+    levels = {name: log.level for name, log in quiet.items()}
+    for log in quiet.values():
+        log.setLevel(logging.WARNING)
+    start = time.perf_counter()
+    interrupted, ran, failed = False, 0, 0
+    try:
+        if client is None and todo:
+            if scheduler:
+                client = Client(scheduler, timeout=30)
+            else:
+                cluster = LocalCluster(
+                    n_workers=workers or os.cpu_count() or 1,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",  # a free port: clusters side by side never clash
+                    silence_logs=logging.WARNING,
+                )
+                client = Client(cluster)
+        n_workers = len(client.scheduler_info()["workers"]) if client is not None else 0
+        if todo:
+            # a key of its own (hash=False): two sweeps of one base on one client must not share
+            # the scattered data, or releasing the first one cancels the second one's cases
+            base_future = client.scatter(base, broadcast=True, hash=False)
+            futures = [
+                client.submit(
+                    case,
+                    i,
+                    values,
+                    base_future,
+                    str(spec.base),
+                    spec.run.value,
+                    key=f"case-{spec.run.value}-{i}-{os.getpid()}-{start}",
+                    retries=spec.retries,
+                    pure=False,
+                )
+                for i, values in todo
+            ]
+            by_key = {f.key: (i, values) for f, (i, values) in zip(futures, todo, strict=True)}
+            for future in as_completed(futures):
+                i, values = by_key[future.key]
+                try:
+                    row = future.result()
+                except Exception as exc:  # the case's worker died more often than allowed
+                    row = {
+                        "case_id": i,
+                        **values,
+                        "status": "error",
+                        "message": f"{type(exc).__name__}: {exc}"[:2000],
+                    }
+                if row["status"] in ("bad_input", "error"):
+                    failed += 1
+                store.add(row)
+                ran += 1
+                if progress is not None:
+                    progress(len(done) + ran, failed, len(cases), time.perf_counter() - start)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if own_client and client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+        for name, log in quiet.items():
+            log.setLevel(levels[name])
+    rows = store.rows()
+    store.close()
+    result = SweepResult(
+        spec,
+        rows,
+        len(cases),
+        ran,
+        interrupted,
+        time.perf_counter() - start,
+        n_workers if todo else 0,
+    )
+    for i, plot in enumerate(spec.plots):
+        if plot.value is None:
+            result.fronts[i] = pareto([r for r in rows if r["status"] == "ok"], plot.x, plot.y)
+    _write_outputs(result, out)
+    return result
+
+
+def _write_outputs(result: SweepResult, out: Path) -> None:
+    """DIR/sweep.csv: the table, ordered by case_id; empty cells where a value does not exist;
+    written whole."""
+    from ..publish import atomic_write_text
+
+    cols = result.rows[0].keys() if result.rows else ["case_id"]
+    lines = [",".join(cols)]
+    for r in result.rows:
+        cells = []
+        for c in cols:
+            v = r.get(c)
+            if v is None:
+                cells.append("")
+            elif isinstance(v, float):
+                cells.append(repr(v))
+            else:
+                text = str(v).replace('"', '""')
+                cells.append(f'"{text}"' if ("," in text or '"' in text or "\n" in text) else text)
+        lines.append(",".join(cells))
+    atomic_write_text(out / "sweep.csv", "\n".join(lines) + "\n")
+
+
+def plot_file_name(i: int, plot: Plot) -> str:
+    """The file of the sweep's plot i (the command line draws them with plotting.py)."""
+    parts = [plot.value or plot.y, "over", plot.x] + ([plot.y] if plot.value else [])
+    return f"plot{i + 1}_" + "_".join(p.replace(".", "-") for p in parts) + ".png"

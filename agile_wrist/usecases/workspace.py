@@ -1,0 +1,81 @@
+"""`agile-wrist workspace`: conditioning, singularities, holding torque and acceleration from
+rest over a cone of camera-axis tilts, azimuths and rolls."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import DEFAULT_CAMERA_AXIS, Config
+from ..errors import ConfigError
+from ..model import Model
+from ..tools import PointKind, WorkspaceMap, workspace_csv, workspace_map
+from .base import CommandResult, Progress
+
+MAX_MAP_POINTS = 200_000
+DEFAULT_TILT_MAX_DEG = 60.0
+DEFAULT_TILT_STEPS = 13
+DEFAULT_AZIMUTH_STEPS = 36
+DEFAULT_ROLL_DEG = (-30.0, 0.0, 30.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorkspaceResult(CommandResult):
+    map: WorkspaceMap
+    tilt_max_deg: float
+    roll_deg: tuple[float, ...]
+
+    def metrics(self) -> dict[str, float | None]:
+        ws = self.map
+        cond = ws.conditioning[ws.reachable]
+        kinds = ws.kind()
+        singular = (kinds == PointKind.SERIAL.value) | (kinds == PointKind.PARALLEL.value)
+        return {
+            "conditioning_min": cond.min() if cond.size else 0.0,
+            "conditioning_mean": cond.mean() if cond.size else 0.0,
+            "conditioning_median": float(np.median(cond)) if cond.size else 0.0,
+            "singular_share": singular.mean(),
+            "reachable_share": ws.reachable.mean(),
+        }
+
+    def tables(self):
+        return {"workspace.csv": workspace_csv(self.map)}
+
+
+def run(
+    config: Config,
+    *,
+    tilt_max_deg: float = DEFAULT_TILT_MAX_DEG,
+    tilt_steps: int = DEFAULT_TILT_STEPS,
+    azimuth_steps: int = DEFAULT_AZIMUTH_STEPS,
+    roll_deg: tuple[float, ...] = DEFAULT_ROLL_DEG,
+    model: Model | None = None,
+    progress: Progress | None = None,
+) -> WorkspaceResult:
+    """The map; at most MAX_MAP_POINTS orientations (checked before any work)."""
+    points = tilt_steps * azimuth_steps * len(roll_deg)
+    if points > MAX_MAP_POINTS:
+        raise ConfigError(
+            "--tilt-steps",
+            f"at most {MAX_MAP_POINTS:,} orientations (tilt x azimuth x roll steps)",
+            points,
+            message=f"{points:,} orientations would take about {points * 40e-6:.3g} s and "
+            f"{points * 3e-3 / 1e3:.3g} GB; at most {MAX_MAP_POINTS:,} (fewer --tilt-steps, "
+            "--azimuth-steps or --roll-deg)",
+        )
+    camera = config.task.camera_axis if config.task is not None else DEFAULT_CAMERA_AXIS
+    tell = None if progress is None else (lambda done, total: progress(done, total, ""))
+    ws = workspace_map(
+        model or Model(config.robot),
+        tilt_max=np.radians(tilt_max_deg),
+        tilt_steps=tilt_steps,
+        azimuth_steps=azimuth_steps,
+        rolls=np.radians(roll_deg),
+        camera_axis=camera,
+        torque_limits=config.limits.torque,
+        progress=tell,
+    )
+    return WorkspaceResult(
+        source=str(config.source), map=ws, tilt_max_deg=tilt_max_deg, roll_deg=tuple(roll_deg)
+    )
