@@ -160,6 +160,7 @@ def bench_simulation(args) -> None:
                 },
             },
         ),
+        ("1 kHz, feed-forward updated at 10 kHz", {"control_rate": 1000, "feedforward_rate": 1e4}),
         ("2 kHz control, 5e-5 s steps", {"control_rate": 2000}),
         ("1 kHz control, 2e-4 s steps", {"control_rate": 1000, "step": 2e-4}),
     ]

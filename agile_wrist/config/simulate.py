@@ -45,6 +45,7 @@ class SimulateConfig:
     max_pointing_error: float | None = None  # [rad]
     coulomb_speed: float = 1e-2  # [rad/s] motor shaft: c tanh(w / coulomb_speed)
     min_conditioning: float = 1e-3  # the plant stops below this singularity measure
+    feedforward_rate: float | None = None  # [Hz], a multiple of control_rate; None: the same
 
     @property
     def period(self) -> float:
@@ -53,6 +54,18 @@ class SimulateConfig:
     @property
     def substeps(self) -> int:
         return int(round(self.period / self.step))
+
+    @property
+    def feedforward_pieces(self) -> int:
+        """Feed-forward updates per control period (each held over its piece)."""
+        if self.feedforward_rate is None:
+            return 1
+        return int(round(self.feedforward_rate / self.control_rate))
+
+    @property
+    def sample_period(self) -> float:
+        """The time between two samples (rows) of a simulation: one held piece [s]."""
+        return self.period / self.feedforward_pieces
 
 
 def _gains(sec: Section) -> ControllerConfig:
@@ -118,6 +131,7 @@ def read_simulate(
             step,
         )
     settle = sec.number("settle", d.settle, minimum=0.0, maximum=1e4, unit=" [s]")
+    ff_rate = _feedforward_rate(sec, rate, step)
     ctrl_sec = sec.section("controller")
     controller = ControllerConfig() if ctrl_sec is None else _gains(ctrl_sec)
     plant_robot, plant_motors = robot, motors
@@ -157,4 +171,31 @@ def read_simulate(
         max_err,
         coulomb_speed,
         min_cond,
+        ff_rate,
     )
+
+
+def _feedforward_rate(sec: Section, rate: float, step: float) -> float | None:
+    """simulate.feedforward_rate: a whole multiple of control_rate whose period the step
+    divides (each held piece is a whole number of steps)."""
+    if not sec.has("feedforward_rate"):
+        return None
+    ff = sec.number(
+        "feedforward_rate", None, minimum=0.0, strict_min=True, maximum=1e7, unit=" [Hz]"
+    )
+    pieces = ff / rate
+    if abs(pieces - round(pieces)) > 1e-9 * pieces or round(pieces) < 1:
+        raise sec.error(
+            "feedforward_rate",
+            f"a whole multiple of simulate.control_rate ({rate:g} Hz)",
+            ff,
+        )
+    steps = (1.0 / ff) / step
+    if abs(steps - round(steps)) > 1e-6 * steps or round(steps) < 1:
+        raise sec.error(
+            "feedforward_rate",
+            f"a rate whose period 1 / feedforward_rate is a whole number of steps "
+            f"(simulate.step = {step:g} s)",
+            ff,
+        )
+    return float(round(pieces) * rate)

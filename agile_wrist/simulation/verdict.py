@@ -10,6 +10,7 @@ import numpy as np
 
 from ..config import DEFAULT_CAMERA_AXIS, Config
 from ..errors import MotionError
+from ..model import LEG_NAMES
 from .reference import reference_from
 from .result import SimulationResult, SimulationStatus, errors
 from .run import simulate_loop
@@ -49,8 +50,10 @@ def simulate(
         status = SimulationStatus.SINGULAR
         message = (
             f"the plant's state became non-finite at t = {t[keep]:.6g} s: a singularity "
-            "between two control samples, or the integration diverged (try a smaller step)"
+            "between two samples, or the integration diverged (try a smaller step)"
         )
+        if keep > 0:
+            message += "; " + _nearest_singularity(raw["plant_model"], t, x, keep - 1)
     keep = max(keep, 1)
     cut = slice(0, keep)
     alpha, alpha_ref = x[cut, :3], ref.alpha[cut]
@@ -85,6 +88,7 @@ def simulate(
         "build_time_s": raw["build_time_s"],
         "realtime_factor": float((t[keep - 1] - t[0]) / max(raw["wall_time_s"], 1e-12)),
         "control_rate": sim.control_rate,
+        "feedforward_rate": sim.control_rate * sim.feedforward_pieces,
         "step": sim.step,
         "substeps": sim.substeps,
         "controller": {
@@ -116,4 +120,27 @@ def simulate(
         orientation,
         raw["plant_params"].joint_limit(),
         info,
+    )
+
+
+def _nearest_singularity(model, t, x, i: int) -> str:
+    """Which measure was closest to a singularity at the last finite sample i: a leg's serial
+    measure, or the wrist Jacobian's conditioning (a parallel singularity of legs A, B, C)."""
+    row = slice(i, i + 1)
+    try:
+        traj = model.evaluate(
+            t[row], x[row, :3], x[row, 3:], np.zeros((1, 3)), min_conditioning=0.0
+        )
+    except MotionError as exc:
+        return str(exc)
+    serial = np.abs(traj.leg_det[0])
+    leg = int(np.argmin(serial))
+    if serial[leg] <= traj.conditioning[0]:
+        return (
+            f"at t = {t[i]:.6g} s leg {LEG_NAMES[leg]} was nearest a serial singularity "
+            f"(|z1 . (z2 x z3)| = {serial[leg]:.3g})"
+        )
+    return (
+        f"at t = {t[i]:.6g} s the wrist was nearest a parallel singularity (legs A, B, C: "
+        f"inverse condition number {traj.conditioning[0]:.3g})"
     )

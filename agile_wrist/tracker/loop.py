@@ -156,7 +156,7 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
     wall = time.perf_counter() - wall_start
 
     x = np.vstack(samples["x"])
-    t = np.arange(x.shape[0]) * sim.period
+    t = np.arange(x.shape[0]) * sim.sample_period
     tau = np.vstack(samples["tau"])
     keep = t.size
     try:

@@ -107,16 +107,30 @@ def test_kinetic_energy_is_kept_to_the_integrators_order(tmp_path):
 
 # -- a perfect plant ------------------------------------------------------------------------
 def test_perfect_plant_follows_on_feed_forward_alone():
-    """The nominal model's torques alone keep a perfect plant on the reference (to round-off),
-    as long as the open loop allows: 0.5 s."""
-    cfg = config(
-        {"settle": 0.0, "controller": {"kp": [0, 0, 0], "kd": [0, 0, 0]}},
-        motion={"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0, "duration": 0.5},
-    )
-    result = simulate(cfg)
-    assert result.ok
-    assert max_deg(result.orientation_error) < 1e-6
-    assert max_deg(result.pointing_error) < 1e-6
+    """The nominal model's torques alone keep a perfect plant on the reference as long as the
+    open loop allows (0.5 s), within what holding them over each control period costs.
+
+    The feed-forward is held at each period's middle, as a digital controller holds its
+    command: the hold leaves an error of second order in the period, about T^2 / 24 of the
+    torque's change, which the open-loop unstable wrist grows. Measured: 5.3e-4 deg at 1 kHz
+    over 0.5 s, exactly 4x less at 2 kHz, and 100x less with the feed-forward updated at
+    10 kHz. The test asserts 1e-3 deg at 1 kHz and the second order (a ratio of 4 +- 2 %)."""
+
+    def run(**sim):
+        cfg = config(
+            {"settle": 0.0, "controller": {"kp": [0, 0, 0], "kd": [0, 0, 0]}, **sim},
+            motion={"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0, "duration": 0.5},
+        )
+        result = simulate(cfg)
+        assert result.ok
+        return max_deg(result.orientation_error), max_deg(result.pointing_error)
+
+    orientation, pointing = run()
+    assert 1e-5 < orientation < 1e-3 and pointing < 1e-3
+    faster, _ = run(control_rate=2000)
+    assert orientation / faster == pytest.approx(4.0, rel=0.02)
+    updated, _ = run(feedforward_rate=10_000)
+    assert orientation / updated == pytest.approx(100.0, rel=0.05)
 
 
 def test_perfect_plant_with_pd_follows_the_whole_motion():
@@ -330,6 +344,10 @@ def test_simulate_follows_a_trajectory_file(tmp_path):
         ("simulate: {initial_error_deg: [1, 2]}\n", "simulate.initial_error_deg"),
         ("simulate: {max_pointing_error_deg: -1}\n", "simulate.max_pointing_error_deg"),
         ("simulate: {controler: {}}\n", "simulate.controler"),
+        ("simulate: {feedforward_rate: 1500}\n", "simulate.feedforward_rate"),
+        ("simulate: {feedforward_rate: 500}\n", "simulate.feedforward_rate"),
+        ("simulate: {feedforward_rate: 30000}\n", "simulate.feedforward_rate"),
+        ("simulate: {feedforward_rate: -1}\n", "simulate.feedforward_rate"),
     ],
 )
 def test_bad_simulate_sections_exit_2_name_the_key_and_write_nothing(
@@ -341,6 +359,22 @@ def test_bad_simulate_sections_exit_2_name_the_key_and_write_nothing(
     assert needle in capsys.readouterr().err
     assert not out.exists()
     assert [p.name for p in tmp_path.iterdir()] == ["sim.yaml"]
+
+
+def test_feedforward_rate_writes_a_row_per_update_and_holds_each(tmp_path, capsys):
+    """simulation.csv has a row at each feed-forward update; the command changes from row to
+    row and the PD part only at the control samples (every 10th row)."""
+    text = (
+        "robot: {}\nmotion: {amplitude_deg: [5, 10, 15], period: 3.0, duration: 0.2}\n"
+        "simulate: {feedforward_rate: 10000, settle: 0.0}\n"
+    )
+    out = tmp_path / "out"
+    assert main(["simulate", str(write(tmp_path, text)), "--out", str(out), "--no-plots"]) == 0
+    rows = np.loadtxt(out / "simulation.csv", delimiter=",", skiprows=1)
+    summary = json.loads((out / "simulation.json").read_text())
+    assert summary["feedforward_rate"] == 10000 and summary["control_rate"] == 1000
+    assert rows.shape[0] == 2001 and np.allclose(np.diff(rows[:, 0]), 1e-4, rtol=1e-9)
+    capsys.readouterr()
 
 
 def test_bad_trajectory_file_exits_2_and_writes_nothing(tmp_path, capsys):

@@ -80,25 +80,19 @@ def test_mujoco_inverse_dynamics_equals_the_projects(which, asymmetric_data):
     assert np.abs(traj.tau).max() > 0.05
 
 
-def test_mujoco_forward_follows_the_simulators_motion():
-    """MuJoCo driven by the tau columns (PD only, so each is held over its control period),
-    restarted from the simulator's state every 0.2 s, stays on the simulator's motion."""
-    data = {
-        "robot": {"payload": PAYLOAD},
-        "motion": {"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0},
-        "simulate": {"controller": {"feedforward": False, "bandwidth_hz": 20}, "settle": 0.0},
-    }
-    cfg = parse_config(data, require_motion=True)
-    result = simulate(cfg)
-    assert result.ok and result.pointing_error.max() > 1e-3  # a motion worth following
-    m = mujoco.MjModel.from_xml_string(mjcf(cfg.robot, timestep=cfg.simulate.step))
+def _replay(cfg, result, every: float) -> float:
+    """The largest gap [deg] between the simulator's motion and a MuJoCo forward simulation
+    of the exported plant driven by the rows' tau columns, each held until the next row,
+    restarted from the simulator's state every `every` seconds."""
+    m = mujoco.MjModel.from_xml_string(mjcf(cfg.plant_robot, timestep=cfg.simulate.step))
     d = mujoco.MjData(m)
-    model, sel = Model(cfg.robot), tree_index(m)
+    model, sel = Model(cfg.plant_robot), tree_index(m)
     platform = m.body("platform").id
-    steps = cfg.simulate.substeps
+    dt = result.t[1] - result.t[0]
+    restart, steps = int(round(every / dt)), int(round(dt / cfg.simulate.step))
     worst = 0.0
     for i in range(result.t.size - 1):
-        if i % 200 == 0:
+        if i % restart == 0:
             start = model.evaluate(
                 result.t[i : i + 1],
                 result.alpha[i : i + 1],
@@ -113,7 +107,75 @@ def test_mujoco_forward_follows_the_simulators_motion():
             mujoco.mj_step(m, d)
         alpha = euler_from_matrix(d.xmat[platform].reshape(3, 3).T)
         worst = max(worst, np.abs(alpha - result.alpha[i + 1]).max())
-    assert np.degrees(worst) < 1e-5
+    return float(np.degrees(worst))
+
+
+@pytest.mark.parametrize("feedforward_rate", [None, 10_000.0], ids=["default", "ff-10kHz"])
+def test_mujoco_replays_the_simulators_motion_from_its_torque_rows(
+    feedforward_rate, asymmetric_data
+):
+    """The default controller (feed-forward plus PD, 1 kHz, 1e-4 s steps) on an asymmetric
+    plant whose payload is 50 % heavier, its centre of mass 7 mm off: MuJoCo driven by the
+    tau columns of the rows, held between rows, stays on the simulator's motion (within 1e-6
+    deg restarted every 0.1 s, 1e-5 deg every 0.2 s). Before the torque was held per row, the
+    feed-forward changed at every RK4 stage and the rows did not hold what drove the plant:
+    0.0115 and 0.077 deg on this motion."""
+    data = asymmetric_data
+    payload = data["robot"]["payload"]
+    heavier = {**payload, "mass": 1.5 * payload["mass"]}
+    heavier["com"] = [payload["com"][0] + 0.007, *payload["com"][1:]]
+    data["motion"] = {"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0}
+    data["simulate"] = {"settle": 0.0, "plant": {"robot": {"payload": heavier}}}
+    if feedforward_rate is not None:
+        data["simulate"]["feedforward_rate"] = feedforward_rate
+    cfg = parse_config(data, require_motion=True)
+    assert cfg.simulate.controller.feedforward  # the default path
+    result = simulate(cfg)
+    assert result.ok and result.pointing_error.max() > np.radians(0.01)  # the plant differs
+    rows_per_s = feedforward_rate or cfg.simulate.control_rate
+    assert result.t[1] - result.t[0] == pytest.approx(1 / rows_per_s, rel=1e-12)
+    assert _replay(cfg, result, 0.1) < 1e-6
+    assert _replay(cfg, result, 0.2) < 1e-5
+
+
+def test_a_plant_with_motors_replays_from_its_command_rows(asymmetric_data):
+    """With rotor inertia and viscous friction, the torque on a link is not constant over a
+    row; the motors' command (tau_cmd, held per row) is. MuJoCo's exported plant carries the
+    same motor law (armature N^2 J, damping N^2 b on phi10) and, driven by tau_cmd, replays
+    the motion; the link torques tau are the rows' means and do not."""
+    data = asymmetric_data
+    data["motors"] = {
+        "default": {"gear_ratio": 10, "rotor_inertia": 2e-6, "viscous_friction": 1e-5}
+    }
+    data["motion"] = {"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0, "duration": 1.0}
+    heavier = {**data["robot"]["payload"], "mass": 0.45}
+    data["simulate"] = {"settle": 0.0, "plant": {"robot": {"payload": heavier}}}
+    cfg = parse_config(data, require_motion=True)
+    result = simulate(cfg)
+    assert result.ok and np.abs(result.tau_cmd - result.tau).max() > 1e-4  # the motors' losses
+    xml = mjcf(cfg.plant_robot, cfg.limits, cfg.plant_motors, timestep=cfg.simulate.step)
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    model, sel = Model(cfg.plant_robot), tree_index(m)
+    platform, steps = m.body("platform").id, cfg.simulate.substeps
+    worst = 0.0
+    for i in range(result.t.size - 1):
+        if i % 100 == 0:
+            start = model.evaluate(
+                result.t[i : i + 1],
+                result.alpha[i : i + 1],
+                result.dalpha[i : i + 1],
+                np.zeros((1, 3)),
+            )
+            mujoco.mj_resetData(m, d)
+            d.qpos[:], d.qvel[:] = start.phi[0, sel], start.dphi[0, sel]
+            mujoco.mj_forward(m, d)
+        d.ctrl[:] = result.tau_cmd[i]
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+        alpha = euler_from_matrix(d.xmat[platform].reshape(3, 3).T)
+        worst = max(worst, np.abs(alpha - result.alpha[i + 1]).max())
+    assert np.degrees(worst) < 1e-6
 
 
 def test_export_cli_writes_a_loadable_file_and_refuses_bad_paths(tmp_path, capsys):
