@@ -68,24 +68,31 @@ class MotorSet:
         return any(e is not None for e in self.entries)
 
 
-def _fields(sec: Section, library: dict[str, dict]) -> dict:
-    """The fields an entry gives: those of its `model` in the library, then its own."""
-    fields: dict[str, object] = {}
+def _entry(sec: Section, library: dict[str, dict]) -> tuple[dict, dict]:
+    """(the fields of the entry's `model` in the library (with its name), the entry's own
+    inline fields)."""
+    model: dict[str, object] = {}
     sec.allow(*MOTOR_FIELDS)
     if sec.has("model"):
         name = sec.string("model")
         if name not in library:
             known = ", ".join(sorted(library)) or "none (no motors.library file given)"
             raise sec.error("model", f"a motor of the library ({known})", name)
-        fields.update(library[name])
-        fields["name"] = name
+        model = {**library[name], "name": name}
+    inline: dict[str, object] = {}
     for key, spec in MOTOR_FIELDS.items():
         if spec is None or not sec.has(key):
             continue
         zero_ok = key in ("rotor_inertia", "viscous_friction", "coulomb_friction")
-        fields[key] = sec.number(key, minimum=0.0, strict_min=not zero_ok, unit=f" ({spec[0]})")
+        inline[key] = sec.number(key, minimum=0.0, strict_min=not zero_ok, unit=f" ({spec[0]})")
     sec.finish()
-    return fields
+    return model, inline
+
+
+def _fields(sec: Section, library: dict[str, dict]) -> dict:
+    """The fields an entry gives on its own: those of its `model`, then its inline ones."""
+    model, inline = _entry(sec, library)
+    return {**model, **inline}
 
 
 def _motor(fields: dict, sec: Section) -> Motor:
@@ -113,7 +120,9 @@ def _read_library(path: Path) -> dict[str, dict]:
 
 def read_motors(sec: Section | None, base_dir: Path) -> MotorSet:
     """`motors: {library: FILE, default: {...}, A: {...}, B: {...}, C: {...}}`: each entry has
-    inline fields and/or `model: NAME` from the library; a leg's entry adds to `default`'s."""
+    inline fields and/or `model: NAME` from the library. A leg's motor is, each later layer
+    over the earlier: its own `model` (else the default's), the default's inline fields, its
+    own inline fields. A leg that names a model inherits nothing of the default's model."""
     if sec is None:
         return MotorSet()
     library: dict[str, dict] = {}
@@ -123,14 +132,20 @@ def read_motors(sec: Section | None, base_dir: Path) -> MotorSet:
         )
         library = _read_library(path)
     default_sec = sec.section("default")
-    default = _fields(default_sec, library) if default_sec is not None else None
+    default_model, default_inline = (
+        _entry(default_sec, library) if default_sec is not None else ({}, {})
+    )
     entries = []
     for leg in LEG_NAMES:
         leg_sec = sec.section(leg)
         if leg_sec is None:
-            entries.append(None if default is None else _motor(default, default_sec))
-        else:
-            entries.append(_motor({**(default or {}), **_fields(leg_sec, library)}, leg_sec))
+            fields = {**default_model, **default_inline}
+            entries.append(None if default_sec is None else _motor(fields, default_sec))
+            continue
+        # a leg that names a model starts from that model, not from the default's
+        leg_model, leg_inline = _entry(leg_sec, library)
+        base = leg_model if leg_sec.has("model") else default_model
+        entries.append(_motor({**base, **default_inline, **leg_inline}, leg_sec))
     sec.finish()
     return MotorSet(tuple(entries))
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -206,3 +208,41 @@ def test_backoff_auto_tightens_ipopt_more_than_the_exact_solve(tmp_path):
     assert auto.backoff_for(exact=False) == 2e-3 and auto.backoff_for(exact=True) == 1e-4
     given = load_config(write(tmp_path, TASK_OK + "solver: {backoff: 0.01}\n"), require_task=True)
     assert given.solver.backoff_for(exact=True) == given.solver.backoff_for(exact=False) == 0.01
+
+
+def test_a_leg_that_names_a_model_starts_from_that_model(tmp_path):
+    """Each later layer over the earlier: the leg's own model (else the default's), the
+    default's inline fields, the leg's inline fields; nothing of the default's model reaches a
+    leg that names its own (a motor must not inherit another motor's ratings)."""
+    (tmp_path / "lib.yaml").write_text(
+        "big: {gear_ratio: 14, peak_torque: 0.09, stall_torque: 0.12, no_load_speed: 1100}\n"
+        "small: {gear_ratio: 5, peak_torque: 0.03, rated_torque: 0.012}\n"
+    )
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        "robot: {}\nmotors:\n  library: lib.yaml\n"
+        "  default: {model: big, coulomb_friction: 1.0e-3}\n"
+        "  B: {coulomb_friction: 2.0e-3}\n"
+        "  C: {model: small}\n"
+    )
+    a, b, c = load_config(cfg).motors.entries
+    assert (a.name, a.gear_ratio, a.stall_torque, a.coulomb_friction) == ("big", 14, 0.12, 1e-3)
+    assert (b.name, b.stall_torque, b.coulomb_friction) == ("big", 0.12, 2e-3)
+    assert c.name == "small" and c.gear_ratio == 5 and c.peak_torque == 0.03
+    assert c.stall_torque is None and c.no_load_speed is None  # not big's envelope
+    assert c.coulomb_friction == 1e-3  # the default's inline field reaches every motor
+    cfg.write_text(cfg.read_text().replace("coulomb_friction: 1.0e-3", "gear_ratio: 20"))
+    assert [m.gear_ratio for m in load_config(cfg).motors.entries] == [20, 20, 20]
+
+
+def test_the_report_example_checks_motor_c_against_its_own_ratings():
+    root = Path(__file__).resolve().parents[2]
+    config = load_config(root / "configs" / "staicu_report.yaml")
+    c = config.motors.entries[2]
+    assert c.name == "bldc-22-g5" and c.peak_torque == 0.03
+    assert c.stall_torque is None and c.no_load_speed is None
+    committed = json.loads((root / "results" / "staicu_report" / "report.json").read_text())
+    motor_c = committed["motors"]["C"]
+    assert motor_c["motor"] == "bldc-22-g5" and motor_c["torque_limit"] == 0.03
+    assert motor_c["stall_torque"] is None and motor_c["no_load_speed"] is None
+    assert "envelope" not in motor_c["margins_pct"]
