@@ -77,3 +77,8 @@ class MotionError(AgileWristError):
         self.t = t
         self.leg = leg
         super().__init__(message)
+
+
+class NotIdentifiable(AgileWristError):
+    """The logs do not excite the parameters asked for: names them and the motion that would
+    (exit 1)."""

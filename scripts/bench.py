@@ -11,6 +11,7 @@ import argparse
 import importlib.util
 import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -126,6 +127,8 @@ def main() -> None:
     print()
     bench_tracking(args)
     print()
+    bench_identification(args)
+    print()
     bench_sweep(args)
     if args.skip_optimisation:
         return
@@ -181,6 +184,44 @@ def bench_simulation(args) -> None:
             f"| {first.t[-1] / wall:>10.1f}x |",
             flush=True,
         )
+
+
+def bench_identification(args) -> None:
+    """`identify` on logs of configs/identify_example.yaml's plant (noise, encoder) along the
+    Fourier excitation of scripts/excitation_motion.py: 5 s and 20 s at 1 kHz, filtering,
+    forward kinematics, the regressor and the consistent estimate included; median."""
+    import tempfile
+
+    from agile_wrist.config import load_config
+    from agile_wrist.identification import identify
+    from agile_wrist.motion import csv_text
+    from agile_wrist.simulation import simulate
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from excitation_motion import fourier_motion
+
+    config = load_config(Path(__file__).resolve().parents[1] / "configs" / "identify_example.yaml")
+    print(
+        f"| {'identify, log at 1 kHz':<32} | {'rows':>7} | {'samples used':>12} | {'wall [s]':>8} |"
+    )
+    print(f"|{'-' * 34}|{'-' * 9}|{'-' * 14}|{'-' * 10}|")
+    with tempfile.TemporaryDirectory() as folder:
+        for duration in (5.0, 20.0):
+            motion = Path(folder) / f"motion{duration:g}.csv"
+            motion.write_text(csv_text(*fourier_motion(0, duration, 5.0, 5, 0.25)))
+            log = Path(folder) / f"log{duration:g}.csv"
+            log.write_text(csv_text(*simulate(config, motion).table()))
+            walls = []
+            for _ in range(max(args.repeats // 2, 1)):
+                start = time.perf_counter()
+                result = identify(config, [log])
+                walls.append(time.perf_counter() - start)
+            rows = int(duration * 1000) + 1
+            print(
+                f"| {f'{duration:g} s, noise and encoder':<32} | {rows:>7} | {result.samples:>12} "
+                f"| {statistics.median(walls):>8.2f} |",
+                flush=True,
+            )
 
 
 def bench_geodesic(args) -> None:

@@ -49,12 +49,47 @@ def runs(out: Path) -> list[list[str]]:
             "--mjcf",
             str(out / "simulate_example" / "wrist.xml"),
         ],
+        # the identification loop: two logs of the robot as built, the estimate, the report
+        *[
+            [
+                "simulate",
+                "-q",
+                "--no-plots",
+                str(cfg / "identify_example.yaml"),
+                "--trajectory",
+                str(cfg / f"excitation_{name}.csv"),
+                "--out",
+                str(out / "identify_example" / folder),
+            ]
+            for name, folder in (("motion", "log"), ("held_out", "held_out"))
+        ],
+        [
+            "identify",
+            "-q",
+            str(cfg / "identify_example.yaml"),
+            "--log",
+            str(out / "identify_example" / "log" / "simulation.csv"),
+            "--validate",
+            str(out / "identify_example" / "held_out" / "simulation.csv"),
+            "--out",
+            str(out / "identify_example" / "identified"),
+        ],
+        [
+            "report",
+            str(out / "identify_example" / "identified" / "identified.yaml"),
+            "--trajectory",
+            str(cfg / "excitation_motion.csv"),
+            "--out",
+            str(out / "identify_example" / "report"),
+        ],
     ]
 
 
 def regenerate(out: Path) -> int:
     out = out.absolute()
     os.chdir(ROOT)
+    if out.is_relative_to(ROOT):  # paths recorded in the results stay the checkout's own
+        out = out.relative_to(ROOT)
     (out / "sweep_example" / "sweep.db").unlink(missing_ok=True)  # a sweep starts afresh
     for argv in runs(out):
         print("+ agile-wrist " + " ".join(argv), file=sys.stderr, flush=True)

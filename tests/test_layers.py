@@ -28,6 +28,7 @@ LAYERS = [
     ("tracker",),
     ("reports",),
     ("tools",),
+    ("identification",),
     ("sweeps",),
     ("usecases",),
     ("render",),

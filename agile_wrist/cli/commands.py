@@ -17,6 +17,7 @@ from ..usecases import (
     codegen,
     export,
     fk,
+    identify,
     optimize,
     report,
     simulate,
@@ -92,6 +93,10 @@ def _sweep(args, reporter):
 def _export(args, reporter):
     out = export.check_out(args.out, args.out_flag)  # before any work, named as typed
     return export.run(_config()(args), out=out, plant=args.plant)
+
+
+def _identify(args, reporter):
+    return identify.run(_config()(args), logs=args.log, validate=args.validate)
 
 
 def _codegen(args, reporter):
@@ -230,6 +235,32 @@ COMMANDS = (
         output="journal",
         plots=True,
         progress={"desc": "sweep", "unit": "case", "postfix": True, "plain": each_second("sweep")},
+    ),
+    Command(
+        "identify",
+        "the robot's bodies and motor friction from its own logs",
+        "Estimate the bodies and motor terms of the config's robot from logs of motor angles "
+        "and drive torques (or currents): DIR/identified.yaml (the config with the estimate "
+        "written in), DIR/identification.json and plots. Exit 1 where the logs do not excite "
+        "what the `identify` section asks for.",
+        ("config", "YAML config with a `robot` (and `motors`, `identify`) section: the prior"),
+        _identify,
+        options=(
+            (
+                ("--log",),
+                {
+                    "action": "append",
+                    "required": True,
+                    "metavar": "LOG.csv",
+                    "help": "a log: t, phi10_A..C, drive_A..C (or current_A..C); repeat for more",
+                },
+            ),
+            (
+                ("--validate",),
+                {"metavar": "LOG.csv", "help": "a held-out log the estimate is checked on"},
+            ),
+        ),
+        plots=True,
     ),
     Command(
         "export",

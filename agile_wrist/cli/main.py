@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from .. import __version__
-from ..errors import AgileWristError, ConfigError, MotionError
+from ..errors import AgileWristError, ConfigError, MotionError, NotIdentifiable
 from ..publish import output_folder
 from ..render import summary, sweep_plots, write, write_file
 from ..usecases import CommandResult, Exit
@@ -144,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
         return int(Exit.BAD_INPUT)
     except MotionError as exc:
         print(f"agile-wrist: cannot follow the motion: {exc}", file=sys.stderr)
+        return int(Exit.INFEASIBLE)
+    except NotIdentifiable as exc:
+        print(f"agile-wrist: not identifiable: {exc}; nothing was written", file=sys.stderr)
         return int(Exit.INFEASIBLE)
     except AgileWristError as exc:
         print(f"agile-wrist: error: {exc}", file=sys.stderr)

@@ -2,6 +2,7 @@
 limits, task, solver, motors, simulate, tracking). Imports nothing of the package but `errors`.
 """
 
+from .identify import IdentifySettings
 from .limits import DEFAULT_MIN_CONDITIONING, LimitsConfig
 from .loader import Config, load_config, parse_config
 from .motion import MAX_SAMPLES, SAMPLE_COST, MotionConfig, MotionLaw
@@ -37,6 +38,7 @@ __all__ = [
     "ControllerConfig",
     "Config",
     "LegConfig",
+    "IdentifySettings",
     "LimitsConfig",
     "LineDict",
     "MotionConfig",

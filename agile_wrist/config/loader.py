@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .identify import IdentifySettings, read_identify
 from .limits import LimitsConfig, read_limits
 from .motion import MotionConfig, read_motion
 from .motors import MotorSet, read_motors
@@ -28,6 +29,7 @@ class Config:
     motors: MotorSet = field(default_factory=MotorSet)
     simulate: SimulateConfig = field(default_factory=SimulateConfig)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    identify: IdentifySettings | None = None
 
     @property
     def plant_robot(self) -> RobotConfig:
@@ -65,8 +67,9 @@ def parse_config(
         top.section("simulate"), data.get("robot"), data.get("motors"), robot, motors, base_dir
     )
     tracking = read_tracking(top.section("tracking"))
+    identify = read_identify(top.section("identify"))
     top.finish()
-    return Config(robot, motion, limits, source, task, solver, motors, simulate, tracking)
+    return Config(robot, motion, limits, source, task, solver, motors, simulate, tracking, identify)
 
 
 def _wrong_kind(data: dict, source: str | None) -> None:

@@ -29,6 +29,10 @@ MOTOR_FIELDS = {
     "max_speed": ("maximum speed [rad/s] of the motor shaft", None),
     "stall_torque": ("stall torque [N m] of the linear torque-speed envelope", None),
     "no_load_speed": ("no-load speed [rad/s] of the linear torque-speed envelope", None),
+    "torque_constant": (
+        "torque constant [N m/A]: a logged current times it is the motor torque",
+        None,
+    ),
 }
 
 
@@ -46,6 +50,7 @@ class Motor:
     max_speed: float | None = None
     stall_torque: float | None = None
     no_load_speed: float | None = None
+    torque_constant: float | None = None  # [N m/A]
 
     @property
     def adds_dynamics(self) -> bool:

@@ -46,6 +46,8 @@ class SimulateConfig:
     coulomb_speed: float = 1e-2  # [rad/s] motor shaft: c tanh(w / coulomb_speed)
     min_conditioning: float = 1e-3  # the plant stops below this singularity measure
     feedforward_rate: float | None = None  # [Hz], a multiple of control_rate; None: the same
+    drive_noise: np.ndarray | None = None  # [N m] std of the logged drive torques, per motor
+    noise_seed: int = 0
 
     @property
     def period(self) -> float:
@@ -132,6 +134,7 @@ def read_simulate(
         )
     settle = sec.number("settle", d.settle, minimum=0.0, maximum=1e4, unit=" [s]")
     ff_rate = _feedforward_rate(sec, rate, step)
+    drive_noise, seed = _noise(sec.section("noise"))
     ctrl_sec = sec.section("controller")
     controller = ControllerConfig() if ctrl_sec is None else _gains(ctrl_sec)
     plant_robot, plant_motors = robot, motors
@@ -172,7 +175,28 @@ def read_simulate(
         coulomb_speed,
         min_cond,
         ff_rate,
+        drive_noise,
+        seed,
     )
+
+
+def _noise(sec: Section | None) -> tuple[np.ndarray | None, int]:
+    """simulate.noise: {drive: std [N m] (one number, or one per motor), seed: n}."""
+    if sec is None:
+        return None, 0
+    sec.allow("drive", "seed")
+    std = None
+    if sec.has("drive"):
+        value = sec.raw("drive")
+        if isinstance(value, (list, tuple)):
+            std = sec.vector("drive", 3, unit=" [N m] (one per motor A, B, C)")
+            if (std < 0).any():
+                raise sec.error("drive", "standard deviations >= 0 [N m]", value)
+        else:
+            std = np.full(3, sec.number("drive", minimum=0.0, unit=" [N m]"))
+    seed = sec.integer("seed", 0, minimum=0, maximum=2**32 - 1) if sec.has("seed") else 0
+    sec.finish()
+    return std, seed
 
 
 def _feedforward_rate(sec: Section, rate: float, step: float) -> float | None:

@@ -6,7 +6,7 @@ Imports `config` and `errors` only.
 from ..config import LEG_NAMES
 from .compiled import CompiledFunction, CompilerUnavailable, build, generate_c, with_compiler
 from .frames import leg_constants, platform_rotation
-from .inertia import Body, RobotBodies, robot_bodies
+from .inertia import Body, RobotBodies, combine, robot_bodies
 from .kinematics import euler_rate_matrix, inverse_3x3_rows, leg_inverse_kinematics
 from .limits import LimitSeries, LimitSet, SingularityMargin, TiltCone, limit_series
 from .motors import MotorLaw
@@ -22,6 +22,8 @@ from .orientation import (
     pointing_matrix,
     rotation_angle,
 )
+from .regressor import BODIES, body_from_vector, body_vector, parameters
+from .regressor import NAMES as PARAMETER_NAMES
 from .singularity import NEAR_SINGULAR, inverse_condition_numbers, near_singular_warning
 from .trajectory import Trajectory, rms
 from .wrist import Model, call_mapped, load, split_mapped
@@ -52,16 +54,22 @@ __all__ = [
     "CompilerUnavailable",
     "LimitSeries",
     "LimitSet",
+    "BODIES",
     "Model",
+    "PARAMETER_NAMES",
     "MotorLaw",
     "RobotBodies",
     "Trajectory",
+    "body_from_vector",
+    "body_vector",
     "call_mapped",
+    "combine",
     "generate_c",
     "inverse_condition_numbers",
     "limit_series",
     "load",
     "near_singular_warning",
+    "parameters",
     "rms",
     "robot_bodies",
     "split_mapped",

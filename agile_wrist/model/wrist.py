@@ -154,6 +154,21 @@ class Model:
 
         return CompiledFunction(self._inverse_dynamics)
 
+    def regressor_function(self, gear=(1.0, 1.0, 1.0), coulomb_speed: float = 1e-2):
+        """casadi.Function "regressor": (alpha, dalpha, ddalpha) -> Y (3 x 72), the drive
+        torques linear in the parameters, drive = Y pi (model.regressor: the parameters'
+        order and names, `parameters(bodies, law)` the vector of a robot). `gear` (the known
+        gear ratios) and `coulomb_speed` shape the Coulomb column, N c tanh(N w10 / w_s)."""
+        key = (tuple(float(x) for x in np.broadcast_to(gear, (3,))), float(coulomb_speed))
+        cache = self.__dict__.setdefault("_regressor_cache", {})
+        if key not in cache:
+            from .regressor import regressor_expression
+
+            drive, pi = regressor_expression(self._graph.legs, self.robot.gravity, key[0], key[1])
+            y = ca.substitute(ca.jacobian(drive, pi), pi, ca.SX.zeros(pi.shape))
+            cache[key] = self._function("regressor", ("alpha", "dalpha", "ddalpha"), [("Y", y)])
+        return cache[key]
+
     def compiled_inverse_dynamics(self):
         """The inverse dynamics compiled to C (built once per robot, cached on disk):
         `.function` is a casadi Function "inverse_dynamics" like inverse_dynamics_function()

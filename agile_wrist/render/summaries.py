@@ -18,6 +18,7 @@ from ..usecases import (
     CommandResult,
     ExportResult,
     FkResult,
+    IdentifyResult,
     OptimizeResult,
     ReportResult,
     SimulateResult,
@@ -247,6 +248,27 @@ def _(result: SweepRunResult) -> str:
 @summary.register
 def _(result: FkResult) -> str:
     return solutions_table(result.motors, result.solutions)
+
+
+@summary.register
+def _(result: IdentifyResult) -> str:
+    r = result.identification
+    lines = [
+        f"identified: {result.message}",
+        f"estimate: {r.solver_status}",
+        "",
+        f"{'motor':<6}{'residual RMS [N m]':>20}{'drive RMS [N m]':>17}"
+        f"{'held-out error':>16}{'prior error':>13}",
+    ]
+    val = r.validation.get("motors", {})
+    for i, leg in enumerate("ABC"):
+        v = val.get(leg)
+        held = f"{100 * v['error_rms_relative']:.3g} %" if v else "-"
+        prior = f"{100 * v['prior_error_rms_relative']:.3g} %" if v else "-"
+        lines.append(
+            f"{leg:<6}{r.residual_rms[i]:>20.4g}{r.drive_rms[i]:>17.4g}{held:>16}{prior:>13}"
+        )
+    return "\n".join(lines)
 
 
 @summary.register

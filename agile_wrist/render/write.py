@@ -15,6 +15,7 @@ from ..usecases import (
     CodegenResult,
     CommandResult,
     ExportResult,
+    IdentifyResult,
     OptimizeResult,
     ReportResult,
     SimulateResult,
@@ -33,6 +34,7 @@ from .histories import (
     plot_track,
     plot_usage,
 )
+from .identification import plot_identification
 from .maps import plot_sweep, plot_workspace
 from .report_figures import render_png, report_figures, write_pdf
 from .wrist3d import animate, draw_pose
@@ -106,6 +108,13 @@ def _(result: WorkspaceResult, folder: Path, *, plots: bool, pdf: bool) -> None:
     if plots:
         for quantity in result.map.quantities:
             plot_workspace(result.map, quantity, folder / f"{quantity.value}.png", _name(result))
+
+
+@extra.register
+def _(result: IdentifyResult, folder: Path, *, plots: bool, pdf: bool) -> None:
+    atomic_write_text(folder / "identified.yaml", result.config_text)
+    if plots:
+        plot_identification(result.identification, folder, _name(result))
 
 
 @extra.register

@@ -51,9 +51,9 @@ class Plant:
         self.dynamics = ca.Function(
             "plant",
             [x, tau_cmd],
-            ca.cse([ca.vertcat(dalpha, ddalpha_sol), m10, saturated, w10]),
+            ca.cse([ca.vertcat(dalpha, ddalpha_sol), m10, saturated, w10, n * tau_m]),
             ["x", "tau_cmd"],
-            ["xdot", "m10", "saturated", "w10"],
+            ["xdot", "m10", "saturated", "w10", "drive"],
         )
         self.motor_angles = ca.Function(
             "plant_motor_angles",

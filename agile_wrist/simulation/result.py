@@ -39,6 +39,8 @@ class SimulationResult:
     orientation_error: np.ndarray
     torque_limit: np.ndarray  # joint side, per motor (inf: unrated)
     info: dict = field(default_factory=dict)
+    drive: np.ndarray | None = None  # N tau_m per row, as its sensor reads it (simulate.noise)
+    phi10_meas: np.ndarray | None = None  # the motor angles as the encoders read them
 
     @property
     def ok(self) -> bool:
@@ -84,6 +86,8 @@ class SimulationResult:
             + [f"tau_{x}" for x in LEG_NAMES]
             + [f"saturated_{x}" for x in LEG_NAMES]
             + ["pointing_error_deg", "orientation_error_deg"]
+            + [f"drive_{x}" for x in LEG_NAMES]
+            + [f"phi10_meas_{x}" for x in LEG_NAMES]
         )
         rows = np.column_stack(
             [
@@ -99,6 +103,8 @@ class SimulationResult:
                 self.saturated.astype(float),
                 np.degrees(self.pointing_error),
                 np.degrees(self.orientation_error),
+                self.tau if self.drive is None else self.drive,
+                self.phi10 if self.phi10_meas is None else self.phi10_meas,
             ]
         )
         return cols, rows

@@ -76,6 +76,8 @@ OUTPUTS = (
     ("tau_cmd", 3),
     ("tau", 3),
     ("saturated", 3),
+    ("drive", 3),
+    ("phi10_meas", 3),
 )
 
 
@@ -108,17 +110,20 @@ def period_function(
     stacks, per piece, the samples of OUTPUTS: the state, motor angles, reference angles and
     speeds at the piece's start, the piece's command, the torque on the links over the piece
     (its mean, by the RK4 weights: the command itself where the motors add no losses and
-    their limit does not move) and whether the motor saturated during it."""
+    their limit does not move), whether the motor saturated during it, the drive N tau_m
+    over it (the command after saturation, before the motor's own losses) and the motor
+    angles as the encoders read them at its start."""
     n, h, period, pieces = sim.substeps, sim.step, sim.period, sim.feedforward_pieces
     per_piece = n // pieces
 
     x = ca.MX.sym("x", 6)
     u = ca.MX.sym("u", 3)
     stages = []
-    for dx, frac in ((None, 0.0), ("k1", 0.5), ("k2", 0.5), ("k3", 1.0)):
-        xs = x if dx is None else x + frac * h * stages[-1][0]
-        stages.append(plant.dynamics(xs, u)[:3])
-    (k1, m1, s1), (k2, m2, s2), (k3, m3, s3), (k4, m4, s4) = stages
+    for frac in (None, 0.5, 0.5, 1.0):
+        xs = x if frac is None else x + frac * h * stages[-1][0]
+        xdot, m10, sat, _, drive = plant.dynamics(xs, u)
+        stages.append((xdot, m10, sat, drive))
+    (k1, m1, s1, d1), (k2, m2, s2, d2), (k3, m3, s3, d3), (k4, m4, s4, d4) = stages
     step = ca.Function(
         "rk4_step",
         [x, u],
@@ -126,9 +131,10 @@ def period_function(
             x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4),
             (m1 + 2 * m2 + 2 * m3 + m4) / 6,
             ca.fmax(ca.fmax(s1, s2), ca.fmax(s3, s4)),
+            (d1 + 2 * d2 + 2 * d3 + d4) / 6,
         ],
         ["x", "u"],
-        ["x_next", "m10", "saturated"],
+        ["x_next", "m10", "saturated", "drive"],
     )
     substeps = step.mapaccum("substeps", per_piece)
 
@@ -151,10 +157,12 @@ def period_function(
         phi_p = phi if p == 0 else plant.motor_angles(xk[0:3])
         phi_ref_p = phi_ref if p == 0 else ff(r[0:3], r[3:6], r[6:9])[1]
         w10 = plant.dynamics(xk, tau_cmd)[3]
-        xs, m10, saturated = substeps(xk, ca.repmat(tau_cmd, 1, per_piece))
+        xs, m10, saturated, drive = substeps(xk, ca.repmat(tau_cmd, 1, per_piece))
         mean = ca.sum2(m10) / per_piece
         busy = ca.vertcat(*(ca.mmax(saturated[i, :]) for i in range(3)))
-        ys.append(ca.vertcat(xk, phi_p, phi_ref_p, w10, tau_cmd, mean, busy))
+        held = ca.sum2(drive) / per_piece
+        read = _quantise(phi_p, quantum)
+        ys.append(ca.vertcat(xk, phi_p, phi_ref_p, w10, tau_cmd, mean, busy, held, read))
         xk = xs[:, -1]
     return ca.Function(
         "period", [s, refs], [ca.vertcat(xk, e, d), ca.vertcat(*ys)], ["s", "R"], ["s_next", "y"]

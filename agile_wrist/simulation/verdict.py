@@ -120,6 +120,8 @@ def simulate(
         orientation,
         raw["plant_params"].joint_limit(),
         info,
+        drive=_sensed(s["drive"][cut], sim.drive_noise, sim.noise_seed),
+        phi10_meas=s["phi10_meas"][cut],
     )
 
 
@@ -144,3 +146,12 @@ def _nearest_singularity(model, t, x, i: int) -> str:
         f"at t = {t[i]:.6g} s the wrist was nearest a parallel singularity (legs A, B, C: "
         f"inverse condition number {traj.conditioning[0]:.3g})"
     )
+
+
+def _sensed(drive: np.ndarray, std, seed: int) -> np.ndarray:
+    """The drive torques as their sensor reads them: with simulate.noise.drive, plus Gaussian
+    noise of that standard deviation per motor [N m] (the plant is not affected)."""
+    if std is None:
+        return drive
+    rng = np.random.default_rng(seed)
+    return drive + rng.normal(size=drive.shape) * np.asarray(std, float)

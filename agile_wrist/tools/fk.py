@@ -70,6 +70,7 @@ class ForwardKinematics:
         a = ca.SX.sym("a", 3)
         phi10 = model.inverse_kinematics_function().call({"alpha": a})["phi"][0::3]
         track = ca.Function("fk_newton", [a], [phi10, ca.jacobian(phi10, a)])
+        self._track = track
         self._newton = self._compiled_newton(track)
 
     @staticmethod
@@ -258,6 +259,39 @@ class ForwardKinematics:
         raise MotionError(
             "forward kinematics did not converge from the given orientation "
             "(singular pose, or no assembly mode nearby)"
+        )
+
+    def track_all(self, motors, alpha0, stride: int = 16, iterations: int = 8) -> np.ndarray:
+        """The orientations along a sampled motion of the motors (n, 3) from `alpha0` (the
+        first row's): tracked row by row on every `stride`-th row, then Newton on all rows at
+        once from the interpolated guesses. Raises MotionError, with the row, where it does
+        not converge."""
+        motors = np.asarray(motors, float)
+        n = motors.shape[0]
+        knots = np.unique(np.r_[np.arange(0, n, stride), n - 1])
+        alpha, coarse = np.asarray(alpha0, float), []
+        for k in knots:
+            alpha = self.track(motors[k], alpha)
+            coarse.append(alpha)
+        coarse = np.array(coarse)
+        rows = np.arange(n)
+        alpha = np.column_stack([np.interp(rows, knots, coarse[:, j]) for j in range(3)])
+        mapped = self._track.map(n)
+        for _ in range(iterations):
+            phi10, jac = mapped(alpha.T)
+            f = np.angle(np.exp(1j * (np.asarray(phi10, float).T - motors)))
+            if np.abs(f).max() < 1e-13:
+                return alpha
+            jac = np.asarray(jac, float).reshape(3, n, 3).transpose(1, 0, 2)
+            try:
+                alpha = alpha - np.linalg.solve(jac, f[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                break
+        bad = int(np.argmax(np.abs(f).max(axis=1)))
+        raise MotionError(
+            f"forward kinematics does not converge at row {bad + 1} (a singular pose, or "
+            "motor angles that jump between rows)",
+            t=None,
         )
 
     def track_from_home(self, motors, steps: int = 24) -> np.ndarray | None:

@@ -11,6 +11,7 @@ from . import (
     codegen,
     export,
     fk,
+    identify,
     optimize,
     report,
     simulate,
@@ -24,6 +25,7 @@ from .base import CommandResult, Exit, Progress, json_text
 from .codegen import CodegenResult
 from .export import ExportResult
 from .fk import FkResult
+from .identify import IdentifyResult
 from .optimize import OptimizeResult
 from .report import ReportResult
 from .simulate import SimulateResult
@@ -39,6 +41,7 @@ __all__ = [
     "Exit",
     "ExportResult",
     "FkResult",
+    "IdentifyResult",
     "OptimizeResult",
     "Progress",
     "ReportResult",
@@ -51,6 +54,7 @@ __all__ = [
     "codegen",
     "export",
     "fk",
+    "identify",
     "json_text",
     "optimize",
     "report",

@@ -261,6 +261,7 @@ def test_simulate_end_to_end_and_an_independent_pointing_error(tmp_path):
             for x in "ABC"
         ]
         + ["pointing_error_deg", "orientation_error_deg"]
+        + [f"{c}_{x}" for c in ("drive", "phi10_meas") for x in "ABC"]
     )
     assert header == expected
     cam = np.array([0, 0.2, 1.0]) / np.linalg.norm([0, 0.2, 1.0])

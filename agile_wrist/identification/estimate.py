@@ -1,0 +1,201 @@
+"""Estimates of the parameters from the base regressor W of the logs.
+
+- `least_squares`: the base parameters beta by linear least squares, with their standard
+  deviations sigma^2 (W^T W)^-1 from the residual;
+- `consistent`: the full parameters pi, every body physically consistent: the pseudo-inertia
+  [[S, h], [h^T, m]] of each body (S its second moment about O, h = m c, m its mass, kept:
+  the mass never enters) positive semi-definite, which is the same as an inertia about the
+  centre of mass that is positive semi-definite and obeys the triangle inequality (Wensing,
+  Kim and Slotine 2017), and every motor term >= 0. The pseudo-inertia is affine in the
+  parameters, so the problem is a convex one with linear matrix inequalities, solved here by
+  a barrier method. Measured against the alternative the issue named, the log-Cholesky
+  factor as an NLP (Ipopt, and Levenberg-Marquardt on its residuals): from the default
+  planar bodies both stalled 2e-3 to 1e-2 from the answer on a log without noise
+  (the Cholesky factor of a planar body has a zero on its diagonal). A small weight pulls
+  every direction the logs leave free towards the prior (the config's values).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import BODIES, Body, body_vector, combine
+
+N_BODY_PARAMS = 9
+
+
+def least_squares(w: np.ndarray, y: np.ndarray):
+    """(beta, standard deviations, residual) of min |W beta - y|."""
+    beta, *_ = np.linalg.lstsq(w, y, rcond=None)
+    residual = y - w @ beta
+    dof = max(w.shape[0] - w.shape[1], 1)
+    sigma2 = residual @ residual / dof
+    cov = sigma2 * np.linalg.pinv(w.T @ w)
+    return beta, np.sqrt(np.clip(np.diag(cov), 0.0, None)), residual
+
+
+def pseudo_inertia(values: np.ndarray, mass: float) -> np.ndarray:
+    """The 4 x 4 pseudo-inertia [[S, h], [h^T, m]] of nine body parameters (m c, J_O)."""
+    v = np.asarray(values, float)
+    j = np.array([[v[3], v[4], v[5]], [v[4], v[6], v[7]], [v[5], v[7], v[8]]])
+    s = 0.5 * np.trace(j) * np.eye(3) - j
+    out = np.zeros((4, 4))
+    out[:3, :3], out[:3, 3], out[3, :3], out[3, 3] = s, v[:3], v[:3], mass
+    return out
+
+
+def is_physical(pi: np.ndarray, masses, n_motor: int = 9, tol: float = 1e-12) -> bool:
+    """Every body's pseudo-inertia positive semi-definite (to `tol` of its scale) and every
+    motor term >= 0."""
+    for i, mass in enumerate(masses):
+        p4 = pseudo_inertia(pi[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)], mass)
+        scale = max(np.abs(p4).max(), 1e-300)
+        if np.linalg.eigvalsh(p4).min() < -tol * scale:
+            return False
+    return bool((pi[-n_motor:] >= -tol * max(np.abs(pi[-n_motor:]).max(), 1e-300)).all())
+
+
+def regularised(g, b, prior, estimate, prior_weight):
+    """The unconstrained minimiser of |Y pi - y|^2 + prior_weight |D (pi - prior)|^2 over the
+    estimated parameters (the others at the prior), D the data's curvature per parameter."""
+    free = np.flatnonzero(estimate)
+    fixed = np.flatnonzero(~np.asarray(estimate, bool))
+    d2 = _weights(g) ** 2 * prior_weight
+    lhs = g[np.ix_(free, free)] + np.diag(d2[free])
+    rhs = b[free] - g[np.ix_(free, fixed)] @ prior[fixed] + d2[free] * prior[free]
+    pi = prior.copy()
+    pi[free] = np.linalg.solve(lhs, rhs)
+    return pi
+
+
+def _weights(g) -> np.ndarray:
+    curvature = np.sqrt(np.maximum(np.diag(g), 0.0))
+    return np.where(curvature > 0, curvature, np.max(curvature, initial=1.0))
+
+
+def _basis() -> np.ndarray:
+    """A_k = d J4 / d v_k (10, 4, 4): the pseudo-inertia is affine in a body's nine
+    parameters and its mass (the tenth)."""
+    out = np.zeros((N_BODY_PARAMS + 1, 4, 4))
+    for k in range(N_BODY_PARAMS):
+        v = np.zeros(N_BODY_PARAMS)
+        v[k] = 1.0
+        out[k] = pseudo_inertia(v, 0.0)
+    out[N_BODY_PARAMS, 3, 3] = 1.0
+    return out
+
+
+_A = _basis()
+
+
+def consistent(base_fit, prior, bodies, masses, estimate, prior_weight, n_motor: int = 9):
+    """pi (all parameters) minimising |R (beta(pi) - beta_hat)|^2 + prior_weight |D (pi -
+    prior)|^2 over the physically consistent set: every body's pseudo-inertia positive
+    semi-definite (a linear matrix inequality: the pseudo-inertia is affine in the body's
+    parameters), every motor term >= 0. The problem is convex; it is solved by a barrier
+    method (the log-determinant of each pseudo-inertia, the log of each motor term, with a
+    weight falling from 1e-4 to 1e-14 of the data term) with damped Newton steps, from the
+    prior thickened by 1 % so that it is strictly inside. `base_fit` = (base, columns,
+    beta_hat, R) with R^T R = W^T W; D weights each parameter by the data's curvature."""
+    base, columns, beta_hat, r_mat = base_fit
+    free = np.asarray(estimate, bool).copy()
+    n = prior.size
+    b_map = np.zeros((base.count, n))
+    b_map[np.arange(base.count), columns[base.independent]] = 1.0
+    for j, c in enumerate(columns[base.dependent]):
+        b_map[:, c] += base.K[:, j]
+    rb = r_mat @ b_map
+    target = r_mat @ beta_hat
+    curvature = np.linalg.norm(rb, axis=0)
+    weight = np.where(curvature > 0, curvature, curvature.max(initial=1.0)) ** 2
+    norm = max(target @ target, 1e-300)
+    n_bodies = len(BODIES)
+    body_free = [free[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)].any() for i in range(n_bodies)]
+    motor_free = np.flatnonzero(free[n - n_motor :]) + n - n_motor
+
+    # x = (pi, the bodies' masses): a mass never enters the drive, but physical consistency
+    # needs one (m >= h^T S^-1 h); it is pulled to the prior and moves only as far as needed
+    m0 = np.maximum(np.asarray(masses, float), 1e-12)
+    x = np.concatenate([prior, m0])
+    for i, body in enumerate(bodies):
+        if body_free[i]:
+            x[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)] = _thickened(body)
+    floor = 1e-3 * max(np.abs(prior[motor_free]).max(initial=0.0), 1e-9)
+    x[motor_free] = np.maximum(x[motor_free], floor)
+
+    def parts(x, eps):
+        """f, gradient and Hessian of the barrier problem, or None outside the set."""
+        pi, mass = x[:n], x[n:]
+        res = rb @ pi - target
+        f = (res @ res + prior_weight * (weight * (pi - prior) ** 2).sum()) / norm
+        f += prior_weight * (((mass - m0) / m0) ** 2).sum()
+        g = np.zeros(x.size)
+        h = np.zeros((x.size, x.size))
+        g[:n] = (2 * rb.T @ res + 2 * prior_weight * weight * (pi - prior)) / norm
+        h[:n, :n] = (2 * rb.T @ rb + 2 * prior_weight * np.diag(weight)) / norm
+        g[n:] = 2 * prior_weight * (mass - m0) / m0**2
+        h[n:, n:] = np.diag(2 * prior_weight / m0**2)
+        for i in range(n_bodies):
+            if not body_free[i]:
+                continue
+            sl = list(range(N_BODY_PARAMS * i, N_BODY_PARAMS * (i + 1))) + [n + i]
+            j4 = pseudo_inertia(pi[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)], mass[i])
+            try:
+                chol = np.linalg.cholesky(j4)
+            except np.linalg.LinAlgError:
+                return None
+            f -= eps * 2 * np.log(np.diag(chol)).sum()
+            m = np.einsum("ab,kbc->kac", np.linalg.inv(j4), _A)  # J^-1 A_k
+            g[sl] -= eps * np.einsum("kaa->k", m)
+            h[np.ix_(sl, sl)] += eps * np.einsum("kab,lba->kl", m, m)
+        mv = pi[motor_free]
+        if (mv <= 0).any():
+            return None
+        f -= eps * np.log(mv).sum()
+        g[motor_free] -= eps / mv
+        h[motor_free, motor_free] += eps / mv**2
+        return f, g, h
+
+    idx = np.concatenate([np.flatnonzero(free), n + np.flatnonzero(body_free)])
+    newton = 0
+    for eps in 10.0 ** -np.arange(4, 15):
+        for _ in range(50):
+            f, g, h = parts(x, eps)
+            gi, hi = g[idx], h[np.ix_(idx, idx)]
+            d = 1 / np.sqrt(np.maximum(np.diag(hi), 1e-300))  # Jacobi scaling of the solve
+            step = -d * np.linalg.solve(hi * d[:, None] * d[None, :], d * gi)
+            decrement = -gi @ step
+            newton += 1
+            if decrement < 1e-14:
+                break
+            t = 1.0
+            while t > 1e-12:
+                trial = x.copy()
+                trial[idx] += t * step
+                out = parts(trial, eps)
+                if out is not None and out[0] <= f - 0.25 * t * decrement:
+                    x = trial
+                    break
+                t *= 0.5
+            else:
+                break
+    pi, mass = x[:n], x[n:]
+    return pi, mass, f"physically consistent (barrier method, {newton} Newton steps)"
+
+
+def _thickened(body: Body) -> np.ndarray:
+    """A body's nine parameters with its second moment about the centre of mass thickened by
+    1 % (a planar body, as the default arcs and plate are, sits on the boundary of the
+    physical set; the barrier method starts strictly inside)."""
+    extra = 0.01 * np.trace(body.inertia) / 3
+    return body_vector(combine([body, Body(0.0, np.zeros(3), extra * np.eye(3))]))
+
+
+def body_of(values: np.ndarray, mass: float) -> Body:
+    """The Body (mass, centre of mass, inertia about it) of nine parameters (m c, J_O)."""
+    from ..model import body_from_vector
+
+    return body_from_vector(values, mass)
+
+
+__all__ = ["body_vector", "consistent", "least_squares"]

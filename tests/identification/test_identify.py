@@ -1,0 +1,316 @@
+"""Identification from the robot's own logs: the regressor from the same graph as the
+torques, the base parameters, recovery from logs of a plant that differs from the config
+(without noise, and with drive noise and a 16384-count encoder), physical consistency, the
+command line and its bad input."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from agile_wrist.cli import main
+from agile_wrist.config import IdentifySettings, load_config, parse_config
+from agile_wrist.identification import identify, read_log, structural_base
+from agile_wrist.identification.estimate import is_physical
+from agile_wrist.identification.pipeline import samples_of
+from agile_wrist.model import PARAMETER_NAMES, Model, MotorLaw, call_mapped, parameters
+from agile_wrist.motion import csv_text
+from agile_wrist.simulation import simulate
+
+MOTORS = {
+    "gear_ratio": 10,
+    "rotor_inertia": 2e-6,
+    "viscous_friction": 1e-5,
+    "coulomb_friction": 1e-3,
+}
+PLANT_MOTORS = {
+    "gear_ratio": 10,
+    "rotor_inertia": 3e-6,
+    "viscous_friction": 2e-5,
+    "coulomb_friction": 2e-3,
+}
+DISTAL_A = {
+    "mass": 0.13,
+    "com": [0.025, -0.01, 0.05],
+    "inertia": [[3.5e-4, 1e-5, -2e-5], [1e-5, 2.5e-4, 3e-5], [-2e-5, 3e-5, 1.2e-4]],
+}
+
+
+HEADER = "t,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C\n"
+
+
+def fourier(seed: int, duration: float, rate: float = 1000.0) -> str:
+    """A trajectory file: a sum of five harmonics per Euler angle, exact derivatives."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(duration * rate) + 1) / rate
+    a, v, acc = (np.zeros((t.size, 3)) for _ in range(3))
+    for j in range(3):
+        for k in range(1, 6):
+            c, s = rng.normal(scale=0.25 / k, size=2) / 3
+            w = 4 * np.pi * k / 10.0
+            a[:, j] += c * np.sin(w * t) + s * (np.cos(w * t) - 1)
+            v[:, j] += c * w * np.cos(w * t) - s * w * np.sin(w * t)
+            acc[:, j] += -c * w**2 * np.sin(w * t) - s * w**2 * np.cos(w * t)
+    cols = ["t"] + [f"{n}{i}" for n in ("alpha", "dalpha", "ddalpha") for i in (1, 2, 3)]
+    return csv_text(cols, np.column_stack([t, a, v, acc]))
+
+
+def prior_data(asymmetric_data, **simulate_keys) -> dict:
+    """The config (the prior) and, in simulate.plant, the robot as built: a heavier payload
+    with its centre of mass moved, another distal link A, more friction on every motor."""
+    data = asymmetric_data
+    data["motors"] = {"default": dict(MOTORS)}
+    data["motion"] = {"law": "cosine", "amplitude_deg": [5, 10, 15], "period": 3.0}
+    payload = {**data["robot"]["payload"], "mass": 0.45, "com": [0.017, 0.02, 0.035]}
+    plant = {
+        "robot": {"payload": payload, "legs": {"A": {"distal": DISTAL_A}}},
+        "motors": {"default": dict(PLANT_MOTORS)},
+    }
+    data["simulate"] = {"settle": 0.0, "plant": plant, "controller": {"bandwidth_hz": 10}}
+    data["simulate"].update(simulate_keys)
+    return data
+
+
+def truth_of(data: dict) -> np.ndarray:
+    truth = copy.deepcopy(data)
+    truth["robot"]["payload"] = data["simulate"]["plant"]["robot"]["payload"]
+    truth["robot"]["legs"]["A"] = {**truth["robot"]["legs"].get("A", {}), "distal": DISTAL_A}
+    truth["motors"] = data["simulate"]["plant"]["motors"]
+    cfg = parse_config(truth)
+    return parameters(Model(cfg.robot).bodies, MotorLaw.of(cfg.motors, cfg.limits))
+
+
+def write_logs(folder, data, duration, seeds=(0, 1)):
+    cfg = parse_config(data, require_motion=True)
+    paths = []
+    for seed in seeds:
+        motion = folder / f"motion{seed}.csv"
+        motion.write_text(fourier(seed, duration))
+        result = simulate(cfg, motion)
+        assert result.ok
+        path = folder / f"log{seed}.csv"
+        path.write_text(csv_text(*result.table()))
+        paths.append(path)
+    return cfg, paths
+
+
+# -- the regressor -----------------------------------------------------------------------
+@pytest.mark.parametrize("which", ["paper", "asymmetric"])
+def test_the_regressor_times_the_parameters_is_the_drive(which, asymmetric_data, rng):
+    data = asymmetric_data if which == "asymmetric" else {"robot": {}}
+    data["motors"] = {"default": dict(MOTORS)}
+    cfg = parse_config(data)
+    model, law = Model(cfg.robot), MotorLaw.of(cfg.motors, cfg.limits)
+    y_fun = model.regressor_function(law.gear, 1e-2)
+    assert y_fun.size_out(0) == (3, len(PARAMETER_NAMES)) == (3, 72)
+    pi = parameters(model.bodies, law)
+    ev = model.evaluation_function()
+    for _ in range(6):
+        a, v, acc = rng.normal(scale=0.3, size=3), rng.normal(size=3), rng.normal(size=3)
+        out = ev.call({"alpha": a, "dalpha": v, "ddalpha": acc})
+        w10 = np.asarray(out["dphi"]).ravel()[0::3]
+        dw10 = np.asarray(out["ddphi"]).ravel()[0::3]
+        drive = np.asarray(out["tau"]).ravel() + law.losses(w10, dw10, 1e-2)
+        got = np.asarray(y_fun(a, v, acc)) @ pi
+        assert np.abs(got - drive).max() <= 1e-12 * np.abs(drive).max()
+
+
+@pytest.mark.parametrize("which", ["paper", "asymmetric"])
+def test_base_parameters_reproduce_the_drive_and_their_count_is_stable(which, asymmetric_data):
+    data = asymmetric_data if which == "asymmetric" else {"robot": {}}
+    data["motors"] = {"default": dict(MOTORS)}
+    cfg = parse_config(data)
+    model, law = Model(cfg.robot), MotorLaw.of(cfg.motors, cfg.limits)
+    y_fun = model.regressor_function(law.gear, 1e-2)
+    columns = np.arange(72)
+    counts = {structural_base(model, y_fun, columns, seed=s).count for s in (1, 2, 3)}
+    assert counts == {39}
+    base = structural_base(model, y_fun, columns, seed=4)
+    rng = np.random.default_rng(9)
+    n = 50
+    y = call_mapped(y_fun, *(rng.normal(scale=0.3, size=(n, 3)) for _ in range(3)))["Y"]
+    y = y.reshape(3, n, 72).transpose(1, 0, 2).reshape(3 * n, 72)
+    pi = parameters(model.bodies, law)
+    assert np.abs(base.columns(y) @ base.of(pi) - y @ pi).max() < 1e-12 * np.abs(y @ pi).max()
+    # the platform with its payload is one body; the rotor inertia merges with the link's
+    assert any("motor_A.armature" in name and "proximal_A.Izz" in name for name in base.names)
+    assert "proximal_A.mz" in base.vanished  # a moment about z1 never sees m z
+
+
+# -- recovery -----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def clean_logs(tmp_path_factory):
+    """Logs without noise at 10 kHz (the feed-forward updated at 10 kHz): 3 s each."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from conftest import ASYMMETRIC
+
+    folder = tmp_path_factory.mktemp("clean")
+    data = prior_data(copy.deepcopy(ASYMMETRIC), feedforward_rate=10_000)
+    data["identify"] = {"cutoff_hz": "none"}
+    cfg, paths = write_logs(folder, data, 3.0)
+    return data, cfg, paths
+
+
+def test_noise_free_logs_recover_the_plant(clean_logs):
+    """Identification predicts the plant's drive on a held-out motion to 1e-6 of its RMS and
+    recovers every base parameter by least squares to 3e-6 of the largest, the physically
+    consistent estimate to 1e-5 (measured 4.3e-6: the default planar bodies sit on the
+    boundary of the physical set, which the barrier approaches from inside). A log without
+    noise needs no filter: the test sets identify.cutoff_hz: none."""
+    data, cfg, (train, held_out) = clean_logs
+    result = identify(cfg, [train], validate=held_out)
+    truth = truth_of(data)
+    beta = result.beta(truth)
+    assert np.abs(result.beta_ls - beta).max() < 3e-6 * np.abs(beta).max()
+    assert np.abs(result.beta(result.estimate) - beta).max() < 1e-5 * np.abs(beta).max()
+    for motor in result.validation["motors"].values():
+        assert motor["error_rms_relative"] < 1e-6
+        assert motor["prior_error_rms_relative"] > 0.2  # the plant differs from the config
+    assert is_physical(result.estimate, result.masses)
+
+
+def test_noisy_logs_meet_two_percent_on_a_held_out_motion(tmp_path, asymmetric_data):
+    """Drive noise of 1 % of each motor's peak and a 16384-count encoder, the default filter:
+    the held-out drive error is at most 2 % RMS per motor against the plant's true drive (the
+    prior model's error beside it)."""
+    data = prior_data(asymmetric_data)
+    clean_cfg, (clean_train, clean_test) = write_logs(tmp_path, data, 6.0)
+    peaks = np.abs(read_log(clean_train).drive).max(axis=0)
+    noisy = copy.deepcopy(data)
+    noisy["simulate"].update(
+        noise={"drive": (0.01 * peaks).tolist(), "seed": 5}, encoder_counts=16384
+    )
+    (tmp_path / "noisy").mkdir()
+    cfg, (train,) = write_logs(tmp_path / "noisy", noisy, 6.0, seeds=(0,))
+    result = identify(cfg, [train])
+    model = Model(cfg.robot)
+    law = MotorLaw.of(cfg.motors, cfg.limits)
+    held = samples_of(
+        read_log(clean_test), model, None, model.regressor_function(law.gear, 1e-2), law.gear, 1e-2
+    )
+    rms = np.sqrt((held.drive**2).mean(axis=0))
+    error = np.sqrt((((held.y @ result.estimate).reshape(-1, 3) - held.drive) ** 2).mean(axis=0))
+    prior = np.sqrt((((held.y @ result.prior).reshape(-1, 3) - held.drive) ** 2).mean(axis=0))
+    assert (error / rms < 0.02).all(), error / rms
+    assert (prior / rms > 0.2).all()
+    assert is_physical(result.estimate, result.masses)
+
+
+def test_least_squares_alone_can_be_unphysical_the_estimate_never_is(clean_logs, tmp_path):
+    """The platform and payload estimated alone: least squares (the base parameters, the rest
+    at the config's values and masses) gives a platform whose pseudo-inertia is not positive
+    semi-definite (the payload is 50 % heavier than the config says); the consistent estimate
+    is physical, and the config written from it loads."""
+    data, cfg, (train, _) = clean_logs
+    settings = IdentifySettings(bodies=("platform",), motor_terms=(), cutoff_hz=None)
+    result = identify(cfg, [train], settings=settings)
+    free = np.flatnonzero(result.estimated)
+    ls = result.prior.copy()
+    dependent = free[result.base.dependent]
+    ls[free[result.base.independent]] = result.beta_ls - result.base.K @ ls[dependent]
+    assert not is_physical(ls, result.prior_masses)
+    assert is_physical(result.estimate, result.masses)
+    assert result.masses[-1] > result.prior_masses[-1]  # the mass moved as far as needed
+    from agile_wrist.identification import identified_config
+
+    path = tmp_path / "identified.yaml"
+    path.write_text(yaml.safe_dump(identified_config(data, cfg, result)))
+    assert load_config(path).robot.platform.mass == pytest.approx(result.masses[-1])
+
+
+# -- the command line ---------------------------------------------------------------------
+def test_identify_cli_writes_a_config_every_command_loads(clean_logs, tmp_path, capsys):
+    data, cfg, (train, held_out) = clean_logs
+    prior = tmp_path / "prior.yaml"
+    prior.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    args = ["identify", str(prior), "--log", str(train), "--validate", str(held_out)]
+    assert main(args + ["--out", str(out), "-q"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [
+        "drive_fit.png",
+        "identification.json",
+        "identified.yaml",
+        "parameters.png",
+        "residuals.png",
+    ]
+    report = json.loads((out / "identification.json").read_text())
+    assert len(report["base_parameters"]) == 39 and report["regressor_condition_number"] > 1
+    assert set(report["validation"]["motors"]) == {"A", "B", "C"}
+    identified = load_config(out / "identified.yaml")
+    c = identified.motors.entries[2]
+    assert c.coulomb_friction == pytest.approx(PLANT_MOTORS["coulomb_friction"], rel=1e-3)
+    assert c.viscous_friction == pytest.approx(PLANT_MOTORS["viscous_friction"], rel=1e-3)
+    assert main(["torques", str(out / "identified.yaml"), "--out", str(tmp_path / "t"), "-q"]) == 0
+    capsys.readouterr()
+
+
+def test_a_rest_pose_log_exits_1_and_names_the_parameters(tmp_path, capsys):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("robot: {}\n")
+    log = tmp_path / "rest.csv"
+    rows = ["t,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C"]
+    rows += [f"{k / 1000},0,0,0,0.01,0.02,0.03" for k in range(3000)]
+    log.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    assert main(["identify", str(cfg), "--log", str(log), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "not identifiable" in err and "base parameters" in err and "excitation" in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("t,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C\n0,0,0,0,nan,0,0\n", "drive_A, row 2"),
+        (
+            "t,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n",
+            "does not increase",
+        ),
+        ("t,phi10_A,phi10_B,drive_A,drive_B,drive_C\n0,0,0,0,0,0\n", "phi10_C"),
+        ("time,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C\n0,0,0,0,0,0,0\n", "column t"),
+        (
+            "t,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C\n0,0,0,0,0,0,0\n0.001,0,0,0,0,0,0\n",
+            "fewer samples",
+        ),
+        ("t,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C\n0,0,0,0,x,0,0\n", "expected a number"),
+    ],
+)
+def test_bad_logs_exit_2_name_the_column_or_row_and_write_nothing(tmp_path, capsys, text, needle):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("robot: {}\n")
+    log = tmp_path / "log.csv"
+    log.write_text(text)
+    out = tmp_path / "out"
+    assert main(["identify", str(cfg), "--log", str(log), "--out", str(out)]) == 2
+    assert needle in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("section", "needle"),
+    [
+        ("identify: {bodies: [wheel]}\n", "identify.bodies"),
+        ("identify: {motor_terms: [stiction]}\n", "identify.motor_terms"),
+        ("identify: {cutoff_hz: -1}\n", "identify.cutoff_hz"),
+        ("identify: {weight: 1}\n", "identify.weight"),
+        ("simulate: {noise: {drive: -1}}\n", "simulate.noise.drive"),
+        ("simulate: {noise: {drive: [1, 2]}}\n", "simulate.noise.drive"),
+    ],
+)
+def test_bad_identify_and_noise_sections_exit_2(tmp_path, capsys, section, needle):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("robot: {}\nmotion: {amplitude_deg: [1, 1, 1]}\n" + section)
+    log = tmp_path / "log.csv"
+    log.write_text("t,phi10_A,phi10_B,phi10_C,drive_A,drive_B,drive_C\n0,0,0,0,0,0,0\n")
+    command = "simulate" if section.startswith("simulate") else "identify"
+    extra = [] if command == "simulate" else ["--log", str(log)]
+    assert main([command, str(cfg), *extra, "--out", str(tmp_path / "out")]) == 2
+    assert needle in capsys.readouterr().err
