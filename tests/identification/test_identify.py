@@ -314,3 +314,61 @@ def test_bad_identify_and_noise_sections_exit_2(tmp_path, capsys, section, needl
     extra = [] if command == "simulate" else ["--log", str(log)]
     assert main([command, str(cfg), *extra, "--out", str(tmp_path / "out")]) == 2
     assert needle in capsys.readouterr().err
+
+
+def test_a_mujoco_log_gives_the_base_parameters_of_the_projects_own_log(tmp_path, asymmetric_data):
+    """An engine nobody here wrote: MuJoCo's forward simulation of the exported plant (rotor
+    inertia as armature, viscous friction as damping; no Coulomb friction, which MuJoCo
+    models otherwise), driven at 1 kHz by the commands of the project's own run plus PD on
+    its drift from that run, logged as a controller would, gives the same base parameters as
+    the project's own log."""
+    mujoco = pytest.importorskip("mujoco")
+    from agile_wrist.tools import mjcf
+
+    data = prior_data(asymmetric_data)
+    for motors in (data["motors"], data["simulate"]["plant"]["motors"]):
+        motors["default"]["coulomb_friction"] = 0.0
+    cfg, (own,) = write_logs(tmp_path, data, 4.0, seeds=(0,))
+    rows = np.loadtxt(own, delimiter=",", skiprows=1)
+    header = own.read_text().splitlines()[0].split(",")
+    col = {name: i for i, name in enumerate(header)}
+    t = rows[:, col["t"]]
+    commands = rows[:, [col[f"tau_cmd_{x}"] for x in "ABC"]]
+    xml = mjcf(cfg.plant_robot, cfg.limits, cfg.plant_motors, timestep=cfg.simulate.step)
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    motors = [m.joint(f"phi10_{x}").qposadr[0] for x in "ABC"]
+    plant = Model(cfg.plant_robot)
+    start = plant.evaluate(t[:1], rows[:1, 1:4], rows[:1, 4:7], np.zeros((1, 3)))
+    names = [m.joint(i).name for i in range(m.njnt)]
+    where = {
+        f"phi{k}_{leg}": 3 * i + j
+        for i, leg in enumerate("ABC")
+        for j, k in enumerate(("10", "21", "32"))
+    }
+    sel = [where[n] for n in names]
+    d.qpos[:], d.qvel[:] = start.phi[0, sel], start.dphi[0, sel]
+    mujoco.mj_forward(m, d)
+    # the project's commands, plus PD on MuJoCo's own drift from the project's motion (the
+    # wrist is open-loop unstable): a closed loop in MuJoCo, logged as a controller would
+    phi_ref = rows[:, [col[f"phi10_{x}"] for x in "ABC"]]
+    w_ref = rows[:, [col[f"w10_{x}"] for x in "ABC"]]
+    velocity = [m.joint(f"phi10_{x}").dofadr[0] for x in "ABC"]
+    angles, drives = np.empty((t.size, 3)), np.empty((t.size, 3))
+    for k in range(t.size):
+        angles[k] = d.qpos[motors]
+        drives[k] = (
+            commands[k] + 2.0 * (phi_ref[k] - angles[k]) + 0.05 * (w_ref[k] - d.qvel[velocity])
+        )
+        d.ctrl[:] = drives[k]
+        for _ in range(cfg.simulate.substeps):
+            mujoco.mj_step(m, d)
+    log = tmp_path / "mujoco.csv"
+    cols = ["t"] + [f"phi10_{x}" for x in "ABC"] + [f"drive_{x}" for x in "ABC"]
+    log.write_text(csv_text(cols, np.column_stack([t, angles, drives])))
+    ours = identify(cfg, [own])
+    theirs = identify(cfg, [log])
+    scale = np.abs(ours.beta_ls).max()
+    assert np.abs(theirs.beta_ls - ours.beta_ls).max() < 1e-6 * scale  # measured 3e-9
+    truth = ours.beta(truth_of(data))
+    assert np.abs(theirs.beta_ls - truth).max() < 1e-4 * scale
