@@ -88,55 +88,43 @@ def _basis() -> np.ndarray:
 _A = _basis()
 
 
-def consistent(base_fit, prior, bodies, masses, estimate, prior_weight, n_motor: int = 9):
-    """pi (all parameters) minimising |R (beta(pi) - beta_hat)|^2 + prior_weight |D (pi -
-    prior)|^2 over the physically consistent set: every body's pseudo-inertia positive
-    semi-definite (a linear matrix inequality: the pseudo-inertia is affine in the body's
-    parameters), every motor term >= 0. The problem is convex; it is solved by a barrier
-    method (the log-determinant of each pseudo-inertia, the log of each motor term, with a
-    weight falling from 1e-4 to 1e-14 of the data term) with damped Newton steps, from the
-    prior thickened by 1 % so that it is strictly inside. `base_fit` = (base, columns,
-    beta_hat, R) with R^T R = W^T W; D weights each parameter by the data's curvature."""
-    base, columns, beta_hat, r_mat = base_fit
-    free = np.asarray(estimate, bool).copy()
-    n = prior.size
-    b_map = np.zeros((base.count, n))
-    b_map[np.arange(base.count), columns[base.independent]] = 1.0
-    for j, c in enumerate(columns[base.dependent]):
-        b_map[:, c] += base.K[:, j]
-    rb = r_mat @ b_map
-    target = r_mat @ beta_hat
-    curvature = np.linalg.norm(rb, axis=0)
-    weight = np.where(curvature > 0, curvature, curvature.max(initial=1.0)) ** 2
-    norm = max(target @ target, 1e-300)
-    n_bodies = len(BODIES)
-    body_free = [free[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)].any() for i in range(n_bodies)]
-    motor_free = np.flatnonzero(free[n - n_motor :]) + n - n_motor
+class _Barrier:
+    """The barrier problem over x = (pi, the bodies' masses): f, gradient and Hessian of
+    |R B pi - R beta_hat|^2 + prior terms - eps (sum log det J_i + sum log motor terms),
+    normalised by |R beta_hat|^2. A mass never enters the drive, but physical consistency
+    needs one (m >= h^T S^-1 h): it is pulled to the prior and moves only as far as needed."""
 
-    # x = (pi, the bodies' masses): a mass never enters the drive, but physical consistency
-    # needs one (m >= h^T S^-1 h); it is pulled to the prior and moves only as far as needed
-    m0 = np.maximum(np.asarray(masses, float), 1e-12)
-    x = np.concatenate([prior, m0])
-    for i, body in enumerate(bodies):
-        if body_free[i]:
-            x[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)] = _thickened(body)
-    floor = 1e-3 * max(np.abs(prior[motor_free]).max(initial=0.0), 1e-9)
-    x[motor_free] = np.maximum(x[motor_free], floor)
+    def __init__(self, base_fit, prior, masses, free, prior_weight, n_motor):
+        base, columns, beta_hat, r_mat = base_fit
+        n = prior.size
+        b_map = np.zeros((base.count, n))
+        b_map[np.arange(base.count), columns[base.independent]] = 1.0
+        for j, c in enumerate(columns[base.dependent]):
+            b_map[:, c] += base.K[:, j]
+        self.rb, self.target = r_mat @ b_map, r_mat @ beta_hat
+        curvature = np.linalg.norm(self.rb, axis=0)
+        self.weight = np.where(curvature > 0, curvature, curvature.max(initial=1.0)) ** 2
+        self.norm = max(self.target @ self.target, 1e-300)
+        self.prior, self.m0, self.prior_weight, self.n = prior, masses, prior_weight, n
+        bodies = range(len(BODIES))
+        self.body_free = [free[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)].any() for i in bodies]
+        self.motor_free = np.flatnonzero(free[n - n_motor :]) + n - n_motor
+        self.free = np.concatenate([np.flatnonzero(free), n + np.flatnonzero(self.body_free)])
 
-    def parts(x, eps):
-        """f, gradient and Hessian of the barrier problem, or None outside the set."""
+    def __call__(self, x, eps):
+        """(f, gradient, Hessian) at x, or None outside the physical set."""
+        n, w, pw, m0 = self.n, self.weight, self.prior_weight, self.m0
         pi, mass = x[:n], x[n:]
-        res = rb @ pi - target
-        f = (res @ res + prior_weight * (weight * (pi - prior) ** 2).sum()) / norm
-        f += prior_weight * (((mass - m0) / m0) ** 2).sum()
-        g = np.zeros(x.size)
-        h = np.zeros((x.size, x.size))
-        g[:n] = (2 * rb.T @ res + 2 * prior_weight * weight * (pi - prior)) / norm
-        h[:n, :n] = (2 * rb.T @ rb + 2 * prior_weight * np.diag(weight)) / norm
-        g[n:] = 2 * prior_weight * (mass - m0) / m0**2
-        h[n:, n:] = np.diag(2 * prior_weight / m0**2)
-        for i in range(n_bodies):
-            if not body_free[i]:
+        res = self.rb @ pi - self.target
+        f = (res @ res + pw * (w * (pi - self.prior) ** 2).sum()) / self.norm
+        f += pw * (((mass - m0) / m0) ** 2).sum()
+        g, h = np.zeros(x.size), np.zeros((x.size, x.size))
+        g[:n] = (2 * self.rb.T @ res + 2 * pw * w * (pi - self.prior)) / self.norm
+        h[:n, :n] = (2 * self.rb.T @ self.rb + 2 * pw * np.diag(w)) / self.norm
+        g[n:] = 2 * pw * (mass - m0) / m0**2
+        h[n:, n:] = np.diag(2 * pw / m0**2)
+        for i, free in enumerate(self.body_free):
+            if not free:
                 continue
             sl = list(range(N_BODY_PARAMS * i, N_BODY_PARAMS * (i + 1))) + [n + i]
             j4 = pseudo_inertia(pi[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)], mass[i])
@@ -148,39 +136,66 @@ def consistent(base_fit, prior, bodies, masses, estimate, prior_weight, n_motor:
             m = np.einsum("ab,kbc->kac", np.linalg.inv(j4), _A)  # J^-1 A_k
             g[sl] -= eps * np.einsum("kaa->k", m)
             h[np.ix_(sl, sl)] += eps * np.einsum("kab,lba->kl", m, m)
-        mv = pi[motor_free]
+        mv = pi[self.motor_free]
         if (mv <= 0).any():
             return None
         f -= eps * np.log(mv).sum()
-        g[motor_free] -= eps / mv
-        h[motor_free, motor_free] += eps / mv**2
+        g[self.motor_free] -= eps / mv
+        h[self.motor_free, self.motor_free] += eps / mv**2
         return f, g, h
 
-    idx = np.concatenate([np.flatnonzero(free), n + np.flatnonzero(body_free)])
+
+def _damped_newton(problem: _Barrier, x: np.ndarray, eps: float, steps: int = 50):
+    """Newton steps with backtracking (Armijo, staying inside the set) on the free
+    variables; (x, steps taken)."""
+    idx = problem.free
+    for k in range(steps):
+        f, g, h = problem(x, eps)
+        gi, hi = g[idx], h[np.ix_(idx, idx)]
+        d = 1 / np.sqrt(np.maximum(np.diag(hi), 1e-300))  # Jacobi scaling of the solve
+        step = -d * np.linalg.solve(hi * d[:, None] * d[None, :], d * gi)
+        decrement = -gi @ step
+        if decrement < 1e-14:
+            return x, k + 1
+        t = 1.0
+        while t > 1e-12:
+            trial = x.copy()
+            trial[idx] += t * step
+            out = problem(trial, eps)
+            if out is not None and out[0] <= f - 0.25 * t * decrement:
+                x = trial
+                break
+            t *= 0.5
+        else:
+            return x, k + 1
+    return x, steps
+
+
+def consistent(base_fit, prior, bodies, masses, estimate, prior_weight, n_motor: int = 9):
+    """(pi, masses, how) minimising |R (beta(pi) - beta_hat)|^2 + prior_weight |D (pi -
+    prior)|^2 over the physically consistent set: every body's pseudo-inertia positive
+    semi-definite (a linear matrix inequality: the pseudo-inertia is affine in the body's
+    parameters), every motor term >= 0. The problem is convex; it is solved by a barrier
+    method (the log-determinant of each pseudo-inertia, the log of each motor term, with a
+    weight falling from 1e-4 to 1e-14 of the data term) with damped Newton steps, from the
+    prior thickened by 1 % so that it is strictly inside. `base_fit` = (base, columns,
+    beta_hat, R) with R^T R = W^T W; D weights each parameter by the data's curvature."""
+    free = np.asarray(estimate, bool)
+    m0 = np.maximum(np.asarray(masses, float), 1e-12)
+    problem = _Barrier(base_fit, prior, m0, free, prior_weight, n_motor)
+    x = np.concatenate([prior, m0])
+    for i, body in enumerate(bodies):
+        if problem.body_free[i]:
+            x[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)] = _thickened(body)
+    motors = problem.motor_free
+    floor = 1e-3 * max(np.abs(prior[motors]).max(initial=0.0), 1e-9)
+    x[motors] = np.maximum(x[motors], floor)
     newton = 0
     for eps in 10.0 ** -np.arange(4, 15):
-        for _ in range(50):
-            f, g, h = parts(x, eps)
-            gi, hi = g[idx], h[np.ix_(idx, idx)]
-            d = 1 / np.sqrt(np.maximum(np.diag(hi), 1e-300))  # Jacobi scaling of the solve
-            step = -d * np.linalg.solve(hi * d[:, None] * d[None, :], d * gi)
-            decrement = -gi @ step
-            newton += 1
-            if decrement < 1e-14:
-                break
-            t = 1.0
-            while t > 1e-12:
-                trial = x.copy()
-                trial[idx] += t * step
-                out = parts(trial, eps)
-                if out is not None and out[0] <= f - 0.25 * t * decrement:
-                    x = trial
-                    break
-                t *= 0.5
-            else:
-                break
-    pi, mass = x[:n], x[n:]
-    return pi, mass, f"physically consistent (barrier method, {newton} Newton steps)"
+        x, steps = _damped_newton(problem, x, eps)
+        newton += steps
+    n = prior.size
+    return x[:n], x[n:], f"physically consistent (barrier method, {newton} Newton steps)"
 
 
 def _thickened(body: Body) -> np.ndarray:
@@ -189,13 +204,3 @@ def _thickened(body: Body) -> np.ndarray:
     physical set; the barrier method starts strictly inside)."""
     extra = 0.01 * np.trace(body.inertia) / 3
     return body_vector(combine([body, Body(0.0, np.zeros(3), extra * np.eye(3))]))
-
-
-def body_of(values: np.ndarray, mass: float) -> Body:
-    """The Body (mass, centre of mass, inertia about it) of nine parameters (m c, J_O)."""
-    from ..model import body_from_vector
-
-    return body_from_vector(values, mass)
-
-
-__all__ = ["body_vector", "consistent", "least_squares"]

@@ -40,6 +40,67 @@ def _bad(path: Path, what: str, got, line: int | None = None, message: str | Non
     )
 
 
+def _columns(path: Path, reader) -> tuple[list[tuple[str, int]], str]:
+    """The columns read, (name, index) in the order t, angles, torques, and whether the
+    torques are drives or currents."""
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise _bad(path, "header", None, 1, "the log is empty: no header row") from None
+    except (csv.Error, UnicodeDecodeError) as exc:
+        raise _bad(path, "header", None, 1, f"not a CSV file ({exc})") from None
+    angle = "phi10_meas" if all(f"phi10_meas_{x}" in header for x in LEG_NAMES) else "phi10"
+    has_drive = all(f"drive_{x}" in header for x in LEG_NAMES)
+    has_current = all(f"current_{x}" in header for x in LEG_NAMES)
+    torque = "drive" if has_drive or not has_current else "current"
+    needed = ["t"] + [f"{angle}_{x}" for x in LEG_NAMES] + [f"{torque}_{x}" for x in LEG_NAMES]
+    missing = [c for c in needed if c not in header]
+    if missing:
+        raise _bad(
+            path,
+            missing[0],
+            header,
+            1,
+            f"the log has no column {missing[0]} (it needs t, phi10_A..C and drive_A..C, "
+            "or current_A..C with motors.X.torque_constant); its header: " + ", ".join(header[:20]),
+        )
+    if len(set(header)) != len(header):
+        twice = next(c for c in header if header.count(c) > 1)
+        raise _bad(path, twice, header, 1, f"the column {twice} appears twice")
+    return [(c, header.index(c)) for c in needed], torque
+
+
+def _number(path: Path, name: str, cell: str, line: int) -> float:
+    try:
+        value = float(cell)
+    except ValueError:
+        message = f"column {name}, row {line}: expected a number, got {cell!r}"
+        raise _bad(path, name, cell, line, message) from None
+    if not math.isfinite(value):
+        message = f"column {name}, row {line}: {cell} is not a finite number"
+        raise _bad(path, name, cell, line, message)
+    return value
+
+
+def _rows(path: Path, reader, needed) -> list[list[float]]:
+    """Every data row's needed cells as numbers, checked while reading (at most MAX_ROWS)."""
+    rows = []
+    try:
+        for row in reader:
+            line = reader.line_num
+            if not row or all(not c.strip() for c in row):
+                continue
+            if len(rows) >= MAX_ROWS:
+                message = f"more than {MAX_ROWS:,} rows: split the log"
+                raise _bad(path, "rows", len(rows), line, message)
+            rows.append(
+                [_number(path, n, row[i].strip() if i < len(row) else "", line) for n, i in needed]
+            )
+    except (csv.Error, UnicodeDecodeError) as exc:
+        raise _bad(path, "rows", None, reader.line_num, f"not a CSV file ({exc})") from None
+    return rows
+
+
 def read_log(path: str | Path, torque_constant=None, gear=None, minimum_rows: int = 2) -> MotorLog:
     """Read and check a log; ConfigError names the file, the column and the row of a missing
     or unknown column, a non-number, a NaN, time that does not increase."""
@@ -55,67 +116,8 @@ def read_log(path: str | Path, torque_constant=None, gear=None, minimum_rows: in
         ) from None
     with handle:
         reader = csv.reader(handle)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise _bad(path, "header", None, 1, "the log is empty: no header row") from None
-        except (csv.Error, UnicodeDecodeError) as exc:
-            raise _bad(path, "header", None, 1, f"not a CSV file ({exc})") from None
-        angle = "phi10_meas" if all(f"phi10_meas_{x}" in header for x in LEG_NAMES) else "phi10"
-        has_drive = all(f"drive_{x}" in header for x in LEG_NAMES)
-        has_current = all(f"current_{x}" in header for x in LEG_NAMES)
-        torque = "drive" if has_drive or not has_current else "current"
-        needed = ["t"] + [f"{angle}_{x}" for x in LEG_NAMES] + [f"{torque}_{x}" for x in LEG_NAMES]
-        missing = [c for c in needed if c not in header]
-        if missing:
-            raise _bad(
-                path,
-                missing[0],
-                header,
-                1,
-                f"the log has no column {missing[0]} (it needs t, phi10_A..C and drive_A..C, "
-                "or current_A..C with motors.X.torque_constant); its header: "
-                + ", ".join(header[:20]),
-            )
-        if len(set(header)) != len(header):
-            twice = next(c for c in header if header.count(c) > 1)
-            raise _bad(path, twice, header, 1, f"the column {twice} appears twice")
-        index = [header.index(c) for c in needed]
-        rows = []
-        try:
-            for row in reader:
-                line = reader.line_num
-                if not row or all(not c.strip() for c in row):
-                    continue
-                if len(rows) >= MAX_ROWS:
-                    raise _bad(
-                        path, "rows", len(rows), line, f"more than {MAX_ROWS:,} rows: split the log"
-                    )
-                values = []
-                for name, i in zip(needed, index, strict=True):
-                    cell = row[i].strip() if i < len(row) else ""
-                    try:
-                        value = float(cell)
-                    except ValueError:
-                        raise _bad(
-                            path,
-                            name,
-                            cell,
-                            line,
-                            f"column {name}, row {line}: expected a number, got {cell!r}",
-                        ) from None
-                    if not math.isfinite(value):
-                        raise _bad(
-                            path,
-                            name,
-                            cell,
-                            line,
-                            f"column {name}, row {line}: {cell} is not a finite number",
-                        )
-                    values.append(value)
-                rows.append(values)
-        except (csv.Error, UnicodeDecodeError) as exc:
-            raise _bad(path, "rows", None, reader.line_num, f"not a CSV file ({exc})") from None
+        needed, torque = _columns(path, reader)
+        rows = _rows(path, reader, needed)
     data = np.array(rows, float).reshape(-1, len(needed))
     t = data[:, 0]
     bad = np.flatnonzero(np.diff(t) <= 0)

@@ -175,56 +175,68 @@ def _poorly_excited(w_scaled: np.ndarray, names) -> tuple[float, list[str]]:
     return cond, sorted(culprits)
 
 
-def identify(
-    config: Config,
-    logs,
-    validate=None,
-    *,
-    settings=None,
-) -> Identification:
-    """Estimate the config's bodies and motor terms from `logs` (paths); `validate` (a
-    path) is a held-out log the estimate is checked on. Raises ConfigError for a bad log or
-    setting, and MotionError (exit 1) where the logs do not excite the requested
-    parameters."""
-    from ..config import IdentifySettings
+@dataclass(frozen=True)
+class _Setup:
+    """What every log of one identification is read against: the prior model, its motors,
+    the regressor, the prior parameters, what is estimated and its base parameters."""
 
-    settings = settings or config.identify or IdentifySettings()
+    model: Model
+    law: MotorLaw
+    regressor: object
+    prior: np.ndarray
+    estimated: np.ndarray
+    columns: np.ndarray
+    base: BaseParameters
+    settings: object
+    torque_constant: list
+    coulomb_speed: float
+
+    @property
+    def minimum(self) -> int:
+        return max(self.base.count + 1, 8)
+
+    def samples(self, path) -> Samples:
+        """One log as identification samples (read, checked, filtered, differentiated)."""
+        log = read_log(path, self.torque_constant, self.law.gear, minimum_rows=self.minimum)
+        rate = 1.0 / float(np.median(np.diff(log.t)))
+        cutoff = self.settings.cutoff_hz
+        if cutoff is not None and cutoff >= rate / 2:
+            raise ConfigError(
+                "identify.cutoff_hz",
+                f"a cut-off below half the log's rate ({rate / 2:g} Hz)",
+                cutoff,
+                source=str(path),
+            )
+        lowpass = None if cutoff is None else LowPass(cutoff, rate)
+        return samples_of(
+            log, self.model, lowpass, self.regressor, self.law.gear, self.coulomb_speed
+        )
+
+
+def _setup(config: Config, settings) -> _Setup:
     model = Model(config.robot)
     law = MotorLaw.of(config.motors, config.limits)
     coulomb_speed = config.simulate.coulomb_speed
     regressor = model.regressor_function(law.gear, coulomb_speed)
-    prior = parameters(model.bodies, law)
     estimated = settings.mask()
     columns = np.flatnonzero(estimated)
-    base = structural_base(model, regressor, columns)
-    kt = [None if m is None else m.torque_constant for m in config.motors.entries]
-    minimum = max(base.count + 1, 8)
-    data = []
-    for path in logs:
-        log = read_log(path, kt, law.gear, minimum_rows=minimum)
-        rate = 1.0 / float(np.median(np.diff(log.t)))
-        lowpass = None if settings.cutoff_hz is None else LowPass(settings.cutoff_hz, rate)
-        if lowpass is not None and settings.cutoff_hz >= rate / 2:
-            raise ConfigError(
-                "identify.cutoff_hz",
-                f"a cut-off below half the log's rate ({rate / 2:g} Hz)",
-                settings.cutoff_hz,
-                source=str(path),
-            )
-        data.append(samples_of(log, model, lowpass, regressor, law.gear, coulomb_speed))
-    y_all = np.vstack([d.y for d in data])
-    rhs = np.concatenate([d.rhs() for d in data])
-    if y_all.shape[0] < 3 * minimum:
-        raise ConfigError(
-            "--log",
-            f"at least {minimum} samples after filtering",
-            y_all.shape[0] // 3,
-            message=f"{y_all.shape[0] // 3} samples after filtering: fewer than the "
-            f"{base.count} base parameters need (a longer log)",
-        )
-    fixed = ~estimated
-    target = rhs - y_all[:, fixed] @ prior[fixed]
-    w = base.columns(y_all[:, columns])
+    return _Setup(
+        model=model,
+        law=law,
+        regressor=regressor,
+        prior=parameters(model.bodies, law),
+        estimated=estimated,
+        columns=columns,
+        base=structural_base(model, regressor, columns),
+        settings=settings,
+        torque_constant=[None if m is None else m.torque_constant for m in config.motors.entries],
+        coulomb_speed=coulomb_speed,
+    )
+
+
+def _check_excitation(w: np.ndarray, base: BaseParameters) -> float:
+    """The condition number of the scaled base regressor; NotIdentifiable naming the base
+    parameters the logs leave (nearly) unexcited."""
     scale = np.sqrt((w**2).sum(axis=0))
     names = base.names
     cond, weak = _poorly_excited(w / np.where(scale > 0, scale, 1.0), names)
@@ -239,22 +251,47 @@ def identify(
             "scripts/excitation_motion.py writes, played by simulate --trajectory or the robot's "
             "controller; the optimised excitation is not in this version)"
         )
-    beta, std, _ = least_squares(w, target)
-    masses = [b_.mass for links in model.bodies.links for b_ in links]
-    masses.append(model.bodies.platform_with_payload().mass)
-    bodies = [b_ for links in model.bodies.links for b_ in links]
-    bodies.append(model.bodies.platform_with_payload())
-    r_mat = np.linalg.cholesky(w.T @ w).T
-    pi, masses_hat, status = consistent(
-        (base, columns, beta, r_mat), prior, bodies, masses, estimated, settings.prior_weight
-    )
-    fits, residual, drive_sq = [], np.zeros(3), np.zeros(3)
-    for d in data:
-        predicted = (d.y @ pi).reshape(-1, 3)
-        fits.append((d, predicted))
-        residual += ((predicted - d.drive) ** 2).sum(axis=0)
-        drive_sq += (d.drive**2).sum(axis=0)
+    return cond
+
+
+def identify(config: Config, logs, validate=None, *, settings=None) -> Identification:
+    """Estimate the config's bodies and motor terms from `logs` (paths); `validate` (a
+    path) is a held-out log the estimate is checked on. Raises ConfigError for a bad log or
+    setting, and NotIdentifiable (exit 1) where the logs do not excite the requested
+    parameters."""
+    from ..config import IdentifySettings
+
+    setup = _setup(config, settings or config.identify or IdentifySettings())
+    base, columns, prior, estimated = setup.base, setup.columns, setup.prior, setup.estimated
+    data = [setup.samples(path) for path in logs]
+    y_all = np.vstack([d.y for d in data])
+    rhs = np.concatenate([d.rhs() for d in data])
     n = y_all.shape[0] // 3
+    if n < setup.minimum:
+        raise ConfigError(
+            "--log",
+            f"at least {setup.minimum} samples after filtering",
+            n,
+            message=f"{n} samples after filtering: fewer than the {base.count} base "
+            "parameters need (a longer log)",
+        )
+    w = base.columns(y_all[:, columns])
+    cond = _check_excitation(w, base)
+    beta, std, _ = least_squares(w, rhs - y_all[:, ~estimated] @ prior[~estimated])
+    bodies = [b for links in setup.model.bodies.links for b in links]
+    bodies.append(setup.model.bodies.platform_with_payload())
+    masses = [b.mass for b in bodies]
+    pi, masses_hat, status = consistent(
+        (base, columns, beta, np.linalg.cholesky(w.T @ w).T),
+        prior,
+        bodies,
+        masses,
+        estimated,
+        setup.settings.prior_weight,
+    )
+    fits = [(d, (d.y @ pi).reshape(-1, 3)) for d in data]
+    residual = sum(((p - d.drive) ** 2).sum(axis=0) for d, p in fits)
+    drive_sq = sum((d.drive**2).sum(axis=0) for d in data)
     result = Identification(
         prior=prior,
         estimate=pi,
@@ -273,11 +310,7 @@ def identify(
         fits=fits,
     )
     if validate is not None:
-        log = read_log(validate, kt, law.gear, minimum_rows=minimum)
-        rate = 1.0 / float(np.median(np.diff(log.t)))
-        lowpass = None if settings.cutoff_hz is None else LowPass(settings.cutoff_hz, rate)
-        held_out = samples_of(log, model, lowpass, regressor, law.gear, coulomb_speed)
-        result.validation.update(validation(held_out, pi, prior))
+        result.validation.update(validation(setup.samples(validate), pi, prior))
     return result
 
 
