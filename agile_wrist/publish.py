@@ -130,6 +130,16 @@ def check_file(text: str, option: str, suffixes: tuple[str, ...], expected: str)
 
 def make_parent(path: Path, option: str) -> None:
     """The folder of an output file, made where missing and probed for writing."""
+    for parent in path.absolute().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(
+                    option,
+                    "a path whose folders are folders",
+                    str(path),
+                    message=f"cannot write {path}: {parent} is a file, not a folder",
+                )
+            break
     try:
         path.absolute().parent.mkdir(parents=True, exist_ok=True)
         probe = tempfile.NamedTemporaryFile(dir=path.absolute().parent, prefix=".probe-")

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import load_config
+from ..config import load_config, load_yaml
 from ..reports import DEFAULT_REFINE
 from ..usecases import (
     CommandResult,
@@ -76,6 +76,7 @@ def _simulate(args, reporter):
 
 
 def _track(args, reporter):
+    track.check_objective(load_yaml(args.config), args.config)  # before the task's own keys
     return track.run(_config(require_task=True)(args), progress=reporter)
 
 

@@ -96,7 +96,7 @@ def _publish(cmd: Command, args, result: CommandResult, reporter: Reporter) -> N
         _wrote(written)
     elif cmd.output == "file":
         try:
-            write_file(result, progress=reporter.frames)
+            write_file(result, progress=reporter.frames, option=args.out_flag)
         finally:
             reporter.close()
         print(summary(result))

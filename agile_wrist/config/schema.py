@@ -108,14 +108,14 @@ class Section:
             if key not in self._used:
                 known = sorted(self._used)
                 close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise ConfigError(
                     self.key_path(str(key)),
                     "a known key",
                     key,
                     self.line_of(key),
                     source=self.source,
-                    message=f"unknown key {show(str(key))}{hint} Keys valid here: "
+                    message=f"unknown key {show(str(key))}{hint}; the keys valid here: "
                     f"{', '.join(known) or 'none'}",
                 )
 

@@ -120,11 +120,11 @@ def read_simulate(
     rate = sec.number(
         "control_rate", d.control_rate, minimum=0.0, strict_min=True, maximum=1e6, unit=" [Hz]"
     )
+    if rate < 1e-3:
+        raise sec.error("control_rate", "a rate >= 0.001 Hz", rate)
     step = sec.number("step", 0.1 / rate, minimum=0.0, strict_min=True, maximum=1e3, unit=" [s]")
-    if rate < 1e-3 or step < 1e-8:
-        raise sec.error(
-            "step" if step < 1e-8 else "control_rate", "a step >= 1e-8 s at >= 1e-3 Hz", step
-        )
+    if step < 1e-8:
+        raise sec.error("step", "a step >= 1e-8 s", step)
     substeps = (1.0 / rate) / step
     if step > 1.0 / rate * (1 + 1e-12) or abs(substeps - round(substeps)) > 1e-6 * substeps:
         raise sec.error(

@@ -25,6 +25,8 @@ from ..errors import ConfigError
 from .schema import Section
 from .yamlio import load_yaml
 
+MAX_CASES = 1_000_000
+
 
 class RunKind(Enum):
     TORQUES = "torques"
@@ -194,13 +196,21 @@ def read_sweep(path: str | Path) -> SweepSpec:
             raise ps.error("x", "two varied keys for a heatmap (x and y)", [x, y])
         plots.append(Plot(x, y, value))
     sec.finish()
-    cases = SweepSpec(path, base, run, vary, sample, retries, tuple(plots), lines).cases()
-    if len(cases) > 1_000_000:
+    # the case count from the spec's own numbers, before a single case is built
+    if sample is not None:
+        count, where = sample[0], "sample.count"
+    else:
+        count, where = 1, "vary"
+        for v in vary.values():
+            count *= v.steps if isinstance(v, Range) else len(v)
+    if count > MAX_CASES:
         raise ConfigError(
-            "vary",
-            "at most 1,000,000 cases",
-            len(cases),
+            where,
+            f"at most {MAX_CASES:,} cases",
+            count,
+            sec.line_of("sample") if sample is not None else sec.line_of("vary"),
             source=str(path),
-            message=f"{len(cases)} cases: more than a sweep should hold; use sample: {{count: N}}",
+            message=f"{count:,} cases: more than a sweep should hold (at most {MAX_CASES:,}); "
+            + ("a smaller sample.count" if sample is not None else "use sample: {count: N}"),
         )
     return SweepSpec(path, base, run, vary, sample, retries, tuple(plots), lines)

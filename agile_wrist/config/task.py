@@ -17,6 +17,8 @@ import numpy as np
 from ..errors import ConfigError
 from .schema import Section
 
+MAX_TARGET_FREQUENCY = 100.0  # [Hz]
+
 
 class Objective(Enum):
     MIN_TIME = "min_time"
@@ -319,8 +321,12 @@ def read_target_motion(sec: Section, base_dir: Path) -> TargetMotion:
         center = _direction(sec, "center")
         amplitude = sec.angle("amplitude", n=2)
         frequency = sec.vector("frequency", 2, unit=" [Hz]")
-        if np.any(frequency < 0):
-            raise sec.error("frequency", "2 numbers >= 0 [Hz]", frequency.tolist())
+        if np.any(frequency < 0) or np.any(frequency > MAX_TARGET_FREQUENCY):
+            raise sec.error(
+                "frequency",
+                f"2 numbers in [0, {MAX_TARGET_FREQUENCY:g}] Hz (a camera target moves slower)",
+                frequency.tolist(),
+            )
         phase = sec.angle("phase", np.zeros(2), n=2)
         sec.finish()
         return TargetMotion(

@@ -10,7 +10,7 @@ from .estimate import least_squares
 from .log import MotorLog, read_log
 from .pipeline import Identification, Samples, identify, motion_from_log, structural_base
 from .signals import LowPass, derivatives, held_at_samples
-from .written import identified_bodies, identified_config, identified_motors
+from .written import body_mapping, identified_bodies, identified_config, identified_motors
 
 __all__ = [
     "BaseParameters",
@@ -19,6 +19,7 @@ __all__ = [
     "MotorLog",
     "Samples",
     "base_parameters",
+    "body_mapping",
     "derivatives",
     "held_at_samples",
     "identified_bodies",

@@ -15,7 +15,8 @@ from .pipeline import Identification
 N_BODY = 9
 
 
-def _body_mapping(body) -> dict:
+def body_mapping(body) -> dict:
+    """A Body as a config's body entry: {mass, com, inertia} in plain numbers."""
     return {
         "mass": float(body.mass),
         "com": [float(x) for x in body.com],
@@ -68,8 +69,8 @@ def identified_config(data: dict, config: Config, result: Identification) -> dic
     for leg in LEG_NAMES:
         entry = legs.setdefault(leg, {})
         for part in ("proximal", "distal"):
-            entry[part] = _body_mapping(bodies[f"{part}_{leg}"])
-    robot["platform"] = _body_mapping(bodies["platform"])
+            entry[part] = body_mapping(bodies[f"{part}_{leg}"])
+    robot["platform"] = body_mapping(bodies["platform"])
     robot.pop("payload", None)
     for key in ("proximal", "distal"):
         robot.pop(key, None)  # every leg has its own now

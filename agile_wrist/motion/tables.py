@@ -77,6 +77,13 @@ def _csv_rows(
     """(line number, the finite floats of columns `names`) for each non-blank data line;
     ConfigError naming the line for a wrong number of cells, and the column and line for a
     non-number, a non-finite value or (if given) one larger than `max_abs` in size."""
+    if len(lines) - 1 > MAX_ROWS and sum(1 for line in lines[1:] if line.strip()) > MAX_ROWS:
+        raise ConfigError(
+            src,
+            f"at most {MAX_ROWS:,} rows",
+            len(lines) - 1,
+            message=f"more than {MAX_ROWS:,} rows: more than a table here needs (resample it)",
+        )
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue

@@ -193,6 +193,13 @@ def sweep_summary(result: SweepResult) -> str:
         f"{', interrupted' if result.interrupted else ''})",
         "status: " + ", ".join(f"{k} {v}" for k, v in counts.items()),
     ]
+    failed = result.failures()
+    if failed:
+        count, reason = result.most_common_failure()
+        lines.append(
+            f"{len(failed)} of {len(result.rows)} cases failed; the commonest reason "
+            f"({count}): {reason[:300]}"
+        )
     keys = list(result.spec.vary)
     for metric, row in result.best().items():
         where = ", ".join(f"{k} = {row[k]}" for k in keys)

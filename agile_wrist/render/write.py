@@ -137,10 +137,11 @@ def sweep_plots(result: SweepRunResult, *, plots: bool = True) -> list[Path]:
     return written
 
 
-def write_file(result: AnimateResult | ExportResult, *, progress=None) -> Path:
-    """A single-file result onto its path, through a temporary file and a rename."""
+def write_file(result: AnimateResult | ExportResult, *, progress=None, option="--out") -> Path:
+    """A single-file result onto its path, through a temporary file and a rename; errors
+    name `option`, the flag the path was given with."""
     out = result.out
-    make_parent(out, "--out")
+    make_parent(out, option)
     if isinstance(result, ExportResult):
         with atomic_file(out) as tmp:
             tmp.write_text(result.text, encoding="utf-8")
@@ -159,6 +160,6 @@ def write_file(result: AnimateResult | ExportResult, *, progress=None) -> Path:
             )
         except RuntimeError as exc:  # a format this machine cannot write (MP4 without ffmpeg)
             raise ConfigError(
-                "--out", "a format this machine can write", str(out), message=str(exc)
+                option, "a format this machine can write", str(out), message=str(exc)
             ) from None
     return out

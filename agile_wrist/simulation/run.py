@@ -283,13 +283,16 @@ def simulate_loop(
     n_periods = int(round(end * sim.control_rate)) + 1
     n = sim.substeps
     if n_periods * n > MAX_STEPS:
+        # the key that made the run long: a settle longer than the motion, else the step
+        key = "simulate.settle" if sim.settle > reference.duration else "simulate.step"
         raise ConfigError(
-            "simulate.step",
+            key,
             f"at most {MAX_STEPS:,} integration steps",
             n_periods * n,
             message=f"{n_periods * n:,} RK4 steps ({end:g} s at {sim.step:g} s) would need about "
             f"{n_periods * n * 220 / 1e9:.3g} GB of reference samples; at most {MAX_STEPS:,} "
-            "(a longer simulate.step, a lower control_rate or a shorter motion)",
+            "(a longer simulate.step, a lower control_rate, a shorter settle or motion)",
+            source=None if config.source is None else str(config.source),
         )
     width = 3 * n
     # the reference at the start (from the right), middle and end (from the left) of each step

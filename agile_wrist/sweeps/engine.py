@@ -48,6 +48,56 @@ def check_keys(spec: SweepSpec, base: dict) -> None:
                 ) from None
 
 
+CONNECT_TIMEOUT_S = 5.0
+
+
+def connect(address: str):
+    """A Client of the scheduler at `address`, or ConfigError saying how to start one (a
+    refused port fails at once, an unreachable host after CONNECT_TIMEOUT_S)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    from distributed import Client
+
+    try:
+        parts = urlsplit(address if "://" in address else f"tcp://{address}")
+        if parts.scheme == "tcp" and parts.hostname and parts.port:
+            # a refused port answers at once; Client would retry until its timeout
+            socket.create_connection((parts.hostname, parts.port), CONNECT_TIMEOUT_S).close()
+        return Client(address, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        reason = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
+        raise ConfigError(
+            "--scheduler",
+            "the address of a running Dask scheduler, e.g. tcp://host:8786",
+            address,
+            message=f"no Dask scheduler answers at {address} ({reason}); start one with "
+            "`dask scheduler` (and workers with `dask worker ADDRESS`), or drop --scheduler to "
+            "run on a local cluster; nothing was written",
+        ) from None
+
+
+def identity(spec: SweepSpec, base: dict) -> str:
+    """What makes two sweeps the same sweep: the command, the varied keys and their values,
+    the sampling and the base config's content."""
+    import hashlib
+    import json
+
+    text = json.dumps(
+        {"run": spec.run.value, "cases": _describe(spec), "base": base},
+        sort_keys=True,
+        default=str,
+    )
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _describe(spec: SweepSpec) -> dict:
+    return {
+        "vary": {k: (vars(v) if hasattr(v, "steps") else list(v)) for k, v in spec.vary.items()},
+        "sample": list(spec.sample) if spec.sample is not None else None,
+    }
+
+
 def sweep(
     spec: SweepSpec | str | Path,
     out: str | Path,
@@ -79,16 +129,27 @@ def sweep(
             str(out),
             message=f"{db} exists: give --resume to continue that sweep, or another --out",
         )
+    if client is None and scheduler:
+        client = connect(scheduler)  # before anything is written
+        own_client = True
+    else:
+        own_client = client is None
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
+        if own_client and client is not None:
+            client.close()
         raise cannot_create(out, exc) from None
     cases = spec.cases()
-    store = CaseStore(db, list(spec.vary), spec.metrics)
+    try:
+        store = CaseStore(db, list(spec.vary), spec.metrics, identity(spec, base))
+    except ConfigError:
+        if own_client and client is not None:
+            client.close()
+        raise
     done = store.done()
     todo = [(i, c) for i, c in enumerate(cases) if i not in done]
     cluster = None
-    own_client = client is None
     quiet = {name: logging.getLogger(name) for name in ("distributed", "tornado", "bokeh")}
     levels = {name: log.level for name, log in quiet.items()}
     for log in quiet.values():
@@ -97,17 +158,14 @@ def sweep(
     interrupted, ran, failed = False, 0, 0
     try:
         if client is None and todo:
-            if scheduler:
-                client = Client(scheduler, timeout=30)
-            else:
-                cluster = LocalCluster(
-                    n_workers=workers or os.cpu_count() or 1,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=":0",  # a free port: clusters side by side never clash
-                    silence_logs=logging.WARNING,
-                )
-                client = Client(cluster)
+            cluster = LocalCluster(
+                n_workers=workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # a free port: clusters side by side never clash
+                silence_logs=logging.WARNING,
+            )
+            client = Client(cluster)
         n_workers = len(client.scheduler_info()["workers"]) if client is not None else 0
         if todo:
             # a key of its own (hash=False): two sweeps of one base on one client must not share

@@ -38,6 +38,24 @@ class SweepResult:
     workers: int
     fronts: dict[int, list[dict]] = field(default_factory=dict)
 
+    @property
+    def ran_any(self) -> bool:
+        """Whether any case computed something (ok, infeasible or singular)."""
+        return any(r["status"] in ("ok", "infeasible", "singular") for r in self.rows)
+
+    def failures(self) -> list[dict]:
+        return [r for r in self.rows if r["status"] in ("bad_input", "error")]
+
+    def most_common_failure(self) -> tuple[int, str]:
+        """(how many, the message) of the commonest failure."""
+        from collections import Counter
+
+        messages = Counter(str(r.get("message") or r["status"]) for r in self.failures())
+        if not messages:
+            return 0, ""
+        message, count = messages.most_common(1)[0]
+        return count, message
+
     def counts(self) -> dict[str, int]:
         out = dict.fromkeys(STATUSES, 0)
         for r in self.rows:

@@ -43,6 +43,7 @@ from .result import TrackResult
 # runs holds every limit) was measured worse: the broken tails piled up until one re-plan
 # needed Ipopt, 255 ms.
 CATCH_UP_ITERATIONS = 20
+MAX_REPLANS = 100_000  # about 10 minutes of re-planning at the bench's pace
 
 
 def _shift(nlp: TrackingNlp, plan) -> np.ndarray:
@@ -71,6 +72,22 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
             tr.interval,
         )
     per = int(round(per))
+    replans = int(round(task.duration / tr.interval))
+    if replans < 1:
+        raise ConfigError(
+            "tracking.interval",
+            f"at most task.duration ({task.duration:g} s): one re-plan at least",
+            tr.interval,
+        )
+    if replans > MAX_REPLANS:
+        raise ConfigError(
+            "task.duration",
+            f"at most {MAX_REPLANS:,} re-plans (task.duration / tracking.interval)",
+            task.duration,
+            message=f"{replans:,} re-plans ({task.duration:g} s every {tr.interval:g} s) would "
+            f"take hours; at most {MAX_REPLANS:,} (a shorter task.duration or a longer "
+            "tracking.interval)",
+        )
     path = TargetPath(task.target)
     start_wp = resolve_targets(task)[0]
     alpha0 = euler_from_matrix(start_wp.orientation)
@@ -100,7 +117,6 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
 
     hold = _Hold(alpha0)
     s = loop.initial_state(alpha0, np.zeros(3), (alpha0, np.zeros(3), np.zeros(3)))
-    replans = int(round(task.duration / h))
     nodes = h * np.arange(n + 1)
     guess_alpha = pointing_guess(path, task.camera_axis, alpha0, nodes)
     guess_alpha[0] = alpha0

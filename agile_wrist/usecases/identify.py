@@ -9,19 +9,17 @@ from pathlib import Path
 import yaml
 
 from ..config import LEG_NAMES, Config, IdentifySettings, load_yaml
-from ..identification import Identification, identified_bodies, identified_config, identify
+from ..identification import (
+    Identification,
+    body_mapping,
+    identified_bodies,
+    identified_config,
+    identify,
+)
 from ..model import BODIES, PARAMETER_NAMES, body_from_vector
 from .base import CommandResult
 
 N_BODY = 9
-
-
-def _body_json(body) -> dict:
-    return {
-        "mass": float(body.mass),
-        "com": [float(x) for x in body.com],
-        "inertia": [[float(x) for x in row] for row in body.inertia],
-    }
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,7 +58,7 @@ class IdentifyResult(CommandResult):
         estimated = identified_bodies(r)
         for i, name in enumerate(BODIES):
             prior = body_from_vector(r.prior[N_BODY * i : N_BODY * (i + 1)], r.prior_masses[i])
-            bodies[name] = {**_body_json(estimated[name]), "prior": _body_json(prior)}
+            bodies[name] = {**body_mapping(estimated[name]), "prior": body_mapping(prior)}
         motors = {}
         est = r.estimate[N_BODY * len(BODIES) :].reshape(3, 3)
         pri = r.prior[N_BODY * len(BODIES) :].reshape(3, 3)

@@ -86,7 +86,11 @@ class SweepRunResult(CommandResult):
 
     @property
     def exit_code(self) -> Exit:
-        return Exit.INTERRUPTED if self.sweep.interrupted else super().exit_code
+        if self.sweep.interrupted:
+            return Exit.INTERRUPTED
+        if self.sweep.rows and not self.sweep.ran_any:
+            return Exit.BAD_INPUT  # every case was bad input or broke: nothing was computed
+        return super().exit_code
 
     def metrics(self) -> dict[str, float | None]:
         counts = self.sweep.counts()
@@ -125,6 +129,12 @@ def run(
         failure = (
             f"interrupted: {len(result.rows)} of {result.total} cases kept in "
             f"{Path(out) / 'sweep.db'}; --resume runs the rest"
+        )
+    elif result.rows and not result.ran_any:
+        count, reason = result.most_common_failure()
+        failure = (
+            f"error: no case of {result.spec.source} ran: all {len(result.rows)} failed "
+            f"({count} with: {reason})"
         )
     return SweepRunResult(
         source=str(result.spec.source), failure=failure, sweep=result, out=Path(out)

@@ -37,6 +37,23 @@ class TrackingResult(CommandResult):
         return {"track.csv": csv_text(*self.tracking.table())}
 
 
+def check_objective(data, source) -> None:
+    """ConfigError naming task.objective where a config's task is not min_tracking (checked
+    on the YAML mapping, before the task's other keys are: a min_time task would otherwise
+    be told it lacks a goal)."""
+    task = data.get("task") if isinstance(data, dict) else None
+    objective = task.get("objective") if isinstance(task, dict) else None
+    if objective is not None and objective != "min_tracking":
+        line = task.line_of("objective") if hasattr(task, "line_of") else None
+        raise ConfigError(
+            "task.objective",
+            "min_tracking (agile-wrist track follows a moving task.target)",
+            objective,
+            line,
+            source=str(source),
+        )
+
+
 def run(config: Config, *, progress: Progress | None = None) -> TrackingResult:
     """Follow config.task.target (objective min_tracking) with the tracker of `tracking`."""
     if config.task.objective is not Objective.MIN_TRACKING:

@@ -80,11 +80,13 @@ def test_mujoco_inverse_dynamics_equals_the_projects(which, asymmetric_data):
     assert np.abs(traj.tau).max() > 0.05
 
 
-def _replay(cfg, result, every: float) -> float:
+def _replay(cfg, result, every: float, xml: str | None = None, column: str = "tau") -> float:
     """The largest gap [deg] between the simulator's motion and a MuJoCo forward simulation
-    of the exported plant driven by the rows' tau columns, each held until the next row,
-    restarted from the simulator's state every `every` seconds."""
-    m = mujoco.MjModel.from_xml_string(mjcf(cfg.plant_robot, timestep=cfg.simulate.step))
+    of the exported plant (`xml`, else the plant's robot without motors) driven by the rows'
+    `column` torques, each held until the next row, restarted from the simulator's state
+    every `every` seconds."""
+    xml = xml or mjcf(cfg.plant_robot, timestep=cfg.simulate.step)
+    m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     model, sel = Model(cfg.plant_robot), tree_index(m)
     platform = m.body("platform").id
@@ -102,7 +104,7 @@ def _replay(cfg, result, every: float) -> float:
             mujoco.mj_resetData(m, d)
             d.qpos[:], d.qvel[:] = start.phi[0, sel], start.dphi[0, sel]
             mujoco.mj_forward(m, d)
-        d.ctrl[:] = result.tau[i]
+        d.ctrl[:] = getattr(result, column)[i]
         for _ in range(steps):
             mujoco.mj_step(m, d)
         alpha = euler_from_matrix(d.xmat[platform].reshape(3, 3).T)
@@ -154,28 +156,7 @@ def test_a_plant_with_motors_replays_from_its_command_rows(asymmetric_data):
     result = simulate(cfg)
     assert result.ok and np.abs(result.tau_cmd - result.tau).max() > 1e-4  # the motors' losses
     xml = mjcf(cfg.plant_robot, cfg.limits, cfg.plant_motors, timestep=cfg.simulate.step)
-    m = mujoco.MjModel.from_xml_string(xml)
-    d = mujoco.MjData(m)
-    model, sel = Model(cfg.plant_robot), tree_index(m)
-    platform, steps = m.body("platform").id, cfg.simulate.substeps
-    worst = 0.0
-    for i in range(result.t.size - 1):
-        if i % 100 == 0:
-            start = model.evaluate(
-                result.t[i : i + 1],
-                result.alpha[i : i + 1],
-                result.dalpha[i : i + 1],
-                np.zeros((1, 3)),
-            )
-            mujoco.mj_resetData(m, d)
-            d.qpos[:], d.qvel[:] = start.phi[0, sel], start.dphi[0, sel]
-            mujoco.mj_forward(m, d)
-        d.ctrl[:] = result.tau_cmd[i]
-        for _ in range(steps):
-            mujoco.mj_step(m, d)
-        alpha = euler_from_matrix(d.xmat[platform].reshape(3, 3).T)
-        worst = max(worst, np.abs(alpha - result.alpha[i + 1]).max())
-    assert np.degrees(worst) < 1e-6
+    assert _replay(cfg, result, 0.1, xml, "tau_cmd") < 1e-6
 
 
 def test_export_cli_writes_a_loadable_file_and_refuses_bad_paths(tmp_path, capsys):
