@@ -1,10 +1,12 @@
 # The whole loop on a simulated robot: the config below is what the designer believes (the
 # prior); simulate.plant is the robot as built (a payload 50 % heavier with its centre of
-# mass 7 mm off, another distal link A, twice the motor friction), logged with drive noise of
-# 1 mN m and a 16384-count encoder. Identify it from one log, check it on another:
+# mass 7 mm off, another distal link A, twice the motor friction; configs/identify_truth.yaml
+# is that plant as a config), logged with drive noise of 1 mN m and a 16384-count encoder.
 #   agile-wrist simulate configs/identify_example.yaml --trajectory configs/excitation_motion.csv --out results/identify_example/log
 #   agile-wrist identify configs/identify_example.yaml --log results/identify_example/log/simulation.csv --validate results/identify_example/held_out/simulation.csv --out results/identify_example/identified
-# (scripts/regenerate_results.py runs every step, the report on identified.yaml included)
+# (scripts/regenerate_results.py runs every step: both logs follow hand-made Fourier motions,
+# configs/excitation_motion.csv and configs/excitation_held_out.csv, written by
+# scripts/excitation_motion.py; the report runs on identified.yaml and on the plant's truth)
 robot:
   radius: 0.09
   theta_deg: 25.0

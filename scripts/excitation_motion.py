@@ -4,7 +4,7 @@ random coefficients (seeded), its amplitude falling as 1 / k, the motion startin
 home. It is a hand-made stand-in: the optimised excitation (optimize with task.objective:
 excitation) is not in this version.
 
-    python scripts/excitation_motion.py --seed 0 --out configs/excitation_motion.csv
+    python scripts/excitation_motion.py --seed 1 --out configs/excitation_held_out.csv
 """
 
 from __future__ import annotations

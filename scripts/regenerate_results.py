@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def runs(out: Path) -> list[list[str]]:
     cfg = Path("configs")  # relative, as a user types it: the JSON files record the path
     reorient = out / "reorient_example"
+    ident = out / "identify_example"
     return [
         ["torques", str(cfg / "staicu_example.yaml"), "--out", str(out / "staicu_example")],
         ["optimize", "-q", str(cfg / "reorient_example.yaml"), "--out", str(reorient)],
@@ -49,7 +50,8 @@ def runs(out: Path) -> list[list[str]]:
             "--mjcf",
             str(out / "simulate_example" / "wrist.xml"),
         ],
-        # the identification loop: two logs of the robot as built, the estimate, the report
+        # the identification loop: a log and a held-out log of the robot as built, the
+        # estimate, the report on it and on the plant's truth
         *[
             [
                 "simulate",
@@ -57,30 +59,39 @@ def runs(out: Path) -> list[list[str]]:
                 "--no-plots",
                 str(cfg / "identify_example.yaml"),
                 "--trajectory",
-                str(cfg / f"excitation_{name}.csv"),
+                str(motion),
                 "--out",
-                str(out / "identify_example" / folder),
+                str(ident / folder),
             ]
-            for name, folder in (("motion", "log"), ("held_out", "held_out"))
+            for motion, folder in (
+                (cfg / "excitation_motion.csv", "log"),
+                (cfg / "excitation_held_out.csv", "held_out"),
+            )
         ],
         [
             "identify",
             "-q",
             str(cfg / "identify_example.yaml"),
             "--log",
-            str(out / "identify_example" / "log" / "simulation.csv"),
+            str(ident / "log" / "simulation.csv"),
             "--validate",
-            str(out / "identify_example" / "held_out" / "simulation.csv"),
+            str(ident / "held_out" / "simulation.csv"),
             "--out",
-            str(out / "identify_example" / "identified"),
+            str(ident / "identified"),
         ],
-        [
-            "report",
-            str(out / "identify_example" / "identified" / "identified.yaml"),
-            "--trajectory",
-            str(cfg / "excitation_motion.csv"),
-            "--out",
-            str(out / "identify_example" / "report"),
+        *[
+            [
+                "report",
+                str(config),
+                "--trajectory",
+                str(cfg / "excitation_motion.csv"),
+                "--out",
+                str(ident / folder),
+            ]
+            for config, folder in (
+                (ident / "identified" / "identified.yaml", "report"),
+                (cfg / "identify_truth.yaml", "report_truth"),
+            )
         ],
     ]
 

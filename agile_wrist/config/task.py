@@ -25,6 +25,7 @@ class Objective(Enum):
     MIN_TORQUE = "min_torque"
     MIN_ENERGY = "min_energy"
     MIN_TRACKING = "min_tracking"  # keep the camera on a moving target (task.target)
+    EXCITATION = "excitation"  # a periodic motion that identification reads best
 
 
 class TargetLaw(Enum):
@@ -120,6 +121,8 @@ class TaskConfig:
     target: TargetMotion | None = None
     roll: RollMode = RollMode.FREE
     weights: TrackingWeights = TrackingWeights()
+    period: float | None = None  # excitation: the base period [s]
+    harmonics: int = 5  # excitation: Fourier harmonics per Euler angle
 
     @property
     def targets(self) -> tuple[Target, ...]:
@@ -205,8 +208,9 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
     start_sec = sec.section("start")
     start = HOME if start_sec is None else read_target(start_sec, camera_axis)
     tracking = objective is Objective.MIN_TRACKING
+    excitation = objective is Objective.EXCITATION
     base_dir = base_dir if base_dir is not None else Path.cwd()
-    goal = HOME if tracking and not sec.has("goal") else None
+    goal = HOME if (tracking or excitation) and not sec.has("goal") else None
     if goal is None:
         goal = read_target(sec.section("goal", required=True), camera_axis)
     via = []
@@ -226,8 +230,12 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
                     camera_axis,
                 )
             )
-    duration = None
-    if sec.has("duration"):
+    duration, period, harmonics = None, None, 5
+    if excitation:
+        period = sec.number("period", minimum=0.0, strict_min=True, maximum=600.0, unit=" [s]")
+        harmonics = sec.integer("harmonics", 5, minimum=1, maximum=20)
+        duration = period
+    elif sec.has("duration"):
         duration = sec.number("duration", minimum=0.0, strict_min=True, maximum=1e4, unit=" [s]")
         if duration < 1e-6:
             raise sec.error("duration", "a duration of at least 1e-6 s", duration)
@@ -283,6 +291,8 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
         target,
         roll,
         weights,
+        period,
+        harmonics,
     )
 
 

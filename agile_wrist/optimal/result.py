@@ -80,6 +80,7 @@ class OptimizationResult:
                 "min_torque": "N^2 m^2 s",
                 "min_energy": "J (positive mechanical work + regularisation)",
                 "min_tracking": "pointing and torque integral / (w_torque duration)",
+                "excitation": "condition number of the base regressor (unit columns)",
             }[self.objective.value],
             "path": self.path.value,
             "duration": num(self.duration),

@@ -49,6 +49,15 @@ def optimize(
     solver.refinements; the loop stops early once the dense re-check passes)."""
     say = progress or log.info
     task, limits, solver = config.task, config.limits, config.solver
+    if task.objective is Objective.EXCITATION:
+        from ..errors import ConfigError
+
+        raise ConfigError(
+            "task.objective",
+            "an objective of optimal.optimize (excitation is designed by "
+            "agile_wrist.usecases.optimize.run, or agile-wrist optimize)",
+            task.objective.value,
+        )
     if task.objective is Objective.MIN_TRACKING:
         from .tracking import optimize_tracking
 

@@ -73,7 +73,12 @@ def run(
 
     if progress is not None and config.task.objective is not Objective.MIN_TRACKING:
         progress(0, most, "")  # the refinement loop: at most this many solves
-    solution = solve(model, config, progress=note, rounds=rounds)
+    if config.task.objective is Objective.EXCITATION:
+        from ..identification import design_excitation
+
+        solution = design_excitation(config, progress=note)
+    else:
+        solution = solve(model, config, progress=note, rounds=rounds)
     status = _STATUS.get(solution.status, "error")
     failure = f"no solution: {solution.message}" if not solution.ok else ""
     tracking = solution.tracking

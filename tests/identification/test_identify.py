@@ -372,3 +372,48 @@ def test_a_mujoco_log_gives_the_base_parameters_of_the_projects_own_log(tmp_path
     assert np.abs(theirs.beta_ls - ours.beta_ls).max() < 1e-6 * scale  # measured 3e-9
     truth = ours.beta(truth_of(data))
     assert np.abs(theirs.beta_ls - truth).max() < 1e-4 * scale
+
+
+def test_an_optimised_excitation_conditions_the_regressor_ten_times_better(tmp_path):
+    """task.objective: excitation: the Fourier motion keeps every limit on the dense re-check
+    and its base regressor's condition number is at least 10x lower than that of the paper's
+    cosine law scaled to the same peak torque."""
+    from agile_wrist.identification import design_excitation
+    from agile_wrist.identification.excitation import base_regressor, information_log_det
+    from agile_wrist.motion import cosine_law
+
+    data = {
+        "robot": {},
+        "limits": {"torque": [0.3, 0.3, 0.3], "speed": [20, 20, 20], "min_conditioning": 0.1},
+        "motors": {"default": dict(MOTORS)},
+        "task": {"objective": "excitation", "period": 4.0, "harmonics": 3},
+        "solver": {"nodes": 24, "refinements": 6},
+    }
+    cfg = parse_config(data)
+    result = design_excitation(cfg)
+    assert result.ok, result.message
+    assert max(s.max_usage for s in result.usage) <= 1.01  # optimize's own acceptance
+    traj = result.trajectory
+    assert np.abs(traj.alpha[0]).max() < 1e-12 and np.abs(traj.dalpha[0]).max() < 1e-9
+    peak = np.abs(traj.tau).max()
+    model, law = Model(cfg.robot), MotorLaw.of(cfg.motors, cfg.limits)
+    y_fun = model.regressor_function(law.gear, 1e-2)
+    base = structural_base(model, y_fun, np.arange(72))
+    t = np.linspace(0, 3.0, 301)
+
+    def peak_of(scale):
+        m = cosine_law(t, np.radians([5, 10, 15]) * scale, 3.0)
+        traj = model.evaluate(t, m.alpha, m.dalpha, m.ddalpha, min_conditioning=0.0)
+        return m, np.abs(traj.tau).max()
+
+    lo, hi = 0.0, 4.0  # the cosine law's amplitude that gives the same peak torque
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if peak_of(mid)[1] < peak else (lo, mid)
+    motion, torque = peak_of(0.5 * (lo + hi))
+    assert torque == pytest.approx(peak, rel=1e-3)
+    w = base_regressor(
+        model, y_fun, base, np.arange(72), motion.alpha, motion.dalpha, motion.ddalpha
+    )
+    cosine = information_log_det(w)
+    assert 10 * result.objective_value <= cosine
