@@ -44,14 +44,16 @@ def module_name(path: Path, root: Path) -> str:
     return ".".join(parts)
 
 
-def imports_of(path: Path, root: Path) -> set[str]:
-    """The package modules `path` imports (absolute names), wherever the import stands."""
+def _named_imports(path: Path, root: Path):
+    """Per import statement of `path` inside the package: (the module it names, absolute,
+    the names it takes from it (empty for `import x`))."""
     name = module_name(path, root)
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    out = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
-            out |= {a.name for a in node.names if a.name.split(".")[0] == root.name}
+            for a in node.names:
+                if a.name.split(".")[0] == root.name:
+                    yield a.name, []
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")
@@ -59,15 +61,21 @@ def imports_of(path: Path, root: Path) -> set[str]:
                 target = ".".join(base + ([node.module] if node.module else []))
             else:
                 target = node.module or ""
-            if target.split(".")[0] != root.name:
-                continue
-            out.add(target)
-            for alias in node.names:  # `from . import frames` imports a module
-                candidate = f"{target}.{alias.name}"
-                if (root.parent / Path(*candidate.split("."))).with_suffix(".py").exists():
-                    out.add(candidate)
-                elif (root.parent / Path(*candidate.split(".")) / "__init__.py").exists():
-                    out.add(candidate)
+            if target.split(".")[0] == root.name:
+                yield target, [alias.name for alias in node.names]
+
+
+def imports_of(path: Path, root: Path) -> set[str]:
+    """The package modules `path` imports (absolute names), wherever the import stands."""
+    out = set()
+    for target, names in _named_imports(path, root):
+        out.add(target)
+        for alias in names:  # `from . import frames` imports a module
+            candidate = f"{target}.{alias}"
+            if (root.parent / Path(*candidate.split("."))).with_suffix(".py").exists():
+                out.add(candidate)
+            elif (root.parent / Path(*candidate.split(".")) / "__init__.py").exists():
+                out.add(candidate)
     return out
 
 
@@ -75,20 +83,7 @@ def reaches_of(path: Path, root: Path) -> set[str]:
     """The modules inside other packages that `path` names itself (`from ..model.frames
     import x`, `import pkg.model.frames`); `from ..model import frames` goes through the
     package's exports and is not one."""
-    name = module_name(path, root)
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            out |= {a.name for a in node.names if a.name.split(".")[0] == root.name}
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[: len(base) - node.level + 1]
-                out.add(".".join(base + ([node.module] if node.module else [])))
-            elif (node.module or "").split(".")[0] == root.name:
-                out.add(node.module)
-    return {t for t in out if len(t.split(".")) > 2}
+    return {t for t, _ in _named_imports(path, root) if len(t.split(".")) > 2}
 
 
 def room_of(module: str) -> str:
