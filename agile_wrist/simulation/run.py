@@ -121,9 +121,9 @@ def period_function(
     stages = []
     for frac in (None, 0.5, 0.5, 1.0):
         xs = x if frac is None else x + frac * h * stages[-1][0]
-        xdot, m10, sat, _, drive = plant.dynamics(xs, u)
-        stages.append((xdot, m10, sat, drive))
-    (k1, m1, s1, d1), (k2, m2, s2, d2), (k3, m3, s3, d3), (k4, m4, s4, d4) = stages
+        xdot, m10, sat, w10, drive = plant.dynamics(xs, u)
+        stages.append((xdot, m10, sat, drive, w10))
+    (k1, m1, s1, d1, w1), (k2, m2, s2, d2, _), (k3, m3, s3, d3, _), (k4, m4, s4, d4, _) = stages
     step = ca.Function(
         "rk4_step",
         [x, u],
@@ -132,9 +132,10 @@ def period_function(
             (m1 + 2 * m2 + 2 * m3 + m4) / 6,
             ca.fmax(ca.fmax(s1, s2), ca.fmax(s3, s4)),
             (d1 + 2 * d2 + 2 * d3 + d4) / 6,
+            w1,  # the motor speeds at the step's start
         ],
         ["x", "u"],
-        ["x_next", "m10", "saturated", "drive"],
+        ["x_next", "m10", "saturated", "drive", "w10"],
     )
     substeps = step.mapaccum("substeps", per_piece)
 
@@ -156,8 +157,8 @@ def period_function(
         r = refs[:, 3 * first]
         phi_p = phi if p == 0 else plant.motor_angles(xk[0:3])
         phi_ref_p = phi_ref if p == 0 else ff(r[0:3], r[3:6], r[6:9])[1]
-        w10 = plant.dynamics(xk, tau_cmd)[3]
-        xs, m10, saturated, drive = substeps(xk, ca.repmat(tau_cmd, 1, per_piece))
+        xs, m10, saturated, drive, speeds = substeps(xk, ca.repmat(tau_cmd, 1, per_piece))
+        w10 = speeds[:, 0]  # at the piece's start: the first step's first stage
         mean = ca.sum2(m10) / per_piece
         busy = ca.vertcat(*(ca.mmax(saturated[i, :]) for i in range(3)))
         held = ca.sum2(drive) / per_piece
