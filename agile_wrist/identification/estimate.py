@@ -55,24 +55,6 @@ def is_physical(pi: np.ndarray, masses, n_motor: int = 9, tol: float = 1e-12) ->
     return bool((pi[-n_motor:] >= -tol * max(np.abs(pi[-n_motor:]).max(), 1e-300)).all())
 
 
-def regularised(g, b, prior, estimate, prior_weight):
-    """The unconstrained minimiser of |Y pi - y|^2 + prior_weight |D (pi - prior)|^2 over the
-    estimated parameters (the others at the prior), D the data's curvature per parameter."""
-    free = np.flatnonzero(estimate)
-    fixed = np.flatnonzero(~np.asarray(estimate, bool))
-    d2 = _weights(g) ** 2 * prior_weight
-    lhs = g[np.ix_(free, free)] + np.diag(d2[free])
-    rhs = b[free] - g[np.ix_(free, fixed)] @ prior[fixed] + d2[free] * prior[free]
-    pi = prior.copy()
-    pi[free] = np.linalg.solve(lhs, rhs)
-    return pi
-
-
-def _weights(g) -> np.ndarray:
-    curvature = np.sqrt(np.maximum(np.diag(g), 0.0))
-    return np.where(curvature > 0, curvature, np.max(curvature, initial=1.0))
-
-
 def _basis() -> np.ndarray:
     """A_k = d J4 / d v_k (10, 4, 4): the pseudo-inertia is affine in a body's nine
     parameters and its mass (the tenth)."""

@@ -50,15 +50,16 @@ def motion_of(coefficients: np.ndarray, t: np.ndarray, period: float, harmonics:
     return b0 @ c.T, b1 @ c.T, b2 @ c.T
 
 
-def information_log_det(w: np.ndarray) -> float:
-    """log det of W^T W with unit diagonal, and the condition number of W with unit columns."""
+def condition_number(w: np.ndarray) -> float:
+    """The condition number of W with unit columns (what identification's excitation check
+    reports)."""
     scale = np.sqrt((w**2).sum(axis=0))
     ws = w / np.where(scale > 0, scale, 1.0)
     s = np.linalg.svd(ws, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 
 
-def base_regressor(model: Model, regressor, base, columns, alpha, dalpha, ddalpha) -> np.ndarray:
+def base_regressor(regressor, base, columns, alpha, dalpha, ddalpha) -> np.ndarray:
     """The stacked base regressor (3 points, r) of a sampled motion."""
     n = alpha.shape[0]
     y = np.asarray(regressor.map(n)(alpha.T, dalpha.T, ddalpha.T), float)
@@ -206,8 +207,8 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
         else:
             backoff = min(backoff + (worst - 1.0) + 0.005, 0.5)
         result.refinements += 1
-    w = base_regressor(model, regressor, base, columns, alpha[:-1], dalpha[:-1], ddalpha[:-1])
-    cond = information_log_det(w)
+    w = base_regressor(regressor, base, columns, alpha[:-1], dalpha[:-1], ddalpha[:-1])
+    cond = condition_number(w)
     result.trajectory, result.usage, result.camera = traj, usage, camera
     result.duration, result.objective_value, result.nodes = task.period, cond, points
     result.plan = x

@@ -80,7 +80,3 @@ def json_text(data: dict) -> str:
             "a result holds a non-finite number (the motion overflows the model's numbers: an "
             "extreme value in the config?); nothing was written"
         ) from None
-
-
-def quiet(done: int, total: int, note: str = "") -> None:
-    """A progress callback that shows nothing."""

@@ -379,7 +379,7 @@ def test_an_optimised_excitation_conditions_the_regressor_ten_times_better(tmp_p
     and its base regressor's condition number is at least 10x lower than that of the paper's
     cosine law scaled to the same peak torque."""
     from agile_wrist.identification import design_excitation
-    from agile_wrist.identification.excitation import base_regressor, information_log_det
+    from agile_wrist.identification.excitation import base_regressor, condition_number
     from agile_wrist.motion import cosine_law
 
     data = {
@@ -412,8 +412,6 @@ def test_an_optimised_excitation_conditions_the_regressor_ten_times_better(tmp_p
         lo, hi = (mid, hi) if peak_of(mid)[1] < peak else (lo, mid)
     motion, torque = peak_of(0.5 * (lo + hi))
     assert torque == pytest.approx(peak, rel=1e-3)
-    w = base_regressor(
-        model, y_fun, base, np.arange(72), motion.alpha, motion.dalpha, motion.ddalpha
-    )
-    cosine = information_log_det(w)
+    w = base_regressor(y_fun, base, np.arange(72), motion.alpha, motion.dalpha, motion.ddalpha)
+    cosine = condition_number(w)
     assert 10 * result.objective_value <= cosine
