@@ -23,7 +23,7 @@ from .task import (
     TaskConfig,
     TrackingWeights,
 )
-from .tracking import Preview, TrackingConfig
+from .tracking import Latency, Preview, TrackingConfig
 from .yamlio import LineDict, load_yaml, merge_over
 
 __all__ = [
@@ -61,6 +61,7 @@ __all__ = [
     "TargetMotion",
     "TaskConfig",
     "TrackingConfig",
+    "Latency",
     "TrackingWeights",
     "load_config",
     "load_yaml",

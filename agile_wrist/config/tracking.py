@@ -15,6 +15,14 @@ class Preview(Enum):
     CONSTANT_VELOCITY = "constant_velocity"  # extrapolated from its last two samples
 
 
+class Latency(Enum):
+    """When a re-plan's plan reaches the plant (a controller's compute takes time)."""
+
+    INTERVAL = "interval"  # from the state predicted one interval ahead; takes over then
+    MEASURED = "measured"  # from the state now; takes over after its measured compute time
+    NONE = "none"  # at once, from the state now: a computer infinitely fast (idealised)
+
+
 @dataclass(frozen=True)
 class TrackingConfig:
     tolerance: float = math.radians(0.05)  # "on target" below this [rad]
@@ -23,6 +31,8 @@ class TrackingConfig:
     interval: float = 0.01  # [s] node spacing = re-planning period
     preview: Preview = Preview.CONSTANT_VELOCITY
     max_iterations: int = 3  # per re-plan, warm-started from the shifted last plan
+    latency: Latency = Latency.INTERVAL
+    threads: int = 1  # BLAS / OpenMP threads of the tracking process while it runs
 
 
 def read_tracking(sec: Section | None) -> TrackingConfig:
@@ -45,5 +55,15 @@ def read_tracking(sec: Section | None) -> TrackingConfig:
         raise sec.error("interval", "an interval of at least 1e-5 s", interval)
     preview = Preview(sec.string("preview", d.preview.value, choices=[p.value for p in Preview]))
     iterations = sec.integer("max_iterations", d.max_iterations, minimum=1, maximum=1000)
+    latency = Latency(sec.string("latency", d.latency.value, choices=[x.value for x in Latency]))
+    threads = sec.integer(
+        "threads",
+        d.threads,
+        minimum=1,
+        maximum=256,
+        why="the threads the tracker's process may use (the re-plan itself runs on one)",
+    )
     sec.finish()
-    return TrackingConfig(tolerance, max_err, horizon, interval, preview, iterations)
+    return TrackingConfig(
+        tolerance, max_err, horizon, interval, preview, iterations, latency, threads
+    )

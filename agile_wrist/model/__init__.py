@@ -4,6 +4,7 @@ Imports `config` and `errors` only.
 """
 
 from ..config import LEG_NAMES
+from .compiled import FLAGS as C_FLAGS
 from .compiled import CompiledFunction, CompilerUnavailable, build, generate_c, with_compiler
 from .frames import leg_constants, platform_rotation
 from .inertia import Body, RobotBodies, combine, robot_bodies
@@ -29,6 +30,7 @@ from .trajectory import Trajectory, rms
 from .wrist import Model, call_mapped, load, split_mapped
 
 __all__ = [
+    "C_FLAGS",
     "build",
     "leg_constants",
     "platform_rotation",

@@ -130,10 +130,11 @@ def compiler() -> str:
     return cc
 
 
-def build(code: str, basename: str, flags=FLAGS) -> Path:
-    """The shared library of `code`, compiled once into the cache and reused after."""
+def build(code: str, basename: str, flags=FLAGS, link: tuple[str, ...] = ()) -> Path:
+    """The shared library of `code`, compiled once into the cache and reused after; `link`:
+    libraries and options after the source (static libraries of solvers the code calls)."""
     cc = compiler()
-    key = hashlib.sha256("\0".join([code, cc, *flags]).encode()).hexdigest()[:20]
+    key = hashlib.sha256("\0".join([code, cc, *flags, *link]).encode()).hexdigest()[:20]
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
     lib = folder / f"{basename}-{key}.so"
@@ -144,7 +145,7 @@ def build(code: str, basename: str, flags=FLAGS) -> Path:
         src = Path(tmp, f"{basename}.c")
         src.write_text(code)
         proc = subprocess.run(
-            [cc, *flags, str(src), "-o", str(out), "-lm"], capture_output=True, text=True
+            [cc, *flags, str(src), "-o", str(out), *link, "-lm"], capture_output=True, text=True
         )
         if proc.returncode != 0:
             raise CompilerUnavailable(f"{cc} failed on generated code: {proc.stderr[-2000:]}")

@@ -5,6 +5,7 @@ and `errors`.
 """
 
 from .limits import backed_off
+from .realtime import qp_build_flags, replan_c
 from .result import OptimizationResult, SolveStatus
 from .solve import optimize
 from .targets import TargetPath, Waypoint, resolve_targets
@@ -19,6 +20,8 @@ __all__ = [
     "backed_off",
     "optimize",
     "pointing_guess",
+    "qp_build_flags",
+    "replan_c",
     "resolve_targets",
     "tracking_metrics",
 ]

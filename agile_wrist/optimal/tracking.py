@@ -41,13 +41,13 @@ from ..model import (
 from ..motion import PiecewiseQuadratic
 from .limits import backed_off
 from .nlp import check_points, model_at_check_points
+from .realtime import FAILED, RTI_STATUS, compile_replan, replan_function
 from .recheck import evaluate_plan, merge_points, violated_points
 from .result import OptimizationResult, SolveStatus
 from .targets import TargetPath, holding_problem, resolve_targets
 
 log = logging.getLogger(__name__)
 V_SCALE, U_SCALE = 1.0, 100.0  # [rad/s], [rad/s^2]: variable scaling of the transcription
-STEP_TOL = 1e-6  # real-time iteration: converged below this step (scaled accelerations)
 
 
 @dataclass
@@ -83,6 +83,8 @@ class _Evaluator:
         for buf, arg in zip(self._in, args, strict=True):
             buf[:] = np.ravel(arg)
         self._trigger()
+        if self._buffer.ret():
+            raise RuntimeError(f"{self.f.name()} failed (return code {self._buffer.ret()})")
         return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]
 
     def stats(self) -> dict:
@@ -109,20 +111,24 @@ class TrackingNlp:
         verbose: bool = False,
         method: str = "ipopt",
         method_options: dict | None = None,
-        condensed: bool = False,
     ):
-        self.n, self.h, self.condensed = n, h, condensed
+        self.n, self.h = n, h
+        self.condensed = method == "rti"
         start = time.perf_counter()
         camera_axis = task.camera_axis
-        (node_fun, point_fun), _ = with_compiler(
-            lambda: (
-                model.node_function(camera_axis, compiled=True),
-                model.pointing_function(camera_axis, compiled=True),
-            ),
-            lambda: (model.node_function(camera_axis), model.pointing_function(camera_axis)),
-            CompileMode.AUTO if compiled else CompileMode.OFF,
-            "the tracking transcription",
-        )
+        if self.condensed:  # one graph, compiled as a whole (optimal.realtime)
+            node_fun = model.node_function(camera_axis)
+            point_fun = model.pointing_function(camera_axis)
+        else:  # Ipopt calls the model's compiled pieces and their derivatives
+            (node_fun, point_fun), _ = with_compiler(
+                lambda: (
+                    model.node_function(camera_axis, compiled=True),
+                    model.pointing_function(camera_axis, compiled=True),
+                ),
+                lambda: (model.node_function(camera_axis), model.pointing_function(camera_axis)),
+                CompileMode.AUTO if compiled else CompileMode.OFF,
+                "the tracking transcription",
+            )
         acc = ca.MX.sym("acc", 3, n)
         x0 = ca.MX.sym("x0", 6)
         targets = ca.MX.sym("targets", 3, n + 1)
@@ -219,7 +225,7 @@ class TrackingNlp:
         self._lam_g = None
         self._lam_x = None
         if method == "rti":
-            self._build_rti(w, p, residual, constraints, max_iter, method_options or {})
+            self._build_rti(w, p, residual, constraints, max_iter, method_options or {}, compiled)
         else:
             opts = {
                 "print_time": False,
@@ -238,64 +244,40 @@ class TrackingNlp:
             self.solver = ca.nlpsol("tracking", "ipopt", nlp, opts)
         self.build_time_s = time.perf_counter() - start
 
-    def _build_rti(self, w, p, residual, constraints, max_iter, options):
-        """Gauss-Newton SQP: at iterate w the QP min 1/2 d' (J'J + mu I) d + (J'r)' d subject to
-        lbg - g <= G d <= ubg - g (J, G the Jacobians of the residuals r and constraints g),
-        convex whatever the constraints' curvature; `max_iter` steps per solve.
-
-        Condensed (the tracker's default): the double integrator is linear, so the states are
-        exact affine functions of the start state and the accelerations, w = S u + b(x0), and
-        the QP is posed in u alone (3 n variables, no dynamics rows): the sparse Jacobians are
-        multiplied by the constant S inside the Function (nonzeros times S, not the dense
-        Jacobians' zeros in numpy)."""
-        nw = w.shape[0]
-        if self.condensed:
-            self._s_matrix = self._condensing_matrix()
-            s_matrix = ca.DM(self._s_matrix)
-            constraints = constraints[self._n_dynamics :]  # the dynamics hold by construction
-            self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
-            jac_r = ca.densify(ca.mtimes(ca.jacobian(residual, w), s_matrix))
-            jac_c = ca.densify(ca.mtimes(ca.jacobian(constraints, w), s_matrix))
-        else:
-            self._lbq, self._ubq = self.lbg, self.ubg
-            jac_r = ca.densify(ca.jacobian(residual, w))
-            jac_c = ca.densify(ca.jacobian(constraints, w))
-        self._linearised = _Evaluator(
-            ca.Function(
-                "tracking_linearised",
-                [w, p],
-                [residual, jac_r, constraints, jac_c],
-                ["w", "p"],
-                ["r", "J", "c", "G"],
-            )
-        )
-        self._values = _Evaluator(
-            ca.Function("tracking_values", [w, p], [ca.sumsqr(residual), constraints])
-        )
-        self._mu = options.get("regularisation", 1e-10)
-        nu = self._s_matrix.shape[1] if self.condensed else nw
-        h_sp, a_sp = ca.Sparsity.dense(nu, nu), ca.Sparsity.dense(constraints.shape[0], nu)
-        qp_opts = {"error_on_fail": False, **options.get("qpsol_options", {})}
-        # Called through its buffer: a plain call converts the dense H and A (19k numbers at
-        # horizon 20) to casadi.DM, which took 1.0 of DAQP's 1.3-1.7 ms per QP.
-        self._qp = _Evaluator(
-            ca.conic("tracking_qp", options.get("qpsol", "daqp"), {"h": h_sp, "a": a_sp}, qp_opts)
-        )
-        nx, na = h_sp.size1(), a_sp.size1()
-        # the conic's other inputs: lbx, ubx, x0, lam_x0, lam_a0, q, p
-        self._qp_rest = (
-            np.full(nx, -np.inf),
-            np.full(nx, np.inf),
-            np.zeros(nx),
-            np.zeros(nx),
-            np.zeros(na),
-            np.zeros(0),
-            np.zeros(0),
-        )
+    def _build_rti(self, w, p, residual, constraints, max_iter, options, compiled):
+        """The re-plan as one graph (optimal.realtime): on the condensed problem, posed in the
+        scaled accelerations u alone (3 n variables, no dynamics rows: the double integrator
+        is linear, so w = S u + B x0 exactly), at most `max_iter` Gauss-Newton iterations per
+        call (up to CATCH_UP more when asked). As C (DAQP linked in) where `compiled`."""
+        self._s_matrix = self._condensing_matrix()
+        self._b_matrix = self._start_matrix()
+        self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
         self._max_iter = max_iter
+        f = replan_function(
+            residual,
+            constraints[self._n_dynamics :],  # the dynamics hold by construction
+            w,
+            p,
+            self._s_matrix,
+            self._b_matrix,
+            self._lbq,
+            self._ubq,
+            iterations=max(max_iter, options.get("max_catch_up", max_iter)),
+            qpsol=options.get("qpsol", "daqp"),
+            regularisation=options.get("regularisation", 1e-10),
+        )
+        self.replan_graph = f  # what `codegen --tracker` writes as C
+        self.replan, self.compile_error = with_compiler(
+            lambda: compile_replan(f),
+            lambda: f,
+            CompileMode.AUTO if compiled else CompileMode.OFF,
+            "the tracker's re-plan",
+        )
+        self.replan_compiled = self.replan is not f
+        self._replan = _Evaluator(self.replan)
 
     def _condensing_matrix(self) -> np.ndarray:
-        """S with w = S u_scaled + b(x0): alpha_k, vel_k of the exact integration per unit
+        """S with w = S u_scaled + B x0: alpha_k, vel_k of the exact integration per unit
         scaled acceleration."""
         n, h = self.n, self.h
         na, nv, nu = self._sizes
@@ -309,64 +291,18 @@ class TrackingNlp:
                 s[na + nv + col, col] = 1.0
         return s
 
-    def _full(self, u_scaled) -> np.ndarray:
-        """The full vector (alpha, vel, acc) of scaled accelerations from the last x0."""
-        return self._s_matrix @ u_scaled + self._offset
-
-    def _violation(self, c) -> float:
-        """l1 violation of the QP's constraint values c (condensed: no dynamics rows)."""
-        return float(np.sum(np.maximum(self._lbq - c, 0) + np.maximum(c - self._ubq, 0)))
-
-    def _solve_rti(self, guess, p, max_iter):
-        """Up to max_iter Gauss-Newton SQP steps, each shortened by a backtracking line search
-        on the l1 merit f + rho |violation| (rho from the QP's multipliers, Han-Powell) so that
-        the iterates do not cycle between active sets where torques bang on their limits."""
-        x = np.asarray(guess, float).copy()
-        success, iterations, f = False, 0, np.nan
-        rho = 0.0
-
-        def full(z):
-            return self._full(z) if self.condensed else z
-
-        def merit_of(z):
-            f_z, c_z = self._values(full(z), p)
-            return float(f_z) + rho * self._violation(c_z)
-
-        for iterations in range(1, max_iter + 1):  # noqa: B007 (reported after the loop)
-            r, jac, c, gjac = self._linearised(full(x), p)
-            f = float(r @ r)
-            hess = 2 * jac.T @ jac + self._mu * np.eye(jac.shape[1])
-            grad = 2 * jac.T @ r
-            step, _, lam, _ = self._qp(
-                hess, grad, gjac.ravel(order="F"), self._lbq - c, self._ubq - c, *self._qp_rest
-            )
-            if not (self._qp.stats().get("success", False) and np.all(np.isfinite(step))):
-                break
-            rho = max(rho, 1.1 * float(np.abs(lam).max(initial=0.0)))
-            viol = self._violation(c)
-            merit = f + rho * viol
-            slope = float(grad @ step) - rho * viol
-            # the full step where it stays feasible and lowers f (near the solution SQP steps are
-            # good even where they raise the merit by round-off, the Maratos effect); else
-            # backtracking on the merit
-            f_full, c_full = self._values(full(x + step), p)
-            feasible = self._violation(c_full) <= max(1e-6, viol)
-            t = 1.0
-            if not (feasible and f_full <= f + 1e-10 * max(1.0, abs(f))):
-                noise = 1e-10 * max(1.0, abs(merit))
-                while (
-                    t > 1e-3 and merit_of(x + t * step) > merit + 1e-4 * t * min(slope, 0.0) + noise
-                ):
-                    t *= 0.5
-            x += t * step
-            # converged: a step below 1e-6 of the scaled accelerations (1e-4 rad/s^2) moves the
-            # platform by about 5e-9 rad over a 10 ms interval
-            if np.abs(t * step).max() < STEP_TOL:
-                success = True
-                break
-        if not success:
-            success = self._violation(self._values(full(x), p)[1]) < 1e-6
-        return x, success, iterations, f
+    def _start_matrix(self) -> np.ndarray:
+        """B with w = S u_scaled + B x0: the states of zero accelerations from x0,
+        alpha_k = alpha0 + k h dalpha0, vel_k = dalpha0 / V_SCALE."""
+        n, h = self.n, self.h
+        na, nv, nu = self._sizes
+        b = np.zeros((na + nv + nu, 6))
+        for k in range(n + 1):
+            for i in range(3):
+                b[3 * k + i, i] = 1.0
+                b[3 * k + i, 3 + i] = k * h
+                b[na + 3 * k + i, 3 + i] = 1.0 / V_SCALE
+        return b
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(alpha (n+1, 3), dalpha (n+1, 3), ddalpha (n, 3)) of a solution vector (condensed:
@@ -388,6 +324,23 @@ class TrackingNlp:
             [np.ravel(alpha), np.ravel(dalpha) / V_SCALE, np.ravel(ddalpha) / U_SCALE]
         )
 
+    @staticmethod
+    def parameters(x0, targets, mids) -> np.ndarray:
+        """The parameter vector p of a horizon: the start state (6), the target directions at
+        the nodes ((n+1, 3), node by node) and at the midpoints ((n, 3))."""
+        return np.concatenate(
+            [
+                np.asarray(x0, float),
+                np.ravel(np.asarray(targets, float).T, order="F"),
+                np.ravel(np.asarray(mids, float).T, order="F"),
+            ]
+        )
+
+    @property
+    def n_qp_constraints(self) -> int:
+        """The limits of a re-plan's QP (rows of G; the dynamics are condensed away)."""
+        return int(self._lbq.size)
+
     def solve(
         self, x0, targets, mids, guess, *, t0: float = 0.0, warm: bool = False, max_iter=None
     ):
@@ -395,27 +348,20 @@ class TrackingNlp:
         midpoints (n, 3), warm-started from the solution vector `guess`."""
         start = time.perf_counter()
         self._x0 = np.asarray(x0, float).copy()  # the condensed states start here
-        if self.condensed:  # the states of zero accelerations from x0
-            alpha, dalpha, _ = self.unpack(np.zeros(self._sizes[2]))
-            self._offset = np.concatenate(
-                [np.ravel(alpha), np.ravel(dalpha) / V_SCALE, np.zeros(self._sizes[2])]
-            )
-        p = [
-            x0,
-            np.ravel(np.asarray(targets).T, order="F"),
-            np.ravel(np.asarray(mids).T, order="F"),
-        ]
         args = {
             "x0": guess,
-            "p": np.concatenate(p),
+            "p": self.parameters(x0, targets, mids),
             "lbg": self.lbg,
             "ubg": self.ubg,
         }
         if self.method == "rti":
-            w, success, iterations, f = self._solve_rti(
-                guess, args["p"], max_iter or self._max_iter
+            w, code, iterations, f, violation = self._replan(
+                guess, args["p"], float(max_iter or self._max_iter)
             )
-            status = "converged" if success else "iteration limit"
+            iterations = int(iterations)
+            status = RTI_STATUS[int(code)]
+            # at the iteration limit a plan that holds every limit is a plan
+            success = code != FAILED and bool(violation < 1e-6) and bool(np.all(np.isfinite(w)))
         else:
             if warm and self._lam_g is not None:
                 args["lam_g0"], args["lam_x0"] = self._lam_g, self._lam_x

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from ..config import SweepSpec
 
-STATUSES = ("ok", "infeasible", "singular", "bad_input", "error")
+STATUSES = ("ok", "infeasible", "singular", "late", "bad_input", "error")
 
 
 def pareto(rows: list[dict], x: str, y: str) -> list[dict]:
@@ -40,8 +40,8 @@ class SweepResult:
 
     @property
     def ran_any(self) -> bool:
-        """Whether any case computed something (ok, infeasible or singular)."""
-        return any(r["status"] in ("ok", "infeasible", "singular") for r in self.rows)
+        """Whether any case computed something (ok, infeasible, singular or late)."""
+        return any(r["status"] in ("ok", "infeasible", "singular", "late") for r in self.rows)
 
     def failures(self) -> list[dict]:
         return [r for r in self.rows if r["status"] in ("bad_input", "error")]

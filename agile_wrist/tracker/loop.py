@@ -1,27 +1,42 @@
 """Receding-horizon tracking of a moving target on the simulated plant: the offline
-transcription (optimal.tracking) re-solved every interval from the plant's state, its first
-interval handed to the simulator's controller. Imports `config`, `model`, `motion`,
-`optimal`, `simulation` and `errors`.
+transcription (optimal.tracking) re-solved every interval from the plant's state, its plan
+handed to the simulator's controller. Imports `config`, `model`, `motion`, `optimal`,
+`simulation` and `errors`.
 
-Each re-plan is a Gauss-Newton real-time iteration (at most tracking.max_iterations SQP steps
-with a line search) on the condensed horizon problem (the accelerations only: the double
-integrator is linear), warm-started from the last plan shifted by one interval; each step one
-dense convex QP (DAQP). The first plan is solved to convergence by Ipopt before the loop
-starts, as a controller would at start-up, and is not counted among the re-plans. A re-plan
-that ends with a limit broken goes on for up to CATCH_UP_ITERATIONS more iterations
-(`catch_up_replans`); one whose iteration still fails (a QP the linearised limits make
-infeasible) is re-solved by Ipopt from the failed iterate: slower, so it shows in the solve
-times and deadline misses, and counted in `rescued_replans`.
+Each re-plan is one call of the compiled re-plan (optimal.realtime): at most
+tracking.max_iterations Gauss-Newton real-time iterations on the condensed horizon problem,
+warm-started from the plan in force shifted to the new start. The first plan is solved to
+convergence by Ipopt before the loop starts, as a controller would at start-up, and is not
+counted among the re-plans. A re-plan that ends with a limit broken goes on for up to
+CATCH_UP_ITERATIONS more iterations (`catch_up_replans`); one whose iteration still fails (a
+QP the linearised limits make infeasible) is re-solved by Ipopt from the failed iterate:
+slower, so it shows in the solve times and deadline misses (`rescued_replans`).
+
+When a plan reaches the plant (tracking.latency), with h the interval and T the control
+period:
+- interval (default): the re-plan at t_k starts from the state measured at t_k, predicted to
+  t_k + h with the plan in force (the double integrator, exact), and takes over at t_k + h:
+  the standard real-time scheme;
+- measured: it starts from the state at t_k and takes over at t_k plus its measured compute
+  time, rounded up to a whole control period;
+- none: it starts from the state at t_k and drives the plant from t_k on (a computer
+  infinitely fast: an idealisation, labelled so in the result).
+A re-plan that takes longer than h misses its deadline: with latency interval or measured it
+is dropped and the plan in force runs on, shifted (its later intervals), and the miss is
+counted; the status is then `late`, not `tracked`.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
-from ..config import Config, Preview
+from ..config import Config, Latency, Preview
 from ..errors import ConfigError, MotionError
 from ..model import angle_between, euler_from_matrix
 from ..optimal import (
@@ -46,23 +61,50 @@ CATCH_UP_ITERATIONS = 20
 MAX_REPLANS = 100_000  # about 10 minutes of re-planning at the bench's pace
 
 
-def _shift(nlp: TrackingNlp, plan) -> np.ndarray:
-    """The last plan moved one interval on (drop the first interval, extend by the last), as
-    a starting point of `nlp`."""
-    alpha, dalpha, ddalpha = plan.alpha, plan.dalpha, plan.u
-    h = nlp.h
-    a_end = alpha[-1] + dalpha[-1] * h + 0.5 * ddalpha[-1] * h**2
-    v_end = dalpha[-1] + ddalpha[-1] * h
-    return nlp.pack(
-        np.vstack([alpha[1:], a_end]),
-        np.vstack([dalpha[1:], v_end]),
-        np.vstack([ddalpha[1:], ddalpha[-1:]]),
-    )
+@dataclass
+class _Replan:
+    """One plan as computed: its start, the numbers, and when it reaches the plant."""
+
+    t: float  # when it was computed (its measurement)
+    x0: np.ndarray  # the state it starts from (measured, or predicted one interval ahead)
+    plan: object  # anything with at_times
+    solve_time_s: float
+    iterations: int
+    success: bool
+    w: np.ndarray | None  # the solution vector (None: no finite numbers)
 
 
-def track(config: Config, progress: Callable[[int, int], None] | None = None) -> TrackResult:
-    """Keep the camera on config.task.target over task.duration, re-planning every
-    tracking.interval over tracking.horizon nodes, on the plant of the `simulate` section."""
+def _shift(nlp: TrackingNlp, plan, t_start: float) -> np.ndarray:
+    """The plan moved on to start at t_start (its intervals from there, the last acceleration
+    repeated to fill the horizon), as a starting point of `nlp`."""
+    m = max(int(round((t_start - plan.t[0]) / nlp.h)), 0)
+    u = np.asarray(plan.u, float)
+    tail = u[m : m + nlp.n] if m < u.shape[0] else u[-1:]
+    return nlp.pack(None, None, np.vstack([tail, np.repeat(tail[-1:], nlp.n - len(tail), 0)]))
+
+
+class _Predictor:
+    """The controller's own prediction of the state one interval ahead: its nominal model in
+    the same closed loop (PD and feed-forward on the plan in force, the same rates and
+    encoder), from the loop state measured now. Exact where the plant is the nominal model.
+    Propagating the measured state with the plan's accelerations alone ignores the PD pulling
+    the wrist back to the plan, and was measured unstable (the error grew to degrees)."""
+
+    def __init__(self, config: Config, loop: ClosedLoop, alpha0):
+        if config.simulate.plant_robot is None and config.simulate.plant_motors is None:
+            self.loop = loop  # the plant is the nominal model
+        else:
+            sim = replace(config.simulate, plant_robot=None, plant_motors=None)
+            self.loop = ClosedLoop(replace(config, simulate=sim), alpha0)
+
+    def __call__(self, s: np.ndarray, plan, t: float, per: int) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            _, s_next = self.loop.run(s, self.loop.references(plan, t, per), per)
+        return np.asarray(s_next, float)[:6]
+
+
+def _checked_counts(config: Config) -> tuple[int, int]:
+    """(control periods per interval, re-plans) of a tracking config, or ConfigError."""
     task, tr, sim = config.task, config.tracking, config.simulate
     per = tr.interval * sim.control_rate
     if abs(per - round(per)) > 1e-9 * per or round(per) < 1:
@@ -71,7 +113,6 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
             f"a whole number of control periods (1 / simulate.control_rate = {sim.period:g} s)",
             tr.interval,
         )
-    per = int(round(per))
     replans = int(round(task.duration / tr.interval))
     if replans < 1:
         raise ConfigError(
@@ -88,89 +129,201 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
             f"take hours; at most {MAX_REPLANS:,} (a shorter task.duration or a longer "
             "tracking.interval)",
         )
-    path = TargetPath(task.target)
+    return int(round(per)), replans
+
+
+class _Planner:
+    """The start-up solve (Ipopt, to convergence) and the compiled re-plan of one config,
+    with the catch-up and the Ipopt rescue; counts both."""
+
+    def __init__(self, config: Config, loop: ClosedLoop):
+        task, tr = config.task, config.tracking
+        limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
+        n, h = tr.horizon, tr.interval
+        compiled = config.solver.compile.value != "false"
+        self.path = TargetPath(task.target)
+        self.preview = tr.preview
+        self.nodes = h * np.arange(n + 1)
+        self.h = h
+        self.first = TrackingNlp(
+            loop.nominal, nlp_task, limits, n, h, compiled=compiled, tol=config.solver.tol
+        )
+        self.nlp = TrackingNlp(
+            loop.nominal,
+            nlp_task,
+            limits,
+            n,
+            h,
+            compiled=compiled,
+            max_iter=tr.max_iterations,
+            method="rti",
+            method_options={"qpsol": "daqp", "max_catch_up": CATCH_UP_ITERATIONS},
+        )
+        self.catch_ups = self.rescues = 0
+
+    def _targets(self, t_now: float, t_start: float):
+        """The target directions at the nodes and midpoints of a horizon from t_start, as
+        known at t_now (the future of the target, or its extrapolation)."""
+        nodes, mids = t_start + self.nodes, t_start + self.nodes[:-1] + self.h / 2
+        if self.preview is Preview.FULL:
+            return self.path.at(nodes), self.path.at(mids)
+        return self.path.predicted(t_now, nodes, self.h), self.path.predicted(t_now, mids, self.h)
+
+    def start_up(self, x0, guess_alpha) -> _Replan:
+        targets, mids = self._targets(0.0, 0.0)
+        guess_v = np.gradient(guess_alpha, self.h, axis=0)
+        guess = self.first.pack(guess_alpha, guess_v, np.diff(guess_v, axis=0) / self.h)
+        sol = self.first.solve(x0, targets, mids, guess, t0=0.0)
+        return self._record(0.0, x0, sol)
+
+    def replan(self, t_now: float, x0, t_start: float, in_force) -> _Replan:
+        """A re-plan measured at t_now for a horizon from (t_start, x0), warm-started from the
+        plan in force."""
+        nlp = self.nlp
+        targets, mids = self._targets(t_now, t_start)
+        guess = _shift(nlp, in_force, t_start)
+        sol = nlp.solve(x0, targets, mids, guess, t0=t_start)
+        if not sol.success and sol.status != "QP failed":  # limits broken: more iterations
+            more = nlp.solve(x0, targets, mids, sol.w, t0=t_start, max_iter=CATCH_UP_ITERATIONS)
+            more.solve_time_s += sol.solve_time_s
+            more.iterations += sol.iterations
+            sol = more
+            self.catch_ups += 1
+        if not sol.success:  # the real-time iteration lost its way: re-solve robustly
+            rescue = self.first.solve(x0, targets, mids, _as_full(self.first, sol.plan), t0=t_start)
+            rescue.solve_time_s += sol.solve_time_s
+            self.rescues += 1
+            sol = rescue
+        return self._record(t_now, x0, sol)
+
+    @staticmethod
+    def _record(t_now: float, x0, sol) -> _Replan:
+        finite = bool(np.all(np.isfinite(sol.w)))
+        return _Replan(
+            t_now,
+            np.array(x0, float),
+            sol.plan if finite else None,
+            sol.solve_time_s,
+            sol.iterations,
+            sol.success,
+            sol.w if finite else None,
+        )
+
+
+def track(config: Config, progress: Callable[[int, int], None] | None = None) -> TrackResult:
+    """Keep the camera on config.task.target over task.duration, re-planning every
+    tracking.interval over tracking.horizon nodes, on the plant of the `simulate` section,
+    with the compute latency of tracking.latency, on tracking.threads threads."""
+    with threadpool_limits(limits=config.tracking.threads):
+        return _track(config, progress)
+
+
+def _track(config: Config, progress) -> TrackResult:
+    task, tr, sim = config.task, config.tracking, config.simulate
+    per, replans = _checked_counts(config)
+    latency, h, period = tr.latency, tr.interval, sim.period
     start_wp = resolve_targets(task)[0]
     alpha0 = euler_from_matrix(start_wp.orientation)
     build_start = time.perf_counter()
     loop = ClosedLoop(config, alpha0)
-    nlp_limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
-    n, h = tr.horizon, tr.interval
-    compiled = config.solver.compile.value != "false"
-    # the first plan, solved to convergence before the loop starts (a controller's start-up);
-    # then every re-plan takes at most max_iterations real-time iterations
-    first = TrackingNlp(
-        loop.nominal, nlp_task, nlp_limits, n, h, compiled=compiled, tol=config.solver.tol
-    )
-    nlp = TrackingNlp(
-        loop.nominal,
-        nlp_task,
-        nlp_limits,
-        n,
-        h,
-        compiled=compiled,
-        max_iter=tr.max_iterations,
-        method="rti",
-        method_options={"qpsol": "daqp"},
-        condensed=True,
-    )
+    planner = _Planner(config, loop)
+    predict = _Predictor(config, loop, alpha0) if latency is Latency.INTERVAL else None
     build_time = time.perf_counter() - build_start
 
-    hold = _Hold(alpha0)
     s = loop.initial_state(alpha0, np.zeros(3), (alpha0, np.zeros(3), np.zeros(3)))
-    nodes = h * np.arange(n + 1)
-    guess_alpha = pointing_guess(path, task.camera_axis, alpha0, nodes)
+    guess_alpha = pointing_guess(planner.path, task.camera_axis, alpha0, planner.nodes)
     guess_alpha[0] = alpha0
-    guess_v = np.gradient(guess_alpha, h, axis=0)
-    guess = first.pack(guess_alpha, guess_v, np.diff(guess_v, axis=0) / h)
+    start = planner.start_up(s[:6].copy(), guess_alpha)
+    if start.plan is None:
+        start.plan = _Hold(alpha0, h * tr.horizon)
+    records, late = [start], []
+    in_force = latest = start.plan  # the plan driving the plant; the newest computed
+    busy_until = 0.0  # the controller's compute thread is busy until then
+    skipped = 0
     samples = {k: [] for k in ("x", "tau")}
-    solve_t, iters, ok_flags, t_plans = [], [], [], []
     wall_start = time.perf_counter()
-    stopped, initial_solve, rescues, catch_ups = "", 0.0, 0, 0
+    stopped = ""
     for j in range(replans):
-        t0 = j * h
-        x_now = s[:6]
-        if tr.preview is Preview.FULL:
-            targets, mids = path.at(t0 + nodes), path.at(t0 + nodes[:-1] + h / 2)
-        else:
-            targets = path.predicted(t0, t0 + nodes, h)
-            mids = path.predicted(t0, t0 + nodes[:-1] + h / 2, h)
-        if j == 0:
-            sol = first.solve(x_now, targets, mids, guess, t0=t0)
-            initial_solve = sol.solve_time_s
-        else:
-            sol = nlp.solve(x_now, targets, mids, guess, t0=t0, warm=True)
-            if not sol.success:  # limits still broken: more of the same iterations first
-                more = nlp.solve(
-                    x_now, targets, mids, sol.w, t0=t0, warm=True, max_iter=CATCH_UP_ITERATIONS
-                )
-                more.solve_time_s += sol.solve_time_s
-                more.iterations += sol.iterations
-                sol = more
-                catch_ups += 1
-            if not sol.success:  # the real-time iteration lost its way: re-solve robustly
-                rescue = first.solve(x_now, targets, mids, _as_full(first, sol.plan), t0=t0)
-                rescue.solve_time_s += sol.solve_time_s
-                rescues += 1
-                sol = rescue
-        plan = sol.plan if np.all(np.isfinite(sol.w)) else hold
-        t_plans.append(t0)
-        solve_t.append(sol.solve_time_s)
-        iters.append(sol.iterations)
-        ok_flags.append(sol.success)
-        refs = loop.references(plan, t0, per)
+        t_j = j * h
+        takeover, new = per, None  # control periods into this interval when `new` takes over
+        wanted = j + 1 < replans if latency is Latency.INTERVAL else j > 0
+        if wanted and t_j < busy_until - 1e-12:
+            skipped += 1  # a late re-plan still runs: no new one at this tick
+        elif wanted:
+            new = _replan_at(planner, predict, latency, s, t_j, per, (in_force, latest))
+            records.append(new)
+            late.append(new.solve_time_s > h)
+            if new.plan is not None:
+                latest = new.plan  # a late plan still warm-starts the next re-plan
+            if latency is not Latency.NONE:
+                busy_until = t_j + new.solve_time_s
+            if latency is Latency.MEASURED:
+                takeover = math.ceil(new.solve_time_s / period - 1e-9)
+            elif latency is Latency.NONE:
+                takeover = 0
+            if new.plan is None or (late[-1] and latency is not Latency.NONE):
+                new = None  # dropped: the plan in force runs on, shifted
+        refs, in_force = _references(loop, in_force, new, t_j, takeover, per)
         with np.errstate(all="ignore"):
             out, s = loop.run(s, refs, per)
         samples["x"].append(out["x"])
         samples["tau"].append(out["tau"])
         if not np.all(np.isfinite(s)):
-            stopped = f"the plant's state became non-finite at t = {t0 + h:.6g} s"
+            stopped = f"the plant's state became non-finite at t = {t_j + h:.6g} s"
             break
-        if np.all(np.isfinite(sol.w)):
-            guess = _shift(nlp, sol.plan)
         if progress is not None:
             progress(j + 1, replans)
     wall = time.perf_counter() - wall_start
+    return _result(
+        config,
+        loop,
+        planner,
+        records,
+        np.asarray(late, bool),
+        samples,
+        stopped,
+        {"wall_time_s": wall, "build_time_s": build_time, "skipped_replans": skipped},
+    )
 
+
+def _replan_at(planner, predict, latency, s, t_j, per, plans) -> _Replan:
+    """The re-plan measured at t_j, warm-started from the newest plan: with latency interval
+    for t_j + h from the state the plan in force leads to there (the prediction's time counts
+    as the re-plan's), else for t_j from the state now. `plans`: (in force, newest)."""
+    h = planner.h
+    in_force, latest = plans
+    if latency is not Latency.INTERVAL:
+        return planner.replan(t_j, s[:6].copy(), t_j, latest)
+    started = time.perf_counter()
+    x_next = predict(s, in_force, t_j, per)
+    predicted_in = time.perf_counter() - started
+    new = planner.replan(t_j, x_next, t_j + h, latest)
+    new.solve_time_s += predicted_in
+    return new
+
+
+def _references(loop, in_force, new, t_j, takeover, per):
+    """(the references of the interval from t_j, the plan in force after it): the plan in
+    force up to `takeover` control periods, then `new` (which stays in force), if any."""
+    period = loop.sim.period
+    if new is None:
+        return loop.references(in_force, t_j, per), in_force
+    if takeover >= per:  # it takes over at the interval's end
+        return loop.references(in_force, t_j, per), new.plan
+    refs = np.hstack(
+        [
+            loop.references(in_force, t_j, takeover)[:, : takeover * loop.width],
+            loop.references(new.plan, t_j + takeover * period, per - takeover),
+        ]
+    )
+    return refs, new.plan
+
+
+def _result(config, loop, planner, records, late, samples, stopped, timing) -> TrackResult:
+    """The TrackResult of a run: the plant's samples re-checked for singularities, the
+    pointing error, the metrics and the message."""
+    task, tr, sim = config.task, config.tracking, config.simulate
+    h = tr.interval
     x = np.vstack(samples["x"])
     t = np.arange(x.shape[0]) * sim.sample_period
     tau = np.vstack(samples["tau"])
@@ -183,62 +336,93 @@ def track(config: Config, progress: Callable[[int, int], None] | None = None) ->
         keep = max(int(np.searchsorted(t, exc.t)), 1)
         stopped = f"the plant stopped: {exc}"
     t, x, tau = t[:keep], x[:keep], tau[:keep]
-    target = path.at(t)
+    target = planner.path.at(t)
     camera = loop.plant_model.camera_path(x[:, :3], task.camera_axis)
     error = angle_between(camera, target)
     metrics = tracking_metrics(t, error, tr.tolerance, None, tr.max_pointing_error)
-    index = np.minimum((t / h + 1e-9).astype(int), len(solve_t) - 1)
-    solve_time = np.asarray(solve_t)[index]
-    iterations = np.asarray(iters, float)[index]
-    ok = not stopped and not metrics.get("exceeded", False)
-    if stopped:
-        message = stopped
-    elif metrics["acquired"]:
-        message = (
+    solve_t = np.array([r.solve_time_s for r in records])
+    iters = np.array([r.iterations for r in records], float)
+    # per sample: the re-plan computed during its interval (with latency interval, record
+    # j + 1 is computed during interval j: record 0 is the start-up before it)
+    offset = 1 if tr.latency is Latency.INTERVAL else 0
+    index = np.minimum((t / h + 1e-9).astype(int) + offset, len(records) - 1)
+    misses = int(late.sum())
+    counted = tr.latency is not Latency.NONE
+    exceeded = bool(metrics.get("exceeded", False))
+    status = (
+        "stopped"
+        if stopped
+        else "exceeded"
+        if exceeded
+        else "late"
+        if misses and counted
+        else "tracked"
+    )
+    message = stopped or _message(metrics, error)
+    if exceeded and not stopped:
+        message += (
+            f"; above tracking.max_pointing_error {metrics['max_pointing_error_bound_deg']:g} deg"
+        )
+    if misses and not stopped:
+        times = solve_t[1:]
+        message += (
+            f"; {misses} of {late.size} re-plans missed their {1e3 * h:g} ms deadline "
+            f"(p95 {1e3 * np.percentile(times, 95):.3g} ms, max {1e3 * times.max():.3g} ms)"
+            + (
+                ": their plans were dropped and the plan in force ran on"
+                if counted
+                else " (latency none: ignored, as if the computer were infinitely fast)"
+            )
+        )
+    info = {
+        "realtime_factor": float(t[-1] / max(timing["wall_time_s"], 1e-12)),
+        **timing,
+        "horizon": tr.horizon,
+        "interval": h,
+        "preview": tr.preview.value,
+        "latency": tr.latency.value,
+        "idealised": not counted,
+        "threads": tr.threads,
+        "max_iterations": tr.max_iterations,
+        "compiled_replan": planner.nlp.replan_compiled,
+        "initial_solve_time_s": records[0].solve_time_s,
+        "catch_up_replans": planner.catch_ups,
+        "rescued_replans": planner.rescues,
+        "control_rate": sim.control_rate,
+    }
+    return TrackResult(
+        status=status,
+        message=message,
+        t=t,
+        alpha=x[:, :3],
+        target=target,
+        camera=camera,
+        pointing_error=error,
+        tau=tau,
+        solve_time=solve_t[index],
+        iterations=iters[index],
+        replan_t=np.array([r.t for r in records]),
+        replan_solve_time=solve_t,
+        replan_iterations=iters,
+        replan_success=np.array([r.success for r in records], bool),
+        replan_late=late,
+        replan_x0=np.array([r.x0 for r in records]),
+        interval=h,
+        metrics=metrics,
+        info=info,
+    )
+
+
+def _message(metrics, error) -> str:
+    if metrics["acquired"]:
+        return (
             f"on target (within {metrics['tolerance_deg']:g} deg) from t = "
             f"{metrics['acquisition_time_s']:.4g} s; then at most "
             f"{metrics['max_pointing_error_deg']:.3g} deg"
         )
-    else:
-        message = (
-            f"the wrist does not keep up with the target: the error ends at "
-            f"{np.degrees(error[-1]):.4g} deg"
-        )
-    if metrics.get("exceeded") and not stopped:
-        message += (
-            f"; above tracking.max_pointing_error {metrics['max_pointing_error_bound_deg']:g} deg"
-        )
-    info = {
-        "realtime_factor": float(t[-1] / max(wall, 1e-12)),
-        "wall_time_s": wall,
-        "build_time_s": build_time,
-        "horizon": n,
-        "interval": h,
-        "preview": tr.preview.value,
-        "max_iterations": tr.max_iterations,
-        "initial_solve_time_s": initial_solve,
-        "catch_up_replans": catch_ups,
-        "rescued_replans": rescues,
-        "control_rate": sim.control_rate,
-    }
-    return TrackResult(
-        ok,
-        message,
-        t,
-        x[:, :3],
-        target,
-        camera,
-        error,
-        tau,
-        solve_time,
-        iterations,
-        np.asarray(t_plans),
-        np.asarray(solve_t),
-        np.asarray(iters),
-        np.asarray(ok_flags, bool),
-        h,
-        metrics,
-        info,
+    return (
+        f"the wrist does not keep up with the target: the error ends at "
+        f"{np.degrees(error[-1]):.4g} deg"
     )
 
 
@@ -248,10 +432,12 @@ def _as_full(nlp: TrackingNlp, plan) -> np.ndarray:
 
 
 class _Hold:
-    """A plan that holds a pose (where a solve returned no numbers)."""
+    """A plan that holds a pose (where the start-up solve returned no numbers)."""
 
-    def __init__(self, alpha):
+    def __init__(self, alpha, duration: float):
         self.alpha = np.asarray(alpha, float)
+        self.t = np.array([0.0, duration])
+        self.u = np.zeros((1, 3))
 
     def at_times(self, times):
         times = np.asarray(times, float)

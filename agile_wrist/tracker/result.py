@@ -8,13 +8,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class TrackResult:
     """Samples at the controller's instants t: plant alpha, target directions, pointing error
-    [rad], torques on the links, and per sample the solve time and iterations of the plan in
-    force; per re-plan: times, solve times, iterations, Ipopt success."""
+    [rad], torques on the links, and per sample the solve time and iterations of the re-plan
+    computed then; per plan (the start-up solve first): when it was computed, its solve time,
+    iterations and success; per re-plan, whether it missed its deadline.
 
-    ok: bool
+    status: tracked (on target, every deadline kept), late (deadlines missed with a latency
+    that counts them), exceeded (tracking.max_pointing_error broken, or never on target with
+    it set) or stopped (the plant left the workspace or its numbers)."""
+
+    status: str
     message: str
     t: np.ndarray
     alpha: np.ndarray
@@ -28,9 +33,15 @@ class TrackResult:
     replan_solve_time: np.ndarray
     replan_iterations: np.ndarray
     replan_success: np.ndarray
+    replan_late: np.ndarray
+    replan_x0: np.ndarray  # (plans, 6): the start state each plan was computed from
     interval: float
     metrics: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "tracked"
 
     def to_json(self) -> dict:
         # the first plan is solved to convergence before the loop starts: not a re-plan
@@ -45,7 +56,7 @@ class TrackResult:
             else self.replan_iterations
         )
         return {
-            "status": "tracked" if self.ok else "exceeded",
+            "status": self.status,
             "message": self.message,
             "acquisition_time_s": self.metrics["acquisition_time_s"],
             "max_pointing_error_deg": self.metrics["max_pointing_error_deg"],
@@ -59,7 +70,7 @@ class TrackResult:
             "iterations": {"mean": float(its.mean()), "max": int(its.max())},
             "replans": int(times.size),
             "unconverged_replans": int((~self.replan_success[1:]).sum()),
-            "deadline_misses": int((times > self.interval).sum()),
+            "deadline_misses": int(self.replan_late.sum()),
             **self.info,
         }
 

@@ -1,7 +1,7 @@
 """What every command returns, and the one progress signature of the use cases.
 
 A result is a frozen dataclass built by keyword. Every result answers the same questions:
-`status` (ok, infeasible, singular, error: the words of a sweep row), `exit_code`, a one-line
+`status` (ok, infeasible, singular, late, error: the words of a sweep row), `exit_code`, a one-line
 `message`, `failure` (the stderr line of an exit 1), `metrics()` (the flat numbers a sweep row
 records), `to_json()`, `tables()` (CSV texts by file name). Its figures and its text summary
 are drawn by the rendering room, which knows every result type.
@@ -27,12 +27,18 @@ class Exit(IntEnum):
     OK = 0
     INFEASIBLE = 1  # the robot cannot do it
     BAD_INPUT = 2
+    LATE = 3  # a tracker whose re-plans missed their deadlines (tracking.latency counts them)
     INTERRUPTED = 130  # Ctrl-C (a sweep keeps its finished rows; nothing else is written)
     TERMINATED = 143  # SIGTERM: like Ctrl-C
 
 
-STATUSES = ("ok", "infeasible", "singular", "error")
-_EXIT = {"ok": Exit.OK, "infeasible": Exit.INFEASIBLE, "singular": Exit.INFEASIBLE}
+STATUSES = ("ok", "infeasible", "singular", "late", "error")
+_EXIT = {
+    "ok": Exit.OK,
+    "infeasible": Exit.INFEASIBLE,
+    "singular": Exit.INFEASIBLE,
+    "late": Exit.LATE,
+}
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -64,9 +64,10 @@ def run(config: Config, *, progress: Progress | None = None) -> TrackingResult:
         )
     tell = None if progress is None else (lambda done, total: progress(done, total, ""))
     result = follow(config, progress=tell)
+    status = {"tracked": "ok", "late": "late"}.get(result.status, "infeasible")
     return TrackingResult(
         source=str(config.source),
-        status="ok" if result.ok else "infeasible",
+        status=status,
         message=result.message,
         failure="" if result.ok else result.message,
         tracking=result,

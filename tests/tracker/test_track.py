@@ -170,7 +170,7 @@ def test_real_time_iterations_converge_to_the_ipopt_optimum_of_the_same_horizon(
     limits, task = backed_off(cfg.limits, cfg.task, 2e-3)
     n, h = 10, 0.01
     ipopt = TrackingNlp(model, task, limits, n, h, tol=1e-12)
-    rti = TrackingNlp(model, task, limits, n, h, max_iter=100, method="rti", condensed=True)
+    rti = TrackingNlp(model, task, limits, n, h, max_iter=100, method="rti")
     path = TargetPath(cfg.task.target)
     alpha0 = euler_from_matrix(resolve_targets(cfg.task)[0].orientation)
     nodes = h * np.arange(n + 1)
@@ -200,27 +200,69 @@ def test_one_iteration_per_replan_catches_up_where_a_limit_stays_broken():
     """With max_iterations 1, a few re-plans while the wrist catches the target end with a
     torque limit broken (the shifted plan's last interval brakes too hard); they go on with
     more real-time iterations instead of Ipopt, are counted, and every re-plan ends within
-    the limits."""
-    result = track(config(duration=0.5, tracking={"preview": "full", "max_iterations": 1}))
+    the limits. Here with latency none, the catch-up alone: see the next test for what its
+    extra time costs on a controller."""
+    result = track(
+        config(duration=0.5, tracking={"preview": "full", "max_iterations": 1, "latency": "none"})
+    )
     j = result.to_json()
     replan_iterations = result.replan_iterations[1:]  # the first is the start-up Ipopt solve
     assert j["catch_up_replans"] >= 1 and j["rescued_replans"] == 0
     assert j["catch_up_replans"] == int((replan_iterations > 1).sum())
     assert replan_iterations.max() <= 1 + CATCH_UP_ITERATIONS
     assert j["unconverged_replans"] == 0 and result.replan_success.all()
+    assert j["status"] == "tracked" and j["latency"] == "none" and j["idealised"]
+
+
+def test_a_catch_up_that_misses_its_deadline_is_late_and_says_so(tmp_path, capsys):
+    """The same run at the default latency (interval): a catch-up of 20 iterations takes
+    longer than the 10 ms interval, so its plan is dropped, the tick after it is skipped (the
+    compute is still busy), the plan in force runs on, and the run is `late` (exit 3) with
+    the misses counted and named in the message; every plan that ran holds the limits."""
+    cfg = config(duration=0.5, tracking={"preview": "full", "max_iterations": 1})
+    assert cfg.tracking.latency.value == "interval"
+    result = track(cfg)
+    j = result.to_json()
+    assert j["latency"] == "interval" and not j["idealised"]
+    late = result.replan_late
+    times = result.replan_solve_time[1:]
+    assert late.size == times.size and np.array_equal(late, times > cfg.tracking.interval)
+    assert j["deadline_misses"] == int(late.sum()) >= 1
+    assert j["skipped_replans"] >= 1
+    assert j["status"] == "late" and "missed their 10 ms deadline" in j["message"]
+    assert result.replan_success.all()
+    from agile_wrist.usecases import track as track_case
+
+    assert track_case.run(cfg).exit_code == 3
 
 
 @pytest.mark.slow
 def test_constant_velocity_prediction_lags_full_preview_within_a_bound():
     """On a sinusoid (8 and 5 deg at 1.5 and 0.8 Hz), extrapolating the target at constant
     velocity lags knowing its future, measurably, but stays within 0.2 deg after the first
-    second (measured: 0.09 deg, against 6e-5 deg with full preview)."""
-    full = track(config(SINUSOID, 3.0, {"preview": "full", "tolerance_deg": 0.05}))
-    cv = track(config(SINUSOID, 3.0, {"preview": "constant_velocity", "tolerance_deg": 0.05}))
+    second (measured: 0.09 deg, against 6e-5 deg with full preview). Latency none: this
+    compares previews, not compute times (the next test runs the default)."""
+    ideal = {"tolerance_deg": 0.05, "latency": "none"}
+    full = track(config(SINUSOID, 3.0, {"preview": "full", **ideal}))
+    cv = track(config(SINUSOID, 3.0, {"preview": "constant_velocity", **ideal}))
     late_full = np.degrees(full.pointing_error[full.t > 1.0])
     late_cv = np.degrees(cv.pointing_error[cv.t > 1.0])
     assert late_cv.max() > 10 * late_full.max()  # the lag is there
     assert late_cv.max() < 0.2  # and bounded
+
+
+def test_a_slow_rescue_on_a_controller_is_not_reported_as_tracking():
+    """The sinusoid with full preview at the default latency: at t = 0.06 s the real-time
+    iteration cannot repair the shifted plan (its tail runs into a torque 5x the limit near a
+    singularity), and the Ipopt rescue takes about 0.15 s, 15 intervals in which a controller
+    runs the plan in force on. Measured: the wrist leaves the target and the plant stops near
+    a serial singularity. The run must say so: not `tracked`, with the misses counted."""
+    result = track(config(SINUSOID, 0.5, {"preview": "full", "tolerance_deg": 0.05}))
+    j = result.to_json()
+    assert j["rescued_replans"] >= 1 and j["deadline_misses"] >= 1
+    assert j["skipped_replans"] >= 10
+    assert j["status"] != "tracked"
+    assert "missed" in j["message"] or "stopped" in j["message"]
 
 
 @pytest.mark.slow
