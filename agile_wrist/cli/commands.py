@@ -101,6 +101,9 @@ def _identify(args, reporter):
 
 
 def _codegen(args, reporter):
+    if args.tracker:
+        track.check_objective(load_yaml(args.config), args.config)
+        return codegen.run(_config(require_task=True)(args), tracker=True)
     return codegen.run(_config()(args))
 
 
@@ -282,11 +285,23 @@ COMMANDS = (
     ),
     Command(
         "codegen",
-        "the inverse dynamics as a self-contained C file (feed-forward of a controller)",
+        "the inverse dynamics, or the tracker's re-plan, as C for a controller",
         "Write DIR/inverse_dynamics.c and DIR/inverse_dynamics.h: the robot's inverse dynamics "
-        "in CasADi's calling convention, plus inverse_dynamics_batch().",
+        "in CasADi's calling convention, plus inverse_dynamics_batch(). With --tracker (a "
+        "min_tracking config): DIR/tracking_replan.c and .h, the whole re-plan of `track` "
+        "(state, target samples and previous plan in, plan out; DAQP linked statically), "
+        "tracker_driver.c and a Makefile that times one recorded re-plan.",
         ("config", _CONFIG),
         _codegen,
+        options=(
+            (
+                ("--tracker",),
+                {
+                    "action": "store_true",
+                    "help": "the tracker's re-plan (task.objective min_tracking) and a driver",
+                },
+            ),
+        ),
     ),
     Command(
         "fk",

@@ -1,12 +1,28 @@
-"""`agile-wrist codegen`: the robot's inverse dynamics as self-contained C."""
+"""`agile-wrist codegen`: the robot's inverse dynamics as self-contained C, or with
+`--tracker` the tracker's whole re-plan (optimal.realtime) with a driver that times it."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib import resources
 
-from ..config import Config
-from ..model import Model, generate_c
+import numpy as np
+
+from ..config import Config, Objective
+from ..errors import ConfigError, MotionError
+from ..model import Model, euler_from_matrix, generate_c
+from ..optimal import (
+    TargetPath,
+    TrackingNlp,
+    backed_off,
+    pointing_guess,
+    qp_build_flags,
+    replan_c,
+    resolve_targets,
+)
 from .base import CommandResult
+
+REPLAN = "tracking_replan"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -18,7 +34,9 @@ class CodegenResult(CommandResult):
         return {"instructions": float(self.instructions)}
 
 
-def run(config: Config, *, model: Model | None = None) -> CodegenResult:
+def run(config: Config, *, model: Model | None = None, tracker: bool = False) -> CodegenResult:
+    if tracker:
+        return _tracker(config, model or Model(config.robot))
     f = (model or Model(config.robot)).inverse_dynamics_function()
     code, header = generate_c([f], "inverse_dynamics")
     return CodegenResult(
@@ -29,4 +47,129 @@ def run(config: Config, *, model: Model | None = None) -> CodegenResult:
         "build with `cc -O3 -fPIC -shared inverse_dynamics.c -o libinverse_dynamics.so -lm`, "
         "load with casadi.external('inverse_dynamics', path) or call "
         "inverse_dynamics_batch() from C",
+    )
+
+
+@dataclass(frozen=True)
+class ReplanInputs:
+    """One re-plan's inputs (the driver's recorded call) and the plan the Python tracker
+    computes from them."""
+
+    guess: np.ndarray
+    p: np.ndarray
+    limit: int
+    plan: np.ndarray
+
+
+def first_replan_inputs(config: Config, model: Model, nlp: TrackingNlp) -> ReplanInputs:
+    """The inputs of a tracking run's first re-plan: the start-up plan solved to convergence
+    (Ipopt, as `track` does), then the re-plan for t = h from the state that plan reaches
+    there, warm-started from it shifted by one interval; and the plan the re-plan returns."""
+    task, tr = config.task, config.tracking
+    h, n = tr.interval, tr.horizon
+    alpha0 = euler_from_matrix(resolve_targets(task)[0].orientation)
+    path = TargetPath(task.target)
+    nodes = h * np.arange(n + 1)
+    limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
+    first = TrackingNlp(model, nlp_task, limits, n, h, tol=config.solver.tol)
+    alpha = pointing_guess(path, task.camera_axis, alpha0, nodes)
+    alpha[0] = alpha0
+    v = np.gradient(alpha, h, axis=0)
+    x0 = np.concatenate([alpha0, np.zeros(3)])
+    start = first.solve(
+        x0,
+        path.at(nodes),
+        path.at(nodes[:-1] + h / 2),
+        first.pack(alpha, v, np.diff(v, axis=0) / h),
+    )
+    if not start.success:
+        raise MotionError(
+            f"the start-up plan of the tracker has no solution ({start.status}): the target "
+            "cannot be followed from the start pose within the limits"
+        )
+    _, a1, v1, _ = start.plan.at_times([h])
+    u = np.vstack([start.plan.u[1:], start.plan.u[-1:]])
+    guess = nlp.pack(None, None, u)
+    p = nlp.parameters(
+        np.concatenate([a1[0], v1[0]]), path.at(h + nodes), path.at(h + nodes[:-1] + h / 2)
+    )
+    plan = np.asarray(nlp.replan(guess, p, float(tr.max_iterations))[0], float).ravel()
+    return ReplanInputs(guess, p, tr.max_iterations, plan)
+
+
+def _tracker(config: Config, model: Model) -> CodegenResult:
+    task, tr = config.task, config.tracking
+    if task is None or task.objective is not Objective.MIN_TRACKING:
+        raise ConfigError(
+            "task.objective",
+            "min_tracking (codegen --tracker writes the re-plan of agile-wrist track)",
+            None if task is None else task.objective.value,
+        )
+    limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
+    nlp = TrackingNlp(
+        model,
+        nlp_task,
+        limits,
+        tr.horizon,
+        tr.interval,
+        compiled=config.solver.compile.value != "false",
+        max_iter=tr.max_iterations,
+        method="rti",
+        method_options={"qpsol": "daqp", "max_catch_up": tr.max_iterations},
+    )
+    f = nlp.replan_graph
+    code, header = replan_c(f)
+    inputs = first_replan_inputs(config, model, nlp)
+    flags, link = qp_build_flags("daqp")
+    include = next(x[2:] for x in flags if x.startswith("-I"))
+    files = {
+        f"{REPLAN}.c": code,
+        f"{REPLAN}.h": header,
+        "tracking_inputs.h": _inputs_header(f, tr, inputs),
+        "tracker_driver.c": resources.files(__package__).joinpath("tracker_driver.c").read_text(),
+        "Makefile": _makefile(include, link[0]),
+        "expected_plan.txt": "".join(f"{x:.17g}\n" for x in inputs.plan),
+    }
+    return CodegenResult(
+        source=str(config.source),
+        files=files,
+        instructions=f.n_instructions(),
+        message=f"the tracker's re-plan of {config.source} as C (horizon {tr.horizon}, interval "
+        f"{tr.interval:g} s, at most {tr.max_iterations} iterations, {nlp.n_qp_constraints} "
+        "limits per QP, DAQP linked statically); `make` builds tracker_driver, "
+        "`./tracker_driver` times the recorded re-plan, `./tracker_driver --plan` prints its "
+        "plan (expected_plan.txt is the Python tracker's)",
+    )
+
+
+def _array(name: str, values: np.ndarray) -> str:
+    body = ",\n  ".join(
+        ", ".join(f"{x:.17g}" for x in values[i : i + 4]) for i in range(0, values.size, 4)
+    )
+    return f"static const casadi_real {name}[{values.size}] = {{\n  {body}\n}};\n"
+
+
+def _inputs_header(f, tr, inputs: ReplanInputs) -> str:
+    return (
+        "/* agile-wrist: the work sizes of tracking_replan() and one recorded call of it (the\n"
+        " * first re-plan of a tracking run of the config's task), for tracker_driver.c. */\n"
+        "#ifndef TRACKING_INPUTS_H\n#define TRACKING_INPUTS_H\n"
+        f"#define TRACKING_SZ_ARG {f.sz_arg()}\n#define TRACKING_SZ_RES {f.sz_res()}\n"
+        f"#define TRACKING_SZ_IW {f.sz_iw()}\n#define TRACKING_SZ_W {f.sz_w()}\n"
+        f"#define TRACKING_NU {inputs.guess.size}\n#define TRACKING_HORIZON {tr.horizon}\n"
+        f"#define TRACKING_MAX_ITERATIONS {inputs.limit}\n"
+        + _array("TRACKING_GUESS", inputs.guess)
+        + _array("TRACKING_P", inputs.p)
+        + "#endif\n"
+    )
+
+
+def _makefile(include: str, static: str) -> str:
+    return (
+        "# agile-wrist: the re-plan and its driver. CASADI_INCLUDE and DAQP_LIB point into the\n"
+        "# casadi Python package that generated this code (its DAQP headers and static library).\n"
+        f"CASADI_INCLUDE ?= {include}\nDAQP_LIB ?= {static}\nCC ?= cc\nCFLAGS ?= -O3\n\n"
+        "tracker_driver: tracker_driver.c tracking_replan.c tracking_replan.h tracking_inputs.h\n"
+        "\t$(CC) $(CFLAGS) -I$(CASADI_INCLUDE) -I. tracker_driver.c tracking_replan.c "
+        "$(DAQP_LIB) -lm -o $@\n"
     )

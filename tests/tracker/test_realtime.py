@@ -1,0 +1,188 @@
+"""The tracker on a controller: the compiled re-plan (the same graph as C and on CasADi's
+virtual machine), `codegen --tracker` built with the system's compiler, the latency modes
+and the thread limit."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+import yaml
+from test_track import CONSTANT_RATE, config
+from threadpoolctl import threadpool_info
+
+from agile_wrist.cli import main
+from agile_wrist.config import load_config
+from agile_wrist.model import Model
+from agile_wrist.optimal import TrackingNlp, backed_off
+from agile_wrist.tracker import track
+from agile_wrist.usecases import codegen
+
+EXAMPLE = "configs/track_example.yaml"
+
+
+def _rti(cfg, compiled: bool) -> TrackingNlp:
+    tr = cfg.tracking
+    limits, task = backed_off(cfg.limits, cfg.task, cfg.solver.backoff_for(exact=False))
+    return TrackingNlp(
+        Model(cfg.robot),
+        task,
+        limits,
+        tr.horizon,
+        tr.interval,
+        compiled=compiled,
+        max_iter=tr.max_iterations,
+        method="rti",
+        method_options={"max_catch_up": tr.max_iterations},
+    )
+
+
+@pytest.fixture(scope="module")
+def example():
+    return load_config(EXAMPLE, require_task=True)
+
+
+def test_the_compiled_replan_is_the_graph_on_the_virtual_machine(example):
+    """The same inputs (the example's first re-plan) through the C library and through
+    CasADi's virtual machine: the same plan to 1e-9 of its size, and a usable one (every limit
+    held, three iterations)."""
+    compiled, vm = _rti(example, True), _rti(example, False)
+    assert compiled.replan_compiled and not vm.replan_compiled
+    inputs = codegen.first_replan_inputs(example, Model(example.robot), compiled)
+    u_c, status_c, its_c, f_c, viol_c = (
+        np.ravel(x) for x in compiled._replan(inputs.guess, inputs.p, 3.0)
+    )
+    u_v, status_v, its_v, f_v, viol_v = (
+        np.asarray(x, float).ravel() for x in vm.replan(inputs.guess, inputs.p, 3.0)
+    )
+    scale = np.abs(u_v).max()
+    assert np.abs(u_c - u_v).max() <= 1e-9 * scale
+    assert status_c == status_v and its_c == its_v == 3
+    assert f_c == pytest.approx(f_v, rel=1e-9)
+    assert viol_c < 1e-6 and viol_v < 1e-6
+    assert np.array_equal(inputs.plan, u_c)  # what codegen records is what the tracker runs
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
+def test_codegen_tracker_builds_with_the_system_compiler_and_matches_the_tracker(tmp_path):
+    """`codegen --tracker` writes C that the system's cc builds into a driver with no
+    Python; the driver's plan equals the Python tracker's to 1e-9, and its timing line
+    prints."""
+    out = tmp_path / "c"
+    assert main(["codegen", "-q", EXAMPLE, "--tracker", "--out", str(out)]) == 0
+    assert {
+        "tracking_replan.c",
+        "tracking_replan.h",
+        "tracking_inputs.h",
+        "tracker_driver.c",
+        "Makefile",
+        "expected_plan.txt",
+    } <= {p.name for p in out.iterdir()}
+    build = subprocess.run(["make", "-s"], cwd=out, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    printed = subprocess.run(
+        ["./tracker_driver", "--plan"], cwd=out, capture_output=True, text=True, check=True
+    ).stdout.splitlines()
+    plan = np.array([float(x) for x in printed[:-1]])
+    expected = np.loadtxt(out / "expected_plan.txt")
+    assert plan.shape == expected.shape == (3 * 20,)
+    assert np.abs(plan - expected).max() <= 1e-9 * np.abs(expected).max()
+    assert printed[-1].startswith("status 0 iterations 3")
+    timing = subprocess.run(
+        ["./tracker_driver", "20"], cwd=out, capture_output=True, text=True, check=True
+    ).stdout
+    assert "p50" in timing and "p95" in timing and "over 20 runs" in timing
+
+
+def test_codegen_tracker_needs_a_tracking_task(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "codegen",
+                "-q",
+                "configs/reorient_example.yaml",
+                "--tracker",
+                "--out",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err
+    assert "task.objective" in err and "min_tracking" in err and "Traceback" not in err
+    assert not (tmp_path / "c").exists()
+
+
+def test_interval_latency_starts_each_plan_from_the_state_one_interval_ahead():
+    """With the plant the nominal model and exact encoders, the prediction is the plant:
+    each re-plan's start state equals the plant's state at its start time (to round-off), the
+    plan takes over then, and the pointing error stays within 2x the latency-free run."""
+    cfg = config(duration=0.6, tracking={"preview": "full", "tolerance_deg": 0.01})
+    assert cfg.tracking.latency.value == "interval"
+    delayed = track(cfg)
+    ideal = track(
+        config(duration=0.6, tracking={"preview": "full", "tolerance_deg": 0.01, "latency": "none"})
+    )
+    assert delayed.to_json()["latency"] == "interval" and ideal.to_json()["idealised"]
+    h = cfg.tracking.interval
+    starts = delayed.replan_t[1:] + h  # each re-plan at t_k is for t_k + h
+    for t_start, x0 in zip(starts, delayed.replan_x0[1:], strict=True):
+        k = int(round(t_start / (h / 10)))  # control samples: 10 per interval at 1 kHz
+        assert np.abs(delayed.alpha[k] - x0[:3]).max() < 1e-10
+    assert delayed.to_json()["deadline_misses"] == 0
+    assert delayed.metrics["rms_pointing_error_deg"] <= 2 * ideal.metrics["rms_pointing_error_deg"]
+
+
+def test_measured_latency_hands_the_plan_over_after_its_compute_time():
+    """With latency measured the plan of the state at t_k starts at t_k (its first node is the
+    measured state) and the run stays on target; unlike none, it is not idealised."""
+    result = track(
+        config(
+            duration=0.5, tracking={"preview": "full", "tolerance_deg": 0.01, "latency": "measured"}
+        )
+    )
+    j = result.to_json()
+    assert j["latency"] == "measured" and not j["idealised"]
+    h = 0.01
+    for t_k, x0 in zip(result.replan_t[1:], result.replan_x0[1:], strict=True):
+        k = int(round(t_k / (h / 10)))
+        assert np.abs(result.alpha[k] - x0[:3]).max() < 1e-12
+    assert j["acquisition_time_s"] is not None and j["max_pointing_error_deg"] < 0.01
+
+
+def test_the_tracker_runs_on_the_threads_it_is_given():
+    """tracking.threads caps the BLAS threads of the process while it tracks (threadpoolctl),
+    and the cap is lifted after."""
+    seen = []
+
+    def progress(done, total):
+        seen.append({i["user_api"]: i["num_threads"] for i in threadpool_info()})
+
+    before = {i["user_api"]: i["num_threads"] for i in threadpool_info()}
+    track(config(duration=0.05, tracking={"threads": 1}), progress=progress)
+    assert seen and all(v == 1 for s in seen for v in s.values())
+    assert {i["user_api"]: i["num_threads"] for i in threadpool_info()} == before
+
+
+@pytest.mark.parametrize(
+    "section, needle",
+    [
+        ({"latency": "sometimes"}, "tracking.latency"),
+        ({"threads": 0}, "tracking.threads"),
+        ({"threads": 1.5}, "tracking.threads"),
+    ],
+)
+def test_bad_latency_and_threads_exit_2(tmp_path, capsys, section, needle):
+    data = {
+        "robot": {},
+        "task": {"objective": "min_tracking", "target": CONSTANT_RATE, "duration": 0.1},
+        "tracking": section,
+    }
+    path = tmp_path / "t.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["track", "-q", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
