@@ -54,7 +54,18 @@ def main() -> None:
     )
     parser.add_argument("--nodes", default="25,50,100,200")
     parser.add_argument("--skip-optimisation", action="store_true")
+    parser.add_argument(
+        "--only",
+        choices=("simulation", "tracking", "identification", "sweep", "optimisation"),
+        help="print one table only",
+    )
     args = parser.parse_args()
+    if args.only:
+        cpu = platform.processor() or platform.machine()
+        version = platform.python_version()
+        print(f"agile-wrist {agile_wrist.__version__} bench - {cpu}, Python {version}")
+        globals()[f"bench_{args.only}"](args)
+        return
 
     start = time.perf_counter()
     model = agile_wrist.load(args.config)
@@ -322,20 +333,21 @@ def bench_geodesic(args) -> None:
         )
 
 
-def bench_tracking(args) -> None:
-    """The receding-horizon tracker: horizon 20, interval 10 ms, the paper's robot with the
-    reorientation example's limits, a target turning at 60 deg/s; re-planning times (the
-    start-up solve left out) and the iterations, per max_iterations and preview."""
+def _tracking_config(interval=0.01, iterations=3, latency="interval", preview="full", **extra):
+    """The bench's tracking problem: the paper's robot with the reorientation example's
+    limits, a target turning at 60 deg/s, horizon 20, 2 s (configs/track_example.yaml)."""
     from agile_wrist.config import parse_config
-    from agile_wrist.tracker import track
 
-    print(
-        f"| {'tracker (horizon 20, 10 ms)':<34} | {'p50 [ms]':>8} | {'p95 [ms]':>8} "
-        f"| {'max [ms]':>8} | {'iter':>4} | {'misses':>6} | {'RMS err [deg]':>13} |"
-    )
-    print(f"|{'-' * 36}|{'-' * 10}|{'-' * 10}|{'-' * 10}|{'-' * 6}|{'-' * 8}|{'-' * 15}|")
-    for preview, iterations in (("full", 3), ("full", 2), ("full", 1), ("constant_velocity", 3)):
-        data = {
+    tracking = {
+        "tolerance_deg": 0.01,
+        "preview": preview,
+        "max_iterations": iterations,
+        "interval": interval,
+        "latency": latency,
+        **extra,
+    }
+    return parse_config(
+        {
             "robot": {},
             "task": {
                 "objective": "min_tracking",
@@ -348,18 +360,173 @@ def bench_tracking(args) -> None:
                 },
             },
             "limits": {"torque": [0.5] * 3, "speed": [30] * 3, "min_conditioning": 0.05},
-            "tracking": {"tolerance_deg": 0.01, "preview": preview, "max_iterations": iterations},
-        }
-        result = track(parse_config(data, require_task=True))
-        j = result.to_json()
-        st = j["solve_time_s"]
+            "tracking": tracking,
+        },
+        require_task=True,
+    )
+
+
+def _busy():
+    """A process that keeps one core busy (the bench's 'one busy process beside it')."""
+    import subprocess
+    import sys
+
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def bench_tracking(args) -> None:
+    """The receding-horizon tracker beside do-mpc on the same problem (configs/
+    track_example.yaml): re-plan times (the start-up solve left out), deadline misses, and the
+    RMS pointing error after 0.5 s (the target is acquired by then in every row)."""
+    from agile_wrist.tracker import track
+
+    def row(label, times, misses, t, err_deg, note=""):
+        after = err_deg[t > 0.5]
+        rms = float(np.sqrt(np.mean(after**2)))
         print(
-            f"| {preview + ', max_iterations ' + str(iterations):<34} | {1e3 * st['p50']:>8.2f} "
-            f"| {1e3 * st['p95']:>8.2f} | {1e3 * st['max']:>8.2f} "
-            f"| {j['iterations']['mean']:>4.2f} | {j['deadline_misses']:>6d} "
-            f"| {j['rms_pointing_error_deg']:>13.3g} |",
+            f"| {label:<44} | {1e3 * np.percentile(times, 50):>8.3f} "
+            f"| {1e3 * np.percentile(times, 95):>8.3f} | {1e3 * times.max():>8.2f} "
+            f"| {misses:>6d} | {rms:>13.3g} | {note}",
             flush=True,
         )
+
+    print(
+        f"| {'tracker (horizon 20)':<44} | {'p50 [ms]':>8} | {'p95 [ms]':>8} "
+        f"| {'max [ms]':>8} | {'misses':>6} | {'RMS err [deg]':>13} |"
+    )
+    print(f"|{'-' * 46}|{'-' * 10}|{'-' * 10}|{'-' * 10}|{'-' * 8}|{'-' * 15}|")
+    runs = [
+        ("agile-wrist, 10 ms, 3 iter, latency interval", {}, False),
+        ("agile-wrist, 10 ms, 3 iter, latency none", {"latency": "none"}, False),
+        ("agile-wrist, 10 ms, 2 iter, latency interval", {"iterations": 2}, False),
+        ("agile-wrist, 10 ms, 1 iter, latency interval", {"iterations": 1}, False),
+        ("agile-wrist, 1 ms, 1 iter, latency interval", {"interval": 1e-3, "iterations": 1}, False),
+        ("agile-wrist, 10 ms, 3 iter, one busy process", {}, True),
+        ("agile-wrist, same, busy, threads 2", {"threads": 2}, True),
+    ]
+    for label, kwargs, busy in runs:
+        load = _busy() if busy else None
+        try:
+            result = track(_tracking_config(**kwargs))
+        finally:
+            if load is not None:
+                load.kill()
+        j = result.to_json()
+        times = result.replan_solve_time[1:]
+        row(
+            label,
+            times,
+            j["deadline_misses"],
+            result.t,
+            np.degrees(result.pointing_error),
+            j["status"],
+        )
+    try:
+        import do_mpc  # noqa: F401
+    except ImportError:
+        print("(no do-mpc rows: pip install do-mpc)")
+        return
+    for label, ipopt in (
+        ("do-mpc, 10 ms, Ipopt defaults", {}),
+        (
+            "do-mpc, 10 ms, 3 Ipopt iterations, warm",
+            {"ipopt.max_iter": 3, "ipopt.warm_start_init_point": "yes"},
+        ),
+    ):
+        times, t, err = _do_mpc_tracking(_tracking_config(), ipopt)
+        row(label, times, int((times > 0.01).sum()), t, err, "latency none")
+
+
+def _do_mpc_tracking(config, ipopt: dict):
+    """do-mpc (CasADi + Ipopt, multiple shooting) on the tracker's problem: the same model,
+    horizon, weights, limits (torques, motor speeds, singularity margins) and plant; its first
+    interval handed to the same controller as the tracker's (latency none). Returns (solve
+    times of the steps after the first, sample times, pointing error [deg])."""
+    import warnings
+
+    import casadi as ca
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import do_mpc
+    from agile_wrist.model import angle_between, euler_from_matrix
+    from agile_wrist.motion import PiecewiseQuadratic
+    from agile_wrist.optimal import TargetPath, backed_off, resolve_targets
+    from agile_wrist.simulation import ClosedLoop
+
+    task, tr = config.task, config.tracking
+    h, n = tr.interval, tr.horizon
+    alpha0 = euler_from_matrix(resolve_targets(task)[0].orientation)
+    loop = ClosedLoop(config, alpha0)
+    limits, _ = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
+    idyn = loop.nominal.inverse_dynamics_function()
+    node = loop.nominal.node_function(task.camera_axis)
+    point = loop.nominal.pointing_function(task.camera_axis)
+    m = do_mpc.model.Model("discrete")
+    x = m.set_variable("_x", "x", (6, 1))
+    u = m.set_variable("_u", "u", (3, 1))
+    d = m.set_variable("_tvp", "target", (3, 1))
+    a, v = x[:3], x[3:]
+    m.set_rhs("x", ca.vertcat(a + v * h + 0.5 * u * h * h, v + u * h))
+    w = task.weights
+    tau, camera = idyn(a, v, u), point(a, v)[0]
+    scale = w.torque * n * h  # as the tracker's objective, so that Ipopt sees the same numbers
+    ref = np.asarray(config.limits.torque, float)
+    m.set_expression(
+        "lterm", (w.pointing * ca.sumsqr(camera - d) + w.torque * ca.sumsqr(tau / ref)) * h / scale
+    )
+    m.set_expression("mterm", w.pointing * ca.sumsqr(camera - d) * h / scale)
+    state = node(a, v)
+    for name, expr in (("tau", tau), ("w10", state[2]), ("margin", state[3]), ("serial", state[6])):
+        m.set_expression(name, expr)
+    m.setup()
+    mpc = do_mpc.controller.MPC(m)
+    mpc.settings.n_horizon, mpc.settings.t_step = n, h
+    mpc.settings.store_full_solution = False
+    mpc.settings.nlpsol_opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": 0, **ipopt}
+    mpc.set_objective(lterm=m.aux["lterm"], mterm=m.aux["mterm"])
+    mpc.set_rterm(u=0.0)
+    bound = float(limits.torque[0])
+    mpc.set_nl_cons("tau_hi", m.aux["tau"], ub=bound)
+    mpc.set_nl_cons("tau_lo", -m.aux["tau"], ub=bound)
+    mpc.set_nl_cons("w_hi", m.aux["w10"], ub=float(limits.speed[0]))
+    mpc.set_nl_cons("w_lo", -m.aux["w10"], ub=float(limits.speed[0]))
+    margin = float(limits.min_conditioning)
+    mpc.set_nl_cons("margin", -m.aux["margin"], ub=-margin)
+    mpc.set_nl_cons("serial", -m.aux["serial"], ub=-margin)
+    path = TargetPath(task.target)
+    tvp = mpc.get_tvp_template()
+
+    def tvp_fun(t_now):
+        for k in range(n + 1):
+            tvp["_tvp", k, "target"] = path.at([t_now + k * h])[0]
+        return tvp
+
+    mpc.set_tvp_fun(tvp_fun)
+    mpc.setup()
+    s = loop.initial_state(alpha0, np.zeros(3), (alpha0, np.zeros(3), np.zeros(3)))
+    mpc.x0 = s[:6]
+    mpc.set_initial_guess()
+    per = int(round(h * config.simulate.control_rate))
+    times, xs = [], []
+    for j in range(int(round(task.duration / h))):
+        t_j, x_now = j * h, s[:6].copy()
+        start = time.perf_counter()
+        u0 = np.asarray(mpc.make_step(x_now), float).ravel()
+        times.append(time.perf_counter() - start)
+        a1, v1 = x_now[:3] + x_now[3:] * h + 0.5 * u0 * h * h, x_now[3:] + u0 * h
+        plan = PiecewiseQuadratic(
+            np.array([t_j, t_j + h]),
+            np.vstack([x_now[:3], a1]),
+            np.vstack([x_now[3:], v1]),
+            u0[None, :],
+        )
+        out, s = loop.run(s, loop.references(plan, t_j, per), per)
+        xs.append(out["x"])
+    xs = np.vstack(xs)
+    t = np.arange(xs.shape[0]) * config.simulate.sample_period
+    camera_path = loop.plant_model.camera_path(xs[:, :3], task.camera_axis)
+    return np.asarray(times[1:]), t, np.degrees(angle_between(camera_path, path.at(t)))
 
 
 def bench_sweep(args) -> None:

@@ -44,6 +44,7 @@ def runs(out: Path) -> list[list[str]]:
             str(out / "simulate_example"),
         ],
         ["sweep", "-q", str(cfg / "sweep_example.yaml"), "--out", str(out / "sweep_example")],
+        ["track", "-q", str(cfg / "track_example.yaml"), "--out", str(out / "track_example")],
         [
             "export",
             str(cfg / "simulate_example.yaml"),

@@ -168,6 +168,16 @@ def track_summary(result) -> str:
             f"nodes ({j['preview']} preview): solve p50 {1e3 * st['p50']:.3g} ms, p95 "
             f"{1e3 * st['p95']:.3g} ms, max {1e3 * st['max']:.3g} ms; {j['deadline_misses']} "
             f"deadline miss(es); {j['iterations']['mean']:.3g} iterations on average",
+            f"latency {j['latency']}"
+            + (
+                " (idealised: the plan drove the plant at once, however long it took)"
+                if j["idealised"]
+                else " (each plan reached the plant when a controller would have it)"
+            )
+            + f"; re-plan {'compiled to C' if j['compiled_replan'] else 'on the CasADi VM'}, "
+            f"{j['threads']} thread(s); {j['catch_up_replans']} catch-up(s), "
+            f"{j['dropped_replans']} dropped, {j['skipped_replans']} skipped, "
+            f"{j['rescued_replans']} Ipopt rescue(s)",
         ]
     )
 

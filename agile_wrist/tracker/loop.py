@@ -5,12 +5,12 @@ handed to the simulator's controller. Imports `config`, `model`, `motion`, `opti
 
 Each re-plan is one call of the compiled re-plan (optimal.realtime): at most
 tracking.max_iterations Gauss-Newton real-time iterations on the condensed horizon problem,
-warm-started from the plan in force shifted to the new start. The first plan is solved to
+warm-started from the newest plan shifted to the new start. The first plan is solved to
 convergence by Ipopt before the loop starts, as a controller would at start-up, and is not
 counted among the re-plans. A re-plan that ends with a limit broken goes on for up to
-CATCH_UP_ITERATIONS more iterations (`catch_up_replans`); one whose iteration still fails (a
-QP the linearised limits make infeasible) is re-solved by Ipopt from the failed iterate:
-slower, so it shows in the solve times and deadline misses (`rescued_replans`).
+CATCH_UP_ITERATIONS more iterations (`catch_up_replans`); with latency none, one whose
+iteration still fails (a QP the linearised limits make infeasible) is re-solved by Ipopt from
+the failed iterate (`rescued_replans`).
 
 When a plan reaches the plant (tracking.latency), with h the interval and T the control
 period:
@@ -23,7 +23,13 @@ period:
   infinitely fast: an idealisation, labelled so in the result).
 A re-plan that takes longer than h misses its deadline: with latency interval or measured it
 is dropped and the plan in force runs on, shifted (its later intervals), and the miss is
-counted; the status is then `late`, not `tracked`.
+counted; the status is then `late`, not `tracked`. With those latencies a re-plan's catch-up
+takes only the iterations that fit in the interval (timed from its first ones), and one that
+still fails is dropped too, its iterate warm-starting the next (`dropped_replans`): Ipopt,
+which a controller cannot wait for, only where the plan in force would end before the next
+re-plan could take over. Measured on the bench's target with max_iterations 1: an inline
+Ipopt rescue after a 14 ms catch-up took 1.5 s, the plan in force ran out and the RMS error
+grew to 14 deg; with the budget and the drop, the same run tracks at 8.7e-6 deg.
 """
 
 from __future__ import annotations
@@ -159,7 +165,7 @@ class _Planner:
             method="rti",
             method_options={"qpsol": "daqp", "max_catch_up": CATCH_UP_ITERATIONS},
         )
-        self.catch_ups = self.rescues = 0
+        self.catch_ups = self.rescues = self.dropped = 0
 
     def _targets(self, t_now: float, t_start: float):
         """The target directions at the nodes and midpoints of a horizon from t_start, as
@@ -176,24 +182,36 @@ class _Planner:
         sol = self.first.solve(x0, targets, mids, guess, t0=0.0)
         return self._record(0.0, x0, sol)
 
-    def replan(self, t_now: float, x0, t_start: float, in_force) -> _Replan:
+    def replan(
+        self, t_now: float, x0, t_start: float, latest, *, budget=None, fallback=True
+    ) -> _Replan:
         """A re-plan measured at t_now for a horizon from (t_start, x0), warm-started from the
-        plan in force."""
+        newest plan. Where its iterations leave a limit broken: more of them, at most as many
+        as fit in `budget` [s] (None: CATCH_UP_ITERATIONS); then, where it still fails, Ipopt
+        if `fallback`, else the re-plan is returned failed (a controller drops it and runs the
+        plan in force on; its iterate warm-starts the next re-plan, as real-time iterations
+        spread over the samples)."""
         nlp = self.nlp
         targets, mids = self._targets(t_now, t_start)
-        guess = _shift(nlp, in_force, t_start)
+        guess = _shift(nlp, latest, t_start)
         sol = nlp.solve(x0, targets, mids, guess, t0=t_start)
-        if not sol.success and sol.status != "QP failed":  # limits broken: more iterations
-            more = nlp.solve(x0, targets, mids, sol.w, t0=t_start, max_iter=CATCH_UP_ITERATIONS)
+        limit = CATCH_UP_ITERATIONS
+        if budget is not None:  # the iterations that fit before the deadline
+            per_iteration = sol.solve_time_s / max(sol.iterations, 1)
+            limit = min(limit, int((budget - sol.solve_time_s) / max(per_iteration, 1e-9)))
+        if not sol.success and sol.status != "QP failed" and limit >= 1:
+            more = nlp.solve(x0, targets, mids, sol.w, t0=t_start, max_iter=limit)
             more.solve_time_s += sol.solve_time_s
             more.iterations += sol.iterations
             sol = more
             self.catch_ups += 1
-        if not sol.success:  # the real-time iteration lost its way: re-solve robustly
+        if not sol.success and fallback:  # the real-time iteration lost its way: Ipopt
             rescue = self.first.solve(x0, targets, mids, _as_full(self.first, sol.plan), t0=t_start)
             rescue.solve_time_s += sol.solve_time_s
             self.rescues += 1
             sol = rescue
+        elif not sol.success:
+            self.dropped += 1
         return self._record(t_now, x0, sol)
 
     @staticmethod
@@ -253,7 +271,7 @@ def _track(config: Config, progress) -> TrackResult:
             new = _replan_at(planner, predict, latency, s, t_j, per, (in_force, latest))
             records.append(new)
             late.append(new.solve_time_s > h)
-            if new.plan is not None:
+            if new.plan is not None and new.success:
                 latest = new.plan  # a late plan still warm-starts the next re-plan
             if latency is not Latency.NONE:
                 busy_until = t_j + new.solve_time_s
@@ -261,7 +279,7 @@ def _track(config: Config, progress) -> TrackResult:
                 takeover = math.ceil(new.solve_time_s / period - 1e-9)
             elif latency is Latency.NONE:
                 takeover = 0
-            if new.plan is None or (late[-1] and latency is not Latency.NONE):
+            if new.plan is None or (latency is not Latency.NONE and (late[-1] or not new.success)):
                 new = None  # dropped: the plan in force runs on, shifted
         refs, in_force = _references(loop, in_force, new, t_j, takeover, per)
         with np.errstate(all="ignore"):
@@ -292,12 +310,16 @@ def _replan_at(planner, predict, latency, s, t_j, per, plans) -> _Replan:
     as the re-plan's), else for t_j from the state now. `plans`: (in force, newest)."""
     h = planner.h
     in_force, latest = plans
+    # Ipopt only where the plan in force would run out before the next re-plan could help (a
+    # controller cannot wait for it); always with latency none
+    fallback = latency is Latency.NONE or in_force.t[-1] < t_j + 3 * h
+    budget = None if latency is Latency.NONE else h
     if latency is not Latency.INTERVAL:
-        return planner.replan(t_j, s[:6].copy(), t_j, latest)
+        return planner.replan(t_j, s[:6].copy(), t_j, latest, budget=budget, fallback=fallback)
     started = time.perf_counter()
     x_next = predict(s, in_force, t_j, per)
     predicted_in = time.perf_counter() - started
-    new = planner.replan(t_j, x_next, t_j + h, latest)
+    new = planner.replan(t_j, x_next, t_j + h, latest, budget=h - predicted_in, fallback=fallback)
     new.solve_time_s += predicted_in
     return new
 
@@ -388,6 +410,7 @@ def _result(config, loop, planner, records, late, samples, stopped, timing) -> T
         "initial_solve_time_s": records[0].solve_time_s,
         "catch_up_replans": planner.catch_ups,
         "rescued_replans": planner.rescues,
+        "dropped_replans": planner.dropped,
         "control_rate": sim.control_rate,
     }
     return TrackResult(

@@ -131,7 +131,6 @@ def test_interval_latency_starts_each_plan_from_the_state_one_interval_ahead():
     for t_start, x0 in zip(starts, delayed.replan_x0[1:], strict=True):
         k = int(round(t_start / (h / 10)))  # control samples: 10 per interval at 1 kHz
         assert np.abs(delayed.alpha[k] - x0[:3]).max() < 1e-10
-    assert delayed.to_json()["deadline_misses"] == 0
     assert delayed.metrics["rms_pointing_error_deg"] <= 2 * ideal.metrics["rms_pointing_error_deg"]
 
 
