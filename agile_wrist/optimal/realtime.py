@@ -21,6 +21,7 @@ failure, with the iterate before it.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
@@ -50,100 +51,113 @@ def _violation(c, lo, hi):
     return out
 
 
-def replan_function(
-    residual: ca.MX,
-    constraints: ca.MX,
-    w: ca.MX,
-    p: ca.MX,
-    s_matrix: np.ndarray,
-    b_matrix: np.ndarray,
-    lbq: np.ndarray,
-    ubq: np.ndarray,
-    *,
-    iterations: int,
-    qpsol: str = "daqp",
-    regularisation: float = 1e-10,
-    name: str = "tracking_replan",
-) -> ca.Function:
-    """`name`(u, p, limit) -> (u, status, iterations, f): at most min(limit, `iterations`)
-    real-time iterations from the guess u (see the module docstring). `residual` and
-    `constraints` are expressions in the full vector w and the parameters p, whose first six
-    entries are the start state x0 (w = S u + B x0). status: 1 converged, 2 a QP failed, 0
-    the iteration limit reached; f = |r|^2 and the l1 violation of the limits at the returned
-    iterate."""
-    nu = s_matrix.shape[1]
-    # S structurally sparse: the states of node k depend on the accelerations before it only,
-    # so J = J_w S is block lower triangular and J'J costs a third of a dense product
-    s_dm, b_dm = ca.sparsify(ca.DM(s_matrix)), ca.sparsify(ca.DM(b_matrix))
-    u = ca.MX.sym("u", nu)
-    x0 = p[:6]
-    w_of_u = ca.mtimes(s_dm, u) + ca.mtimes(b_dm, x0)
-    values = ca.Function(
-        "tracking_values", [w, p], [ca.sumsqr(residual), constraints], {"cse": True}
-    )
-    # Gauss-Newton on the full vector, then condensed: H = S' (2 J_w' J_w) S, g = S' (2 J_w' r),
-    # G = G_w S, with J_w, G_w the sparse Jacobians in w (a residual or a limit depends on one
-    # node's state and one interval's acceleration): measured 4x cheaper than forming J = J_w S
-    # first and then J'J (block lower triangular, 60 columns at horizon 20)
-    jac_w = ca.jacobian(residual, w)
-    hess_w = 2 * ca.mtimes(jac_w.T, jac_w)
-    linearised = ca.Function(
-        "tracking_linearised",
-        [w, p],
-        [
-            ca.sumsqr(residual),
-            ca.mtimes(s_dm.T, ca.mtimes(hess_w, s_dm)),
-            ca.mtimes(s_dm.T, 2 * ca.mtimes(jac_w.T, residual)),
-            constraints,
-            ca.mtimes(ca.jacobian(constraints, w), s_dm),
-        ],
-        {"cse": True},
-    )
-    nc = constraints.shape[0]
-    qp = ca.conic(
-        "tracking_qp",
-        qpsol,
-        {"h": ca.Sparsity.dense(nu, nu), "a": ca.Sparsity.dense(nc, nu)},
-        {"error_on_fail": False},
-    )
+@dataclass(frozen=True)
+class CondensedProblem:
+    """A horizon problem posed in the scaled accelerations u: the residuals and the limits
+    as expressions in the full vector w and the parameters p, w = S u + B x0 exactly (x0 the
+    first six entries of p), the limits' bounds."""
 
-    def merit_at(z, rho):
-        f_z, c_z = values(ca.mtimes(s_dm, z) + ca.mtimes(b_dm, x0), p)
-        return f_z + rho * _violation(c_z, lbq, ubq)
+    residual: ca.MX
+    constraints: ca.MX
+    w: ca.MX
+    p: ca.MX
+    s_matrix: np.ndarray
+    b_matrix: np.ndarray
+    lbq: np.ndarray
+    ubq: np.ndarray
 
-    # one halving of the line search: (t, done, u, d, p, rho, merit, slope) -> (t, done)
-    t_s, done_s, rho_s, m_s, sl_s = (ca.MX.sym(k) for k in ("t", "done", "rho", "m", "sl"))
-    d_s = ca.MX.sym("d", nu)
-    m_t = merit_at(u + t_s * d_s, rho_s)
-    noise = 1e-10 * ca.fmax(1.0, ca.fabs(m_s))
-    ok = m_t <= m_s + 1e-4 * t_s * ca.fmin(sl_s, 0.0) + noise
-    test = ca.Function(
-        "tracking_ls_test",
-        [t_s, done_s, u, d_s, p, rho_s, m_s, sl_s],
-        [ca.if_else(ok, t_s, t_s / 2), ok],
-    )
-    keep = ca.Function(
-        "tracking_ls_keep",
-        [t_s, done_s, u, d_s, p, rho_s, m_s, sl_s],
-        [t_s, done_s],
-    )
+    @property
+    def nu(self) -> int:
+        return self.s_matrix.shape[1]
+
+
+class _Pieces:
+    """The Functions one iteration calls: the values (|r|^2, c) and the linearisation at a
+    full vector, the QP, and w(u) for the current parameters."""
+
+    def __init__(self, problem: CondensedProblem, qpsol: str):
+        pr = problem
+        # S structurally sparse: node k's states depend on the accelerations before it only
+        self.s, self.b = ca.sparsify(ca.DM(pr.s_matrix)), ca.sparsify(ca.DM(pr.b_matrix))
+        self.lbq, self.ubq, self.p = pr.lbq, pr.ubq, pr.p
+        self.values = ca.Function(
+            "tracking_values",
+            [pr.w, pr.p],
+            [ca.sumsqr(pr.residual), pr.constraints],
+            {"cse": True},
+        )
+        # Gauss-Newton on the full vector, then condensed: H = S' (2 Jw' Jw) S,
+        # g = S' (2 Jw' r), G = Gw S, with Jw, Gw the sparse Jacobians in w (a residual or a
+        # limit depends on one node's state and one interval's acceleration): measured 4x
+        # cheaper than forming J = Jw S first and then J'J (60 columns at horizon 20)
+        jac_w = ca.jacobian(pr.residual, pr.w)
+        hess_w = 2 * ca.mtimes(jac_w.T, jac_w)
+        self.linearised = ca.Function(
+            "tracking_linearised",
+            [pr.w, pr.p],
+            [
+                ca.sumsqr(pr.residual),
+                ca.mtimes(self.s.T, ca.mtimes(hess_w, self.s)),
+                ca.mtimes(self.s.T, 2 * ca.mtimes(jac_w.T, pr.residual)),
+                pr.constraints,
+                ca.mtimes(ca.jacobian(pr.constraints, pr.w), self.s),
+            ],
+            {"cse": True},
+        )
+        self.qp = ca.conic(
+            "tracking_qp",
+            qpsol,
+            {
+                "h": ca.Sparsity.dense(pr.nu, pr.nu),
+                "a": ca.Sparsity.dense(pr.constraints.shape[0], pr.nu),
+            },
+            {"error_on_fail": False},
+        )
+
+    def w_of(self, u):
+        return ca.mtimes(self.s, u) + ca.mtimes(self.b, self.p[:6])
+
+    def violation(self, c):
+        return _violation(c, self.lbq, self.ubq)
+
+    def merit(self, u, rho):
+        f_u, c_u = self.values(self.w_of(u), self.p)
+        return f_u + rho * self.violation(c_u)
+
+
+def _line_search(pc: _Pieces, nu: int) -> ca.Function:
+    """(t, done, u, d, p, rho, merit, slope) -> t: from t (1/2), halving until the merit at
+    u + t d passes the Armijo test, the halvings skipped (Switch) once one has or `done`:
+    1/2 .. 2^-9 tried, 2^-10 the last."""
+    t, done, rho, merit, slope = (ca.MX.sym(k) for k in ("t", "done", "rho", "m", "sl"))
+    u, d = ca.MX.sym("u", nu), ca.MX.sym("d", nu)
+    inputs = [t, done, u, d, pc.p, rho, merit, slope]
+    noise = 1e-10 * ca.fmax(1.0, ca.fabs(merit))
+    ok = pc.merit(u + t * d, rho) <= merit + 1e-4 * t * ca.fmin(slope, 0.0) + noise
+    test = ca.Function("tracking_ls_test", inputs, [ca.if_else(ok, t, t / 2), ok])
+    keep = ca.Function("tracking_ls_keep", inputs, [t, done])
     halving = ca.Function.if_else("tracking_ls_step", keep, test)
-    ls_in = [t_s, done_s, u, d_s, p, rho_s, m_s, sl_s]
-    t_k, done_k = t_s, done_s
-    for _ in range(int(round(-np.log2(SHORTEST))) - 1):  # 1/2 ... 2^-9 tried; 2^-10 last
-        t_k, done_k = halving(done_k, t_k, done_k, *ls_in[2:])
-    line_search = ca.Function("tracking_line_search", ls_in, [t_k])
+    t_k, done_k = t, done
+    for _ in range(int(round(-np.log2(SHORTEST))) - 1):
+        t_k, done_k = halving(done_k, t_k, done_k, *inputs[2:])
+    return ca.Function("tracking_line_search", inputs, [t_k])
 
-    # one iteration: (u, rho, status, count, f, p, limit) -> (u, rho, status, count, f)
-    rho, status, count, f_in = (ca.MX.sym(k) for k in ("rho", "status", "count", "f"))
-    limit = ca.MX.sym("limit")
-    f, hess, grad, c, gc = linearised(w_of_u, p)
+
+def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
+    """One real-time iteration, skipped (Switch) unless `running`: (running, u, rho, status,
+    count, f, p, limit) -> (u, rho, status, count, f)."""
+    u = ca.MX.sym("u", nu)
+    rho, status, count, f_in, limit = (
+        ca.MX.sym(k) for k in ("rho", "status", "count", "f", "limit")
+    )
+    p = pc.p
+    f, hess, grad, c, gc = pc.linearised(pc.w_of(u), p)
     # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
     hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
-    sol = qp(h=hess, g=grad, a=gc, lba=ca.DM(lbq) - c, uba=ca.DM(ubq) - c)
+    sol = pc.qp(h=hess, g=grad, a=gc, lba=ca.DM(pc.lbq) - c, uba=ca.DM(pc.ubq) - c)
     d, lam = sol["x"], sol["lam_a"]
-    viol = _violation(c, lbq, ubq)
-    lin_viol = _violation(ca.mtimes(gc, d) + c, lbq, ubq)  # of the linearised constraints
+    viol = pc.violation(c)
+    lin_viol = pc.violation(ca.mtimes(gc, d) + c)  # of the linearised constraints
     step_ok = ca.logic_and(
         ca.sum1(ca.fabs(d)) + ca.sum1(ca.fabs(lam)) < np.inf,  # finite (NaN compares false)
         lin_viol <= QP_TOL,
@@ -151,8 +165,8 @@ def replan_function(
     rho_new = ca.fmax(rho, 1.1 * ca.mmax(ca.fabs(lam)))
     merit = f + rho_new * viol
     slope = ca.dot(grad, d) + rho_new * (lin_viol - viol)  # of the merit along d
-    f_full, c_full = values(ca.mtimes(s_dm, u + d) + ca.mtimes(b_dm, x0), p)
-    viol_full = _violation(c_full, lbq, ubq)
+    f_full, c_full = pc.values(pc.w_of(u + d), p)
+    viol_full = pc.violation(c_full)
     full_ok = ca.logic_and(
         viol_full <= ca.fmax(1e-6, viol), f_full <= f + 1e-10 * ca.fmax(1.0, ca.fabs(f))
     )
@@ -162,35 +176,52 @@ def replan_function(
         slope, 0.0
     ) + 1e-10 * ca.fmax(1.0, ca.fabs(merit))
     accepted = ca.logic_or(full_ok, m_full_ok)
-    t_search = line_search(0.5, accepted, u, d, p, rho_new, merit, slope)
+    t_search = _line_search(pc, nu)(0.5, accepted, u, d, p, rho_new, merit, slope)
     t = ca.if_else(accepted, 1.0, t_search)
-    u_next = ca.if_else(step_ok, u + t * d, u)
     converged = ca.mmax(ca.fabs(t * d)) < STEP_TOL
-    status_next = ca.if_else(step_ok, ca.if_else(converged, CONVERGED, RUNNING), FAILED)
-    f_next = ca.if_else(step_ok, f, f_in)
+    inputs = [u, rho, status, count, f_in, p, limit]
     iterate = ca.Function(
         "tracking_iteration",
-        [u, rho, status, count, f_in, p, limit],
-        [u_next, rho_new, status_next, count + 1, f_next],
+        inputs,
+        [
+            ca.if_else(step_ok, u + t * d, u),
+            rho_new,
+            ca.if_else(step_ok, ca.if_else(converged, CONVERGED, RUNNING), FAILED),
+            count + 1,
+            ca.if_else(step_ok, f, f_in),
+        ],
     )
-    hold = ca.Function(
-        "tracking_hold",
-        [u, rho, status, count, f_in, p, limit],
-        [u, rho, status, count, f_in],
-    )
-    step = ca.Function.if_else("tracking_step", iterate, hold)
+    hold = ca.Function("tracking_hold", inputs, [u, rho, status, count, f_in])
+    return ca.Function.if_else("tracking_step", iterate, hold)
 
-    guess = ca.MX.sym("guess", nu)
+
+def replan_function(
+    problem: CondensedProblem,
+    *,
+    iterations: int,
+    qpsol: str = "daqp",
+    regularisation: float = 1e-10,
+    name: str = "tracking_replan",
+) -> ca.Function:
+    """`name`(guess, p, limit) -> (u, status, iterations, f, violation): at most min(limit,
+    `iterations`) real-time iterations from the guess (see the module docstring), unrolled,
+    each skipped once the iterations have ended. status: 1 converged, 2 a QP failed, 0 the
+    iteration limit reached; f = |r|^2 and the l1 violation of the limits at the returned
+    iterate."""
+    nu = problem.nu
+    pc = _Pieces(problem, qpsol)
+    step = _iteration(pc, nu, regularisation)
+    guess, limit = ca.MX.sym("guess", nu), ca.MX.sym("limit")
     state = [guess, ca.MX(0.0), ca.MX(RUNNING), ca.MX(0.0), ca.MX(np.nan)]
     for _ in range(iterations):
         running = ca.logic_and(state[2] == RUNNING, state[3] < limit)
-        state = list(step(running, *state, p, limit))
+        state = list(step(running, *state, pc.p, limit))
     u_out, _, status_out, count_out, _ = state
-    f_out, c_out = values(ca.mtimes(s_dm, u_out) + ca.mtimes(b_dm, x0), p)
+    f_out, c_out = pc.values(pc.w_of(u_out), pc.p)
     return ca.Function(
         name,
-        [guess, p, limit],
-        [u_out, status_out, count_out, f_out, _violation(c_out, lbq, ubq)],
+        [guess, pc.p, limit],
+        [u_out, status_out, count_out, f_out, pc.violation(c_out)],
         ["guess", "p", "limit"],
         ["u", "status", "iterations", "f", "violation"],
     )

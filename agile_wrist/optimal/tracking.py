@@ -41,7 +41,7 @@ from ..model import (
 from ..motion import PiecewiseQuadratic
 from .limits import backed_off
 from .nlp import check_points, model_at_check_points
-from .realtime import FAILED, RTI_STATUS, compile_replan, replan_function
+from .realtime import FAILED, RTI_STATUS, CondensedProblem, compile_replan, replan_function
 from .recheck import evaluate_plan, merge_points, violated_points
 from .result import OptimizationResult, SolveStatus
 from .targets import TargetPath, holding_problem, resolve_targets
@@ -253,7 +253,7 @@ class TrackingNlp:
         self._b_matrix = self._start_matrix()
         self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
         self._max_iter = max_iter
-        f = replan_function(
+        problem = CondensedProblem(
             residual,
             constraints[self._n_dynamics :],  # the dynamics hold by construction
             w,
@@ -262,6 +262,9 @@ class TrackingNlp:
             self._b_matrix,
             self._lbq,
             self._ubq,
+        )
+        f = replan_function(
+            problem,
             iterations=max(max_iter, options.get("max_catch_up", max_iter)),
             qpsol=options.get("qpsol", "daqp"),
             regularisation=options.get("regularisation", 1e-10),
