@@ -283,8 +283,8 @@ def test_a_tracker_that_loses_its_way_on_a_controller_says_so():
     j = result.to_json()
     assert j["dropped_replans"] + j["rescued_replans"] >= 1
     assert j["unconverged_replans"] >= 1 or j["rescued_replans"] >= 1
-    if j["status"] == "stopped":
-        assert j["message"].startswith("the plant stopped")
+    if j["status"] == "stopped":  # singular, unreachable, or its numbers overflowed
+        assert j["message"].startswith(("the plant stopped", "the plant's state became"))
     elif j["deadline_misses"]:
         assert j["status"] == "late" and "missed" in j["message"]
     else:
