@@ -87,10 +87,6 @@ class _Evaluator:
             raise RuntimeError(f"{self.f.name()} failed (return code {self._buffer.ret()})")
         return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]
 
-    def stats(self) -> dict:
-        """The last evaluation's statistics (for a solver: success, return status)."""
-        return self._buffer.stats()
-
 
 class TrackingNlp:
     """The transcription, built once: `solve(x0, targets, guess)` for any start state and

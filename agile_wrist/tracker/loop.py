@@ -69,7 +69,7 @@ MAX_REPLANS = 100_000  # about 10 minutes of re-planning at the bench's pace
 
 @dataclass
 class _Replan:
-    """One plan as computed: its start, the numbers, and when it reaches the plant."""
+    """One plan as computed: when, from which state, the plan and its solve's numbers."""
 
     t: float  # when it was computed (its measurement)
     x0: np.ndarray  # the state it starts from (measured, or predicted one interval ahead)
