@@ -244,11 +244,10 @@ class ClosedLoop:
         the R input of the period Function, (9, width n_periods)."""
         sim = self.sim
         steps = t0 + np.arange(n_periods * sim.substeps) * sim.step
-        refs = np.empty((9, self.width * n_periods))
-        for j, times in enumerate((steps, steps + sim.step / 2, steps + sim.step)):
-            _, a, v, u = plan.at_times(times)
-            refs[:, j::3] = np.vstack([a.T, v.T, u.T])
-        return refs
+        # one evaluation of the plan at every stage: column 3 k + j is stage j of step k
+        times = (steps[:, None] + np.array([0.0, sim.step / 2, sim.step])).ravel()
+        _, a, v, u = plan.at_times(times)
+        return np.vstack([a.T, v.T, u.T])
 
     def run(self, s, refs, n_periods):
         """(samples by OUTPUTS name, the state after) of n_periods periods from state s."""

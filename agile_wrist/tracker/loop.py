@@ -92,21 +92,24 @@ def _shift(nlp: TrackingNlp, plan, t_start: float) -> np.ndarray:
 class _Predictor:
     """The controller's own prediction of the state one interval ahead: its nominal model in
     the same closed loop (PD and feed-forward on the plan in force, the same rates and
-    encoder), from the loop state measured now. Exact where the plant is the nominal model.
+    encoder), from the loop state measured now, integrated by one RK4 step per held piece
+    (the control period, or the feed-forward's): the simulator's finer steps change the
+    prediction by 2e-10 rad on the bench's motion, and cost 0.4 ms more per re-plan.
     Propagating the measured state with the plan's accelerations alone ignores the PD pulling
     the wrist back to the plan, and was measured unstable (the error grew to degrees)."""
 
-    def __init__(self, config: Config, loop: ClosedLoop, alpha0):
-        if config.simulate.plant_robot is None and config.simulate.plant_motors is None:
-            self.loop = loop  # the plant is the nominal model
-        else:
-            sim = replace(config.simulate, plant_robot=None, plant_motors=None)
-            self.loop = ClosedLoop(replace(config, simulate=sim), alpha0)
+    def __init__(self, config: Config, alpha0, per: int):
+        sim = replace(
+            config.simulate, plant_robot=None, plant_motors=None, step=config.simulate.sample_period
+        )
+        self.loop = ClosedLoop(replace(config, simulate=sim), alpha0)
+        self.per = per
+        self.interval = self.loop.period.mapaccum("prediction", per)
 
-    def __call__(self, s: np.ndarray, plan, t: float, per: int) -> np.ndarray:
+    def __call__(self, s: np.ndarray, plan, t: float) -> np.ndarray:
         with np.errstate(all="ignore"):
-            _, s_next = self.loop.run(s, self.loop.references(plan, t, per), per)
-        return np.asarray(s_next, float)[:6]
+            states, _ = self.interval(s, self.loop.references(plan, t, self.per))
+        return np.asarray(states, float)[:6, -1]
 
 
 def _checked_counts(config: Config) -> tuple[int, int]:
@@ -245,7 +248,7 @@ def _track(config: Config, progress) -> TrackResult:
     build_start = time.perf_counter()
     loop = ClosedLoop(config, alpha0)
     planner = _Planner(config, loop)
-    predict = _Predictor(config, loop, alpha0) if latency is Latency.INTERVAL else None
+    predict = _Predictor(config, alpha0, per) if latency is Latency.INTERVAL else None
     build_time = time.perf_counter() - build_start
 
     s = loop.initial_state(alpha0, np.zeros(3), (alpha0, np.zeros(3), np.zeros(3)))
@@ -317,7 +320,7 @@ def _replan_at(planner, predict, latency, s, t_j, per, plans) -> _Replan:
     if latency is not Latency.INTERVAL:
         return planner.replan(t_j, s[:6].copy(), t_j, latest, budget=budget, fallback=fallback)
     started = time.perf_counter()
-    x_next = predict(s, in_force, t_j, per)
+    x_next = predict(s, in_force, t_j)
     predicted_in = time.perf_counter() - started
     new = planner.replan(t_j, x_next, t_j + h, latest, budget=h - predicted_in, fallback=fallback)
     new.solve_time_s += predicted_in

@@ -117,7 +117,8 @@ def test_codegen_tracker_needs_a_tracking_task(tmp_path, capsys):
 
 def test_interval_latency_starts_each_plan_from_the_state_one_interval_ahead():
     """With the plant the nominal model and exact encoders, the prediction is the plant:
-    each re-plan's start state equals the plant's state at its start time (to round-off), the
+    each re-plan's start state equals the plant's state at its start time (1e-8 rad: the
+    prediction takes one RK4 step per control period where the plant takes ten), the
     plan takes over then, and the pointing error stays within 2x the latency-free run."""
     cfg = config(duration=0.6, tracking={"preview": "full", "tolerance_deg": 0.01})
     assert cfg.tracking.latency.value == "interval"
@@ -130,7 +131,7 @@ def test_interval_latency_starts_each_plan_from_the_state_one_interval_ahead():
     starts = delayed.replan_t[1:] + h  # each re-plan at t_k is for t_k + h
     for t_start, x0 in zip(starts, delayed.replan_x0[1:], strict=True):
         k = int(round(t_start / (h / 10)))  # control samples: 10 per interval at 1 kHz
-        assert np.abs(delayed.alpha[k] - x0[:3]).max() < 1e-10
+        assert np.abs(delayed.alpha[k] - x0[:3]).max() < 1e-8
     assert delayed.metrics["rms_pointing_error_deg"] <= 2 * ideal.metrics["rms_pointing_error_deg"]
 
 
