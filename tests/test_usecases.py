@@ -8,6 +8,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from agile_wrist.cli import build_parser, main
@@ -124,3 +125,23 @@ def test_results_are_frozen_and_built_by_keyword():
     with pytest.raises(ValueError, match="status"):
         dataclasses.replace(result, status="fine")
     assert set(result.tables()) == {"torques.csv"}
+
+
+def test_the_workspace_summary_counts_the_poses_below_the_configs_own_margin():
+    """0 serial and 0 parallel singular poses can still break limits.min_conditioning: the
+    summary and the metrics say how many, by the same measure as the report (the smaller of
+    the inverse condition number and the serial measure)."""
+    from agile_wrist.config import load_config
+    from agile_wrist.render import summary
+    from agile_wrist.usecases import workspace
+
+    config = load_config("configs/reorient_example.yaml")
+    result = workspace.run(config, tilt_steps=6, azimuth_steps=12)
+    ws = result.map
+    below = ws.reachable & (np.minimum(ws.conditioning, ws.serial) < 0.05)
+    assert config.limits.min_conditioning == 0.05 and below.sum() > 0
+    assert np.array_equal(result.below_margin(), below)
+    assert result.metrics()["below_margin_share"] == pytest.approx(below.mean())
+    text = summary(result)
+    assert f"{int(below.sum())} of {int(ws.reachable.sum())} reachable below" in text
+    assert "limits.min_conditioning 0.05" in text

@@ -111,6 +111,9 @@ def report_summary(data: ReportData) -> str:
         f"{'motor':<6}{'peak |torque|':>15}{'limit':>10}{'RMS':>12}{'rating':>10}"
         f"{'peak |speed|':>14}{'limit':>10}  verdict"
     )
+    lines.append(
+        f"{'':<6}{'[N m]':>15}{'[N m]':>10}{'[N m]':>12}{'[N m]':>10}{'[rad/s]':>14}{'[rad/s]':>10}"
+    )
 
     def f(x):
         return "-" if x is None else f"{x:.4g}"
@@ -182,16 +185,26 @@ def track_summary(result) -> str:
     )
 
 
-def workspace_summary(ws: WorkspaceMap, source: str, tilt_max_deg: float, roll_deg) -> str:
-    """How many orientations are reachable, serial and parallel singular; the conditioning."""
+def workspace_summary(
+    ws: WorkspaceMap, source: str, tilt_max_deg: float, roll_deg, below=None, margin=None
+) -> str:
+    """How many orientations are reachable, serial and parallel singular, and how many break
+    the config's own singularity margin; the conditioning."""
     kinds = ws.kind()
-    return (
+    text = (
         f"workspace of {source}: {kinds.size} orientations (tilt 0..{tilt_max_deg} "
         f"deg, rolls {list(roll_deg)} deg): {int(ws.reachable.sum())} reachable, "
         f"{int((kinds == PointKind.SERIAL.value).sum())} serial and "
-        f"{int((kinds == PointKind.PARALLEL.value).sum())} parallel singular; conditioning "
-        f"{ws.conditioning[ws.reachable].min():.3g} .. {ws.conditioning.max():.3g}"
+        f"{int((kinds == PointKind.PARALLEL.value).sum())} parallel singular (measure "
+        f"below 0.001); conditioning {ws.conditioning[ws.reachable].min():.3g} .. "
+        f"{ws.conditioning.max():.3g}"
     )
+    if margin:
+        text += (
+            f"; {int(np.sum(below))} of {int(ws.reachable.sum())} reachable below the config's "
+            f"singularity margin (limits.min_conditioning {margin:g})"
+        )
+    return text
 
 
 def sweep_summary(result: SweepResult) -> str:
@@ -254,7 +267,14 @@ def _(result: TrackingResult) -> str:
 
 @summary.register
 def _(result: WorkspaceResult) -> str:
-    return workspace_summary(result.map, result.source, result.tilt_max_deg, result.roll_deg)
+    return workspace_summary(
+        result.map,
+        result.source,
+        result.tilt_max_deg,
+        result.roll_deg,
+        result.below_margin(),
+        result.min_conditioning,
+    )
 
 
 @summary.register

@@ -24,6 +24,7 @@ class Violation:
     t_end: float
     worst: float  # the worst value in the interval (torque, speed, usage or singularity margin)
     worst_time: float
+    unit: str = ""  # of `worst` ("" for a usage or a margin, which have none)
 
     def to_json(self) -> dict:
         return {
@@ -32,7 +33,16 @@ class Violation:
             "t_end": self.t_end,
             "worst": self.worst,
             "worst_time": self.worst_time,
+            "unit": self.unit,
         }
+
+    def worst_text(self) -> str:
+        """The worst value with its unit, or what it is where it has none."""
+        if self.unit:
+            return f"{self.worst:.4g} {self.unit}"
+        if self.limit == "torque-speed envelope":
+            return f"{100 * self.worst:.4g} % of the envelope"
+        return f"{self.worst:.4g}"
 
 
 def _crossing(t, usage, i_inside, i_outside):
@@ -44,7 +54,7 @@ def _crossing(t, usage, i_inside, i_outside):
     return float(t[i_outside] + np.clip(frac, 0, 1) * (t[i_inside] - t[i_outside]))
 
 
-def violation_intervals(t, usage, value, label) -> list[Violation]:
+def violation_intervals(t, usage, value, label, unit: str = "") -> list[Violation]:
     """Intervals where usage > 1, the ends interpolated to the crossing of 1; the worst value is
     `value` where the usage peaks (for a lower bound, usage = limit / value: the smallest)."""
     bad = usage > 1.0
@@ -58,7 +68,7 @@ def violation_intervals(t, usage, value, label) -> list[Violation]:
         seg = slice(i0, i1 + 1)
         j = i0 + int(np.argmax(usage[seg]))
         worst = float(value[j])
-        out.append(Violation(label, start, end, worst, float(t[j])))
+        out.append(Violation(label, start, end, worst, float(t[j]), unit))
     return out
 
 
@@ -145,7 +155,7 @@ class ReportData:
             for v in m.violations:
                 out.append(
                     f"motor {m.name}: {v.limit} exceeded from t = {v.t_start:.4g} s to "
-                    f"{v.t_end:.4g} s (worst {v.worst:.4g} at t = {v.worst_time:.4g} s)"
+                    f"{v.t_end:.4g} s (worst {v.worst_text()} at t = {v.worst_time:.4g} s)"
                 )
             if m.rms_exceeded:
                 out.append(
@@ -167,7 +177,7 @@ class ReportData:
             worst = min(
                 (v for m in self.motors for v in m.margins.values() if v is not None), default=None
             )
-            tail = f"; smallest margin {worst:.3g} %" if worst is not None else ""
+            tail = f"; smallest margin {worst:.3g} % of a limit" if worst is not None else ""
             return f"FEASIBLE: every motor keeps every limit{tail}"
         return "NOT FEASIBLE: " + "; ".join(self.reasons())
 
@@ -232,7 +242,7 @@ def build_report(
         for kind, label in _LIMIT_LABELS.items():
             series = by_key.get(f"{kind}_{leg}")
             if series is not None:
-                violations += violation_intervals(t, series.usage, series.value, label)
+                violations += violation_intervals(t, series.usage, series.value, label, series.unit)
                 margins[kind] = _pct(1 - series.max_usage)
         torque_rms, rated = float(rms(t, torque[:, i])), rate.rated_torque[i]
         rms_exceeded = False

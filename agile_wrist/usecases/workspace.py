@@ -25,6 +25,16 @@ class WorkspaceResult(CommandResult):
     map: WorkspaceMap
     tilt_max_deg: float
     roll_deg: tuple[float, ...]
+    min_conditioning: float | None = None  # the config's singularity margin
+
+    def below_margin(self) -> np.ndarray:
+        """Reachable orientations whose singularity margin (the smaller of the inverse
+        condition number and the serial measure) is below limits.min_conditioning."""
+        ws = self.map
+        if not self.min_conditioning:
+            return np.zeros(ws.reachable.shape, bool)
+        margin = np.minimum(ws.conditioning, ws.serial)
+        return ws.reachable & (margin < self.min_conditioning)
 
     def metrics(self) -> dict[str, float | None]:
         ws = self.map
@@ -37,6 +47,7 @@ class WorkspaceResult(CommandResult):
             "conditioning_median": float(np.median(cond)) if cond.size else 0.0,
             "singular_share": singular.mean(),
             "reachable_share": ws.reachable.mean(),
+            "below_margin_share": self.below_margin().mean(),
         }
 
     def tables(self):
@@ -77,5 +88,9 @@ def run(
         progress=tell,
     )
     return WorkspaceResult(
-        source=str(config.source), map=ws, tilt_max_deg=tilt_max_deg, roll_deg=tuple(roll_deg)
+        source=str(config.source),
+        map=ws,
+        tilt_max_deg=tilt_max_deg,
+        roll_deg=tuple(roll_deg),
+        min_conditioning=config.limits.min_conditioning,
     )

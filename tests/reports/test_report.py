@@ -82,8 +82,10 @@ def test_limit_just_below_peak_is_a_violation_of_the_right_motor_and_interval(tm
     (detail,) = report["motors"]["C"]["violation_details"]
     assert detail["limit"] == "peak torque" and detail["worst"] == pytest.approx(peak, rel=1e-9)
     assert detail["worst_time"] == pytest.approx(1.5, abs=1e-12)
+    assert detail["unit"] == "N m"
     assert report["motors"]["C"]["margins_pct"]["torque"] == pytest.approx(100 * (1 - 1 / 0.99))
     assert "motor C: peak torque exceeded" in report["verdict"]
+    assert f"(worst {peak:.4g} N m at t = 1.5 s)" in report["verdict"]  # a number has a unit
 
 
 def test_friction_and_rotor_inertia_add_what_their_formulas_give(tmp_path, paper_torques):
