@@ -16,9 +16,9 @@ def history_figure(t, ys, limits, unit: str, symbol: str, title: str, extra=None
     in % (right). `ys` (n, 3); `limits` three numbers (None or nan: no limit) or None;
     `extra(ax, i)` draws more on motor i's left panel (command lines, shading) and `also`
     (n, 3), if given, is what it draws, so that the scale holds it too."""
-    fig, axes = plt.subplots(
-        3, 2, sharex=True, figsize=(10, 7), constrained_layout=True, width_ratios=(3, 1.3)
-    )
+    # fixed margins: the constrained layout measured 0.2 s of the 0.5 s this figure costs
+    fig, axes = plt.subplots(3, 2, sharex=True, figsize=(10, 7), width_ratios=(3, 1.3))
+    fig.subplots_adjust(left=0.085, right=0.985, bottom=0.075, top=0.91, hspace=0.12, wspace=0.2)
     for i, leg in enumerate(LEG_NAMES):
         ax, ax_use = axes[i]
         y = np.asarray(ys)[:, i]
@@ -51,7 +51,15 @@ def history_figure(t, ys, limits, unit: str, symbol: str, title: str, extra=None
             ax_use.set_ylim(0, max(110.0, 1.05 * float(use.max()) if use.size else 0.0))
             ax_use.set_ylabel("% of limit")
         else:
-            ax_use.text(0.5, 0.5, "no limit given", ha="center", va="center", color="0.4")
+            ax_use.text(
+                0.5,
+                0.5,
+                "no limit given",
+                ha="center",
+                va="center",
+                color="0.4",
+                transform=ax_use.transAxes,
+            )
             ax_use.set_yticks([])
         ax_use.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")
@@ -77,7 +85,8 @@ def plot_speeds(traj: Trajectory, path: Path, title: str = "", limits=None) -> N
 
 def plot_joints(traj: Trajectory, path: Path, title: str = "") -> None:
     """Platform Euler angles and the nine joint angles (degrees) against time."""
-    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 9), constrained_layout=True)
+    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 9))
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.06, top=0.94, hspace=0.1)
     for k in range(3):
         axes[0].plot(traj.t, np.degrees(traj.alpha[:, k]), label=f"$\\alpha_{k + 1}$")
     axes[0].set_ylabel("platform [deg]")
