@@ -425,6 +425,72 @@ def test_mutated_configs_exit_with_a_documented_code_and_write_nothing_on_failur
             assert str(exc) and len(str(exc)) < 1500
 
 
+def _example(name: str) -> dict:
+    return yaml.safe_load((ROOT / "configs" / name).read_text())
+
+
+# the sections added since the first round: the tracking task and its target, the tracker,
+# the closed loop and its plant, sensors and controller
+SECTIONS = {
+    "track": _example("track_example.yaml"),
+    "simulate": _example("simulate_example.yaml"),
+}
+SECTION_LEAVES = {name: sorted(_leaves(data)) for name, data in SECTIONS.items()}
+
+
+@st.composite
+def mutated_section(draw):
+    name = draw(st.sampled_from(sorted(SECTIONS)))
+    data = copy.deepcopy(SECTIONS[name])
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(SECTION_LEAVES[name]))
+        node = data
+        for key in path[:-1]:
+            node = node.get(key) if isinstance(node, dict) else None
+        if not isinstance(node, dict):
+            continue
+        action = draw(st.sampled_from(["replace", "delete", "extra"]))
+        if action == "replace":
+            node[path[-1]] = draw(NASTY)
+        elif action == "delete":
+            node.pop(path[-1], None)
+        else:
+            node[draw(st.sampled_from(["latncy", "ki", "rate", "threads_"]))] = 1
+    return name, data
+
+
+@settings(
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(case=mutated_section())
+def test_mutated_tracking_and_simulate_sections_are_read_or_refused(case):
+    """The track and simulate examples with values replaced by nasty ones, keys deleted or
+    misspelt: the reader gives a config or a ConfigError that names a key, short and without
+    numpy's reprs; a tracking config it accepts also passes the tracker's own checks or
+    refuses with a ConfigError (before any work)."""
+    from agile_wrist.tracker.loop import _checked_counts
+
+    name, data = case
+    try:
+        config = parse_config(
+            yaml.safe_load(yaml.safe_dump(data)),
+            source=f"{name}.yaml",
+            require_task=name == "track",
+            require_motion=name == "simulate",
+        )
+    except ConfigError as exc:
+        text = str(exc)
+        assert text and len(text) < 1500 and "np.float64" not in text and "array(" not in text
+        return
+    if name == "track":
+        try:
+            per, replans = _checked_counts(config)
+        except ConfigError as exc:
+            assert "np.float64" not in str(exc)
+        else:
+            assert per >= 1 and 1 <= replans <= 100_000
+
+
 CELL = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.sampled_from(["", "x", "1e400", "-0", "1,2", " 3 "]),

@@ -45,11 +45,13 @@ class Config:
 def parse_config(
     data: dict,
     *,
-    source: Path | None = None,
+    source: Path | str | None = None,
     require_motion: bool = False,
     require_task: bool = False,
 ) -> Config:
-    """Validate a config mapping (as loaded from YAML) into a frozen Config."""
+    """Validate a config mapping (as loaded from YAML) into a frozen Config; `source` (a path,
+    as a Path or a string) names the file in messages and anchors its relative paths."""
+    source = Path(source) if source is not None else None
     src = str(source) if source is not None else None
     top = Section(data, "", source=src)
     if not top.has("robot"):
