@@ -3,7 +3,7 @@ loop; `result`: what it returns). Imports `config`, `model`, `motion`, `optimal`
 `simulation` and `errors`.
 """
 
-from .loop import CATCH_UP_ITERATIONS, track
+from .loop import CATCH_UP_ITERATIONS, Planner, track
 from .result import TrackResult
 
-__all__ = ["CATCH_UP_ITERATIONS", "TrackResult", "track"]
+__all__ = ["CATCH_UP_ITERATIONS", "Planner", "TrackResult", "track"]

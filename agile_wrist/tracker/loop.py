@@ -141,12 +141,14 @@ def _checked_counts(config: Config) -> tuple[int, int]:
     return int(round(per)), replans
 
 
-class _Planner:
-    """The start-up solve (Ipopt, to convergence) and the compiled re-plan of one config,
-    with the catch-up and the Ipopt rescue; counts both."""
+class Planner:
+    """The start-up solve (Ipopt, to convergence) and the compiled re-plan of one config on
+    the nominal `model`, with the catch-up and the Ipopt rescue; counts both. What `track`
+    runs, and what `codegen --tracker` writes and records."""
 
-    def __init__(self, config: Config, loop: ClosedLoop):
+    def __init__(self, config: Config, model):
         task, tr = config.task, config.tracking
+        self.camera_axis = task.camera_axis
         limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
         n, h = tr.horizon, tr.interval
         compiled = config.solver.compile.value != "false"
@@ -155,10 +157,10 @@ class _Planner:
         self.nodes = h * np.arange(n + 1)
         self.h = h
         self.first = TrackingNlp(
-            loop.nominal, nlp_task, limits, n, h, compiled=compiled, tol=config.solver.tol
+            model, nlp_task, limits, n, h, compiled=compiled, tol=config.solver.tol
         )
         self.nlp = TrackingNlp(
-            loop.nominal,
+            model,
             nlp_task,
             limits,
             n,
@@ -178,12 +180,22 @@ class _Planner:
             return self.path.at(nodes), self.path.at(mids)
         return self.path.predicted(t_now, nodes, self.h), self.path.predicted(t_now, mids, self.h)
 
-    def start_up(self, x0, guess_alpha) -> _Replan:
-        targets, mids = self._targets(0.0, 0.0)
-        guess_v = np.gradient(guess_alpha, self.h, axis=0)
-        guess = self.first.pack(guess_alpha, guess_v, np.diff(guess_v, axis=0) / self.h)
-        sol = self.first.solve(x0, targets, mids, guess, t0=0.0)
+    def start_up(self, x0) -> _Replan:
+        """The first plan, from the state x0 (at rest), solved to convergence from the guess
+        that points the camera along the target."""
+        alpha = pointing_guess(self.path, self.camera_axis, x0[:3], self.nodes)
+        alpha[0] = x0[:3]
+        v = np.gradient(alpha, self.h, axis=0)
+        guess = self.first.pack(alpha, v, np.diff(v, axis=0) / self.h)
+        sol = self.first.solve(x0, *self._targets(0.0, 0.0), guess, t0=0.0)
         return self._record(0.0, x0, sol)
+
+    def replan_inputs(self, t_now: float, x0, t_start: float, latest):
+        """(guess, p) of the compiled re-plan for a horizon from (t_start, x0), measured at
+        t_now, warm-started from the plan `latest` shifted to t_start."""
+        return _shift(self.nlp, latest, t_start), self.nlp.parameters(
+            x0, *self._targets(t_now, t_start)
+        )
 
     def replan(
         self, t_now: float, x0, t_start: float, latest, *, budget=None, fallback=True
@@ -247,14 +259,12 @@ def _track(config: Config, progress) -> TrackResult:
     alpha0 = euler_from_matrix(start_wp.orientation)
     build_start = time.perf_counter()
     loop = ClosedLoop(config, alpha0)
-    planner = _Planner(config, loop)
+    planner = Planner(config, loop.nominal)
     predict = _Predictor(config, alpha0, per) if latency is Latency.INTERVAL else None
     build_time = time.perf_counter() - build_start
 
     s = loop.initial_state(alpha0, np.zeros(3), (alpha0, np.zeros(3), np.zeros(3)))
-    guess_alpha = pointing_guess(planner.path, task.camera_axis, alpha0, planner.nodes)
-    guess_alpha[0] = alpha0
-    start = planner.start_up(s[:6].copy(), guess_alpha)
+    start = planner.start_up(s[:6].copy())
     if start.plan is None:
         start.plan = _Hold(alpha0, h * tr.horizon)
     records, late = [start], []

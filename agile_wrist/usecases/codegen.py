@@ -11,15 +11,8 @@ import numpy as np
 from ..config import Config, Objective
 from ..errors import ConfigError, MotionError
 from ..model import Model, euler_from_matrix, generate_c
-from ..optimal import (
-    TargetPath,
-    TrackingNlp,
-    backed_off,
-    pointing_guess,
-    qp_build_flags,
-    replan_c,
-    resolve_targets,
-)
+from ..optimal import qp_build_flags, replan_c, resolve_targets
+from ..tracker import Planner
 from .base import CommandResult
 
 REPLAN = "tracking_replan"
@@ -61,39 +54,23 @@ class ReplanInputs:
     plan: np.ndarray
 
 
-def first_replan_inputs(config: Config, model: Model, nlp: TrackingNlp) -> ReplanInputs:
-    """The inputs of a tracking run's first re-plan: the start-up plan solved to convergence
-    (Ipopt, as `track` does), then the re-plan for t = h from the state that plan reaches
-    there, warm-started from it shifted by one interval; and the plan the re-plan returns."""
+def first_replan_inputs(config: Config, planner: Planner) -> ReplanInputs:
+    """The inputs of a tracking run's first re-plan, as `track` computes them with latency
+    interval on the nominal plant: the start-up plan solved to convergence (Ipopt), then the
+    re-plan for t = h from the state that plan reaches there, warm-started from it shifted;
+    and the plan the compiled re-plan returns."""
     task, tr = config.task, config.tracking
-    h, n = tr.interval, tr.horizon
+    h = tr.interval
     alpha0 = euler_from_matrix(resolve_targets(task)[0].orientation)
-    path = TargetPath(task.target)
-    nodes = h * np.arange(n + 1)
-    limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
-    first = TrackingNlp(model, nlp_task, limits, n, h, tol=config.solver.tol)
-    alpha = pointing_guess(path, task.camera_axis, alpha0, nodes)
-    alpha[0] = alpha0
-    v = np.gradient(alpha, h, axis=0)
-    x0 = np.concatenate([alpha0, np.zeros(3)])
-    start = first.solve(
-        x0,
-        path.at(nodes),
-        path.at(nodes[:-1] + h / 2),
-        first.pack(alpha, v, np.diff(v, axis=0) / h),
-    )
+    start = planner.start_up(np.concatenate([alpha0, np.zeros(3)]))
     if not start.success:
         raise MotionError(
-            f"the start-up plan of the tracker has no solution ({start.status}): the target "
-            "cannot be followed from the start pose within the limits"
+            "the start-up plan of the tracker has no solution: the target cannot be followed "
+            "from the start pose within the limits"
         )
     _, a1, v1, _ = start.plan.at_times([h])
-    u = np.vstack([start.plan.u[1:], start.plan.u[-1:]])
-    guess = nlp.pack(None, None, u)
-    p = nlp.parameters(
-        np.concatenate([a1[0], v1[0]]), path.at(h + nodes), path.at(h + nodes[:-1] + h / 2)
-    )
-    plan = np.asarray(nlp.replan(guess, p, float(tr.max_iterations))[0], float).ravel()
+    guess, p = planner.replan_inputs(0.0, np.concatenate([a1[0], v1[0]]), h, start.plan)
+    plan = np.asarray(planner.nlp.replan(guess, p, float(tr.max_iterations))[0], float).ravel()
     return ReplanInputs(guess, p, tr.max_iterations, plan)
 
 
@@ -105,21 +82,11 @@ def _tracker(config: Config, model: Model) -> CodegenResult:
             "min_tracking (codegen --tracker writes the re-plan of agile-wrist track)",
             None if task is None else task.objective.value,
         )
-    limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
-    nlp = TrackingNlp(
-        model,
-        nlp_task,
-        limits,
-        tr.horizon,
-        tr.interval,
-        compiled=config.solver.compile.value != "false",
-        max_iter=tr.max_iterations,
-        method="rti",
-        method_options={"qpsol": "daqp", "max_catch_up": tr.max_iterations},
-    )
+    planner = Planner(config, model)
+    nlp = planner.nlp
     f = nlp.replan_graph
     code, header = replan_c(f)
-    inputs = first_replan_inputs(config, model, nlp)
+    inputs = first_replan_inputs(config, planner)
     flags, link = qp_build_flags("daqp")
     include = next(x[2:] for x in flags if x.startswith("-I"))
     files = {

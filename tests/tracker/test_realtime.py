@@ -17,7 +17,7 @@ from agile_wrist.cli import main
 from agile_wrist.config import load_config
 from agile_wrist.model import Model
 from agile_wrist.optimal import TrackingNlp, backed_off
-from agile_wrist.tracker import track
+from agile_wrist.tracker import CATCH_UP_ITERATIONS, Planner, track
 from agile_wrist.usecases import codegen
 
 EXAMPLE = "configs/track_example.yaml"
@@ -35,7 +35,7 @@ def _rti(cfg, compiled: bool) -> TrackingNlp:
         compiled=compiled,
         max_iter=tr.max_iterations,
         method="rti",
-        method_options={"max_catch_up": tr.max_iterations},
+        method_options={"max_catch_up": CATCH_UP_ITERATIONS},  # as the tracker builds it
     )
 
 
@@ -50,7 +50,7 @@ def test_the_compiled_replan_is_the_graph_on_the_virtual_machine(example):
     held, three iterations)."""
     compiled, vm = _rti(example, True), _rti(example, False)
     assert compiled.replan_compiled and not vm.replan_compiled
-    inputs = codegen.first_replan_inputs(example, Model(example.robot), compiled)
+    inputs = codegen.first_replan_inputs(example, Planner(example, Model(example.robot)))
     u_c, status_c, its_c, f_c, viol_c = (
         np.ravel(x) for x in compiled._replan(inputs.guess, inputs.p, 3.0)
     )
