@@ -88,6 +88,154 @@ class _Evaluator:
         return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]
 
 
+def _model_functions(model: Model, camera_axis, condensed: bool, compiled: bool):
+    """(node, pointing) Functions: plain graphs for the condensed re-plan (compiled as a
+    whole, optimal.realtime); for Ipopt, the model's compiled pieces with their derivatives
+    (where a C compiler is found)."""
+    if condensed:
+        return model.node_function(camera_axis), model.pointing_function(camera_axis)
+    funs, _ = with_compiler(
+        lambda: (
+            model.node_function(camera_axis, compiled=True),
+            model.pointing_function(camera_axis, compiled=True),
+        ),
+        lambda: (model.node_function(camera_axis), model.pointing_function(camera_axis)),
+        CompileMode.AUTO if compiled else CompileMode.OFF,
+        "the tracking transcription",
+    )
+    return funs
+
+
+@dataclass(frozen=True)
+class Transcription:
+    """The tracking problem as expressions: variables w = (alpha, vel, acc) node by node,
+    parameters p = (x0, target directions at the nodes, at the midpoints), the weighted
+    residuals (objective |r|^2), the constraints with their bounds; the first n_dynamics rows
+    are the start state and the exact integration."""
+
+    w: ca.MX
+    p: ca.MX
+    residual: ca.MX
+    constraints: ca.MX
+    lbg: np.ndarray
+    ubg: np.ndarray
+    n_dynamics: int
+
+
+class _Rows:
+    """Constraint rows and their bounds, added block by block."""
+
+    def __init__(self):
+        self.g, self.lo, self.hi = [], [], []
+
+    def add(self, expr, lo, hi) -> None:
+        expr = ca.vec(expr)
+        self.g.append(expr)
+        self.lo.append(np.full(expr.shape[0], lo))
+        self.hi.append(np.full(expr.shape[0], hi))
+
+
+def _limit_rows(rows: _Rows, limit_set: LimitSet, tau, state, pk, pth) -> None:
+    """Every limit: torques at the check points, speeds, envelope at the intervals' ends, the
+    singularity margin and serial measure, reach, tilt cone (node 0 is the given start)."""
+    node_of = np.where(pth == 0, pk, pk + 1)  # the node whose speed goes with a torque
+    ends = np.flatnonzero((pth == 0) | (pth == 1))
+    for i, motor in enumerate(limit_set.motors):
+        if motor.torque is not None:
+            rows.add(motor.torque.scaled(tau[i, :]), -1, 1)
+        if motor.speed is not None:  # node 0 is the given start state
+            rows.add(motor.speed.scaled(state["w10"][i, 1:]), -1, 1)
+        if motor.envelope is not None:
+            w_at = state["w10"][i, list(node_of[ends])]
+            for expr in motor.envelope.scaled(tau[i, list(ends)], w_at):
+                rows.add(expr, -np.inf, 1)
+    if limit_set.margin is not None:
+        rows.add(state["margin"][:, 1:] - limit_set.margin.bound, 0, np.inf)
+        rows.add(state["serial"][:, 1:] - limit_set.margin.bound, 0, np.inf)
+    if limit_set.margin is None:  # else implied: a leg stretched flat breaks the serial bound
+        rows.add(state["reach"][:, 1:], 0, np.inf)
+    if limit_set.tilt is not None:
+        rows.add(
+            ca.mtimes(ca.DM(limit_set.tilt.axis).T, state["camera"][:, 1:])
+            - math.cos(limit_set.tilt.half_angle),
+            0,
+            np.inf,
+        )
+
+
+def _residuals(point, mid, tau, targets, t_mid, task, limits, n: int, h: float) -> list:
+    """The objective's weighted residuals: pointing (and roll) by Simpson's rule on every
+    interval, nodes and midpoints, so that the motion between nodes is held to the target
+    too (node weights h/6 at the ends, 2 h/6 inside, 4 h/6 at every midpoint); torques
+    trapezoidal on the interval ends; all divided by w_torque T."""
+    weights = task.weights
+    ref = limits.torque if limits.torque is not None else np.ones(3)
+    scale = weights.torque * n * h if weights.torque > 0 else weights.pointing * n * h
+    node_w = np.r_[1.0, 2.0 * np.ones(n - 1), 1.0] * h / 6
+    mid_w = 4.0 * h / 6 * np.ones(n)
+
+    def weighted(columns, weights_per_column, weight):
+        root = ca.DM(np.sqrt(weight * weights_per_column / scale)).T
+        return ca.vec(columns * ca.repmat(root, columns.shape[0], 1))
+
+    residuals = [
+        weighted(point["camera"] - targets, node_w, weights.pointing),
+        weighted(mid["camera"] - t_mid, mid_w, weights.pointing),
+        weighted(tau[:, : 2 * n] / ca.DM(ref), np.full(2 * n, h / 2), weights.torque),
+    ]
+    if task.roll is RollMode.MIN_RATE:
+
+        def roll(p):
+            return ca.sum1(p["omega"] * p["camera"])
+
+        residuals += [
+            weighted(roll(point), node_w, weights.roll_rate),
+            weighted(roll(mid), mid_w, weights.roll_rate),
+        ]
+    return residuals
+
+
+def transcribe(node_fun, point_fun, task, limits, n: int, h: float, extra=None) -> Transcription:
+    """The tracking transcription over n intervals of h (see the module docstring)."""
+    acc = ca.MX.sym("acc", 3, n)
+    x0 = ca.MX.sym("x0", 6)
+    targets = ca.MX.sym("targets", 3, n + 1)
+    u = U_SCALE * acc
+    rows = _Rows()
+    alpha = ca.MX.sym("alpha", 3, n + 1)
+    vel = ca.MX.sym("vel", 3, n + 1)
+    v = V_SCALE * vel
+    rows.add(alpha[:, 0] - x0[0:3], 0, 0)
+    rows.add((v[:, 0] - x0[3:6]) / V_SCALE, 0, 0)
+    rows.add(alpha[:, 1:] - alpha[:, :-1] - v[:, :-1] * h - 0.5 * u * h**2, 0, 0)
+    rows.add((v[:, 1:] - v[:, :-1] - u * h) / V_SCALE, 0, 0)
+    n_dynamics = 6 * (n + 1)  # the rows above: x0 and the exact integration
+    w = ca.vertcat(ca.vec(alpha), ca.vec(vel), ca.vec(acc))
+
+    pk, pth = check_points(n, extra)
+    tau_h = ca.repmat(ca.DM(pth).T * h, 3, 1)
+    tau, model_out, _, _ = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
+    node_keys = ("w10", "margin", "serial", "reach", "camera")  # limits held at the nodes
+    state = {key: model_out[key][:, : n + 1] for key in node_keys}
+    point = point_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
+    _limit_rows(rows, LimitSet.from_config(limits, task), tau, state, pk, pth)
+
+    a_mid = alpha[:, :-1] + v[:, :-1] * (h / 2) + u * (h**2 / 8)
+    v_mid = v[:, :-1] + u * (h / 2)
+    mid = point_fun.map(n).call({"alpha": a_mid, "dalpha": v_mid})
+    t_mid = ca.MX.sym("targets_mid", 3, n)
+    residuals = _residuals(point, mid, tau, targets, t_mid, task, limits, n, h)
+    return Transcription(
+        w=w,
+        p=ca.vertcat(x0, ca.vec(targets), ca.vec(t_mid)),
+        residual=ca.vertcat(*residuals),
+        constraints=ca.vertcat(*rows.g),
+        lbg=np.concatenate(rows.lo),
+        ubg=np.concatenate(rows.hi),
+        n_dynamics=n_dynamics,
+    )
+
+
 class TrackingNlp:
     """The transcription, built once: `solve(x0, targets, guess)` for any start state and
     target directions (parameters), warm-started from `guess`."""
@@ -111,117 +259,19 @@ class TrackingNlp:
         self.n, self.h = n, h
         self.condensed = method == "rti"
         start = time.perf_counter()
-        camera_axis = task.camera_axis
-        if self.condensed:  # one graph, compiled as a whole (optimal.realtime)
-            node_fun = model.node_function(camera_axis)
-            point_fun = model.pointing_function(camera_axis)
-        else:  # Ipopt calls the model's compiled pieces and their derivatives
-            (node_fun, point_fun), _ = with_compiler(
-                lambda: (
-                    model.node_function(camera_axis, compiled=True),
-                    model.pointing_function(camera_axis, compiled=True),
-                ),
-                lambda: (model.node_function(camera_axis), model.pointing_function(camera_axis)),
-                CompileMode.AUTO if compiled else CompileMode.OFF,
-                "the tracking transcription",
-            )
-        acc = ca.MX.sym("acc", 3, n)
-        x0 = ca.MX.sym("x0", 6)
-        targets = ca.MX.sym("targets", 3, n + 1)
-        u = U_SCALE * acc
-        g, lbg, ubg = [], [], []
-
-        def add(expr, lo, hi):
-            expr = ca.vec(expr)
-            g.append(expr)
-            lbg.append(np.full(expr.shape[0], lo))
-            ubg.append(np.full(expr.shape[0], hi))
-
-        alpha = ca.MX.sym("alpha", 3, n + 1)
-        vel = ca.MX.sym("vel", 3, n + 1)
-        v = V_SCALE * vel
-        add(alpha[:, 0] - x0[0:3], 0, 0)
-        add((v[:, 0] - x0[3:6]) / V_SCALE, 0, 0)
-        add(alpha[:, 1:] - alpha[:, :-1] - v[:, :-1] * h - 0.5 * u * h**2, 0, 0)
-        add((v[:, 1:] - v[:, :-1] - u * h) / V_SCALE, 0, 0)
-        n_dynamics = 6 * (n + 1)  # the rows above: x0 and the exact integration
-        w = ca.vertcat(ca.vec(alpha), ca.vec(vel), ca.vec(acc))
-
-        pk, pth = check_points(n, extra)
-        tau_h = ca.repmat(ca.DM(pth).T * h, 3, 1)
-        tau, model_out, _, _ = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
-        node_keys = ("w10", "margin", "serial", "reach", "camera")  # limits held at the nodes
-        state = {key: model_out[key][:, : n + 1] for key in node_keys}
-        point = point_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
-        limit_set = LimitSet.from_config(limits, task)
-        node_of = np.where(pth == 0, pk, pk + 1)  # the node whose speed goes with a torque
-        ends = np.flatnonzero((pth == 0) | (pth == 1))
-        for i, motor in enumerate(limit_set.motors):
-            if motor.torque is not None:
-                add(motor.torque.scaled(tau[i, :]), -1, 1)
-            if motor.speed is not None:  # node 0 is the given start state
-                add(motor.speed.scaled(state["w10"][i, 1:]), -1, 1)
-            if motor.envelope is not None:
-                w_at = state["w10"][i, list(node_of[ends])]
-                for expr in motor.envelope.scaled(tau[i, list(ends)], w_at):
-                    add(expr, -np.inf, 1)
-        if limit_set.margin is not None:
-            add(state["margin"][:, 1:] - limit_set.margin.bound, 0, np.inf)
-            add(state["serial"][:, 1:] - limit_set.margin.bound, 0, np.inf)
-        if limit_set.margin is None:  # else implied: a leg stretched flat breaks the serial bound
-            add(state["reach"][:, 1:], 0, np.inf)
-        if limit_set.tilt is not None:
-            add(
-                ca.mtimes(ca.DM(limit_set.tilt.axis).T, state["camera"][:, 1:])
-                - math.cos(limit_set.tilt.half_angle),
-                0,
-                np.inf,
-            )
-
-        weights = task.weights
-        ref = limits.torque if limits.torque is not None else np.ones(3)
-        scale = weights.torque * n * h if weights.torque > 0 else weights.pointing * n * h
-        # Pointing (and roll) by Simpson's rule on every interval, nodes and midpoints, so that
-        # the motion between nodes is held to the target too: node weights h/6 at the ends,
-        # 2 h/6 inside, 4 h/6 at every midpoint.
-        a_mid = alpha[:, :-1] + v[:, :-1] * (h / 2) + u * (h**2 / 8)
-        v_mid = v[:, :-1] + u * (h / 2)
-        mid = point_fun.map(n).call({"alpha": a_mid, "dalpha": v_mid})
-        t_mid = ca.MX.sym("targets_mid", 3, n)
-        node_w = np.r_[1.0, 2.0 * np.ones(n - 1), 1.0] * h / 6
-        mid_w = 4.0 * h / 6 * np.ones(n)
-
-        def weighted(columns, weights_per_column, weight):
-            root = ca.DM(np.sqrt(weight * weights_per_column / scale)).T
-            return ca.vec(columns * ca.repmat(root, columns.shape[0], 1))
-
-        residuals = [
-            weighted(point["camera"] - targets, node_w, weights.pointing),
-            weighted(mid["camera"] - t_mid, mid_w, weights.pointing),
-            weighted(tau[:, : 2 * n] / ca.DM(ref), np.full(2 * n, h / 2), weights.torque),
-        ]
-        if task.roll is RollMode.MIN_RATE:
-
-            def roll(p):
-                return ca.sum1(p["omega"] * p["camera"])
-
-            residuals += [
-                weighted(roll(point), node_w, weights.roll_rate),
-                weighted(roll(mid), mid_w, weights.roll_rate),
-            ]
-        p = ca.vertcat(x0, ca.vec(targets), ca.vec(t_mid))
-        residual = ca.vertcat(*residuals)
-        constraints = ca.vertcat(*g)
+        node_fun, point_fun = _model_functions(model, task.camera_axis, self.condensed, compiled)
+        tr = transcribe(node_fun, point_fun, task, limits, n, h, extra)
         self._sizes = (3 * (n + 1), 3 * (n + 1), 3 * n)
         self._x0 = np.zeros(6)
-        self._n_dynamics = n_dynamics
-        self.lbg = np.concatenate(lbg)
-        self.ubg = np.concatenate(ubg)
+        self._n_dynamics = tr.n_dynamics
+        self.lbg, self.ubg = tr.lbg, tr.ubg
         self.method = method
         self._lam_g = None
         self._lam_x = None
         if method == "rti":
-            self._build_rti(w, p, residual, constraints, max_iter, method_options or {}, compiled)
+            self._build_rti(
+                tr.w, tr.p, tr.residual, tr.constraints, max_iter, method_options or {}, compiled
+            )
         else:
             opts = {
                 "print_time": False,
@@ -236,7 +286,7 @@ class TrackingNlp:
                 "ipopt.warm_start_mult_bound_push": 1e-9,
                 "ipopt.mu_init": 1e-4,
             }
-            nlp = {"x": w, "p": p, "f": ca.sumsqr(residual), "g": constraints}
+            nlp = {"x": tr.w, "p": tr.p, "f": ca.sumsqr(tr.residual), "g": tr.constraints}
             self.solver = ca.nlpsol("tracking", "ipopt", nlp, opts)
         self.build_time_s = time.perf_counter() - start
 
