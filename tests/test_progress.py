@@ -121,3 +121,23 @@ def test_no_bar_through_a_pipe(tmp_path):
         [sys.executable, "-m", "agile_wrist", *args], capture_output=True, text=True, timeout=120
     )
     assert proc.returncode == 0 and "%|" not in proc.stderr and "%|" not in proc.stdout
+
+
+def test_a_piped_animation_says_how_far_it_is(tmp_path):
+    """Through a pipe (no bar), an animation that runs past a second prints plain lines of
+    the frames drawn; -q silences them."""
+    args = ["animate", STAICU, "--out", str(tmp_path / "a.gif"), "--frames", "40"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "agile_wrist", *args], capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if "frames" in ln]
+    assert lines and lines[-1] == "agile-wrist: drew 40 / 40 frames"
+    assert "%|" not in proc.stderr
+    quiet = subprocess.run(
+        [sys.executable, "-m", "agile_wrist", *args, "-q"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert quiet.returncode == 0 and "drew" not in quiet.stderr

@@ -424,6 +424,11 @@ COMMANDS = (
         ),
         output="file",
         out_help="FILE.gif, FILE.mp4 or FILE.png",
-        progress={"desc": "animate", "unit": "frame"},
+        progress={
+            "desc": "animate",
+            "unit": "frame",
+            # a GIF of the paper's motion takes about 9 s: say so where no bar is shown
+            "plain": after_a_second(lambda d, n: f"drew {d} / {n} frames", every=10),
+        },
     ),
 )
