@@ -77,7 +77,6 @@ class _Replan:
     solve_time_s: float
     iterations: int
     success: bool
-    w: np.ndarray | None  # the solution vector (None: no finite numbers)
 
 
 def _shift(nlp: TrackingNlp, plan, t_start: float) -> np.ndarray:
@@ -239,7 +238,6 @@ class Planner:
             sol.solve_time_s,
             sol.iterations,
             sol.success,
-            sol.w if finite else None,
         )
 
 
