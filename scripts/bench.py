@@ -248,6 +248,7 @@ def bench_geodesic(args) -> None:
     from agile_wrist.motion import GeodesicPath
     from agile_wrist.optimal import optimize
     from agile_wrist.optimal.geodesic import knots, solve_geodesic
+    from agile_wrist.optimal.problem import Problem
     from agile_wrist.optimal.reachability import solve_reachability
 
     data = {
@@ -278,9 +279,8 @@ def bench_geodesic(args) -> None:
         solver = type(cfg.solver)(nodes=nodes)
 
         def ipopt(solver=solver):
-            return solve_geodesic(
-                model, cfg.task, cfg.limits, solver, path, objective=Objective.MIN_TIME
-            )
+            problem = Problem(model, cfg.task, cfg.limits, solver, (), path)
+            return solve_geodesic(problem, objective=Objective.MIN_TIME)
 
         rows.append((f"Ipopt path form, {nodes} nodes", median_time(ipopt, 3), ipopt()[0].duration))
     converged = None
@@ -457,7 +457,7 @@ def _do_mpc_tracking(config, ipopt: dict):
     task, tr = config.task, config.tracking
     h, n = tr.interval, tr.horizon
     alpha0 = euler_from_matrix(resolve_targets(task)[0].orientation)
-    loop = ClosedLoop(config, alpha0)
+    loop = ClosedLoop.of(config, alpha0)
     limits, _ = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
     idyn = loop.nominal.inverse_dynamics_function()
     node = loop.nominal.node_function(task.camera_axis)

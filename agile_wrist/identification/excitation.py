@@ -168,35 +168,28 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
     columns = np.flatnonzero(settings.mask())
     base = structural_base(model, regressor, columns)
     backoff = solver.backoff_for(False)
-    result = OptimizationResult(SolveStatus.FAILED, "", Objective.EXCITATION, PathKind.FREE)
     points = max(solver.nodes, 16 * task.harmonics)
     rng = np.random.default_rng(0)
     x = rng.normal(scale=0.02, size=6 * task.harmonics) / np.tile(
         np.arange(1, task.harmonics + 1), 6
     )
+    tally = {"solve_time_s": 0.0, "iterations": 0, "refinements": 0, "ipopt_status": ""}
     for round_ in range(solver.refinements + 1):
         nlp_limits, nlp_task = backed_off(limits, task, backoff)
         problem = _Problem(model, regressor, base, columns, nlp_task, nlp_limits, solver, points)
         x, stats, elapsed = problem.solve(x)
-        result.solve_time_s += elapsed
-        result.iterations += stats["iter_count"]
-        result.ipopt_status = stats["return_status"]
+        tally["solve_time_s"] += elapsed
+        tally["iterations"] += stats["iter_count"]
+        tally["ipopt_status"] = stats["return_status"]
         if progress is not None:
             progress(f"  excitation solve {round_}: {stats['return_status']}, {points} points")
         usable = stats["success"] or stats["return_status"] == "Maximum_Iterations_Exceeded"
         if not usable or not np.all(np.isfinite(x)):
-            result.message = f"Ipopt: {stats['return_status']} ({points} points)"
-            return result
-        dense = (
-            np.arange(points * solver.check_factor + 1)
-            * task.period
-            / (points * solver.check_factor)
+            message = f"Ipopt: {stats['return_status']} ({points} points)"
+            return _result(SolveStatus.FAILED, message, **tally)
+        motion, traj, usage, camera = _dense_check(
+            model, task, limits, x, points * solver.check_factor
         )
-        coefficients = x.reshape(3, 2 * task.harmonics)  # CasADi: column j, alpha_j
-        alpha, dalpha, ddalpha = motion_of(coefficients, dense, task.period, task.harmonics)
-        traj = model.evaluate(dense, alpha, dalpha, ddalpha, min_conditioning=0.0)
-        camera = model.camera_path(alpha, task.camera_axis) if task.tilt_cone else None
-        usage = limit_series(traj, limits, camera=camera, task=task)
         worst = max((s.max_usage for s in usage), default=0.0)
         if worst <= 1.0 or round_ == solver.refinements:
             break
@@ -206,21 +199,41 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
             points *= 2
         else:
             backoff = min(backoff + (worst - 1.0) + 0.005, 0.5)
-        result.refinements += 1
-    w = base_regressor(regressor, base, columns, alpha[:-1], dalpha[:-1], ddalpha[:-1])
+        tally["refinements"] += 1
+    w = base_regressor(regressor, base, columns, *(m[:-1] for m in motion))
     cond = condition_number(w)
-    result.trajectory, result.usage, result.camera = traj, usage, camera
-    result.duration, result.objective_value, result.nodes = task.period, cond, points
-    result.plan = x
+    status, message = (
+        SolveStatus.SOLVED,
+        (
+            f"excitation over {task.period:g} s, {task.harmonics} harmonics: condition number "
+            f"{cond:.4g} of the base regressor ({base.count} base parameters)"
+        ),
+    )
     if worst > 1 + ACCEPT:
         bad = max(usage, key=lambda s: s.max_usage)
-        result.message = (
-            f"the dense re-check finds {bad.label} at {100 * bad.max_usage:.2f} % of its limit"
+        status, message = (
+            SolveStatus.FAILED,
+            (f"the dense re-check finds {bad.label} at {100 * bad.max_usage:.2f} % of its limit"),
         )
-        return result
-    result.status = SolveStatus.SOLVED
-    result.message = (
-        f"excitation over {task.period:g} s, {task.harmonics} harmonics: condition number "
-        f"{cond:.4g} of the base regressor ({base.count} base parameters)"
+    fields = {"trajectory": traj, "usage": tuple(usage), "camera": camera, "plan": x}
+    return _result(
+        status, message, duration=task.period, objective_value=cond, nodes=points, **fields, **tally
     )
-    return result
+
+
+def _dense_check(model, task, limits, x, samples: int):
+    """The motion of coefficients `x` on `samples` intervals of the period: ((alpha, dalpha,
+    ddalpha), trajectory, limit usage, camera axis where a tilt cone asks)."""
+    dense = np.arange(samples + 1) * task.period / samples
+    coefficients = x.reshape(3, 2 * task.harmonics)  # CasADi: column j, alpha_j
+    alpha, dalpha, ddalpha = motion_of(coefficients, dense, task.period, task.harmonics)
+    traj = model.evaluate(dense, alpha, dalpha, ddalpha, min_conditioning=0.0)
+    camera = model.camera_path(alpha, task.camera_axis) if task.tilt_cone else None
+    usage = limit_series(traj, limits, camera=camera, task=task)
+    return (alpha, dalpha, ddalpha), traj, usage, camera
+
+
+def _result(status, message, **fields) -> OptimizationResult:
+    return OptimizationResult(
+        status=status, message=message, objective=Objective.EXCITATION, path=PathKind.FREE, **fields
+    )

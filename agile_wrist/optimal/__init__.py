@@ -1,7 +1,12 @@
-"""Optimal reorientation: targets, the free-path and geodesic transcriptions, initial
-guesses, the dense re-check and refinement, the solver's back-off, the driver and its result.
-The limits are the model room's, shared with the report. Imports `config`, `model`, `motion`
-and `errors`.
+"""Optimal reorientation and tracking, split as the solvers are:
+- the problem statement: targets.py (targets, the pre-checks), problem.py (what a
+  reorientation solve is asked), limits.py (the back-off; the limits are the model room's);
+- the transcriptions: free_path.py, geodesic.py with path_form.py, tracking.py;
+- the solvers: nlp.py (Ipopt, and the one outcome type NlpOutcome), reachability.py,
+  realtime.py (the real-time Gauss-Newton iteration), tracking_nlp.py;
+- the drivers: solve.py (`optimize`) and solve_tracking.py, with guess.py, the dense re-check
+  (recheck.py) and the one refinement loop (refine.py); their result (result.py).
+Imports `config`, `model`, `motion` and `errors`.
 """
 
 from .limits import backed_off
@@ -9,9 +14,11 @@ from .realtime import qp_build_flags, replan_c
 from .result import OptimizationResult, SolveStatus
 from .solve import optimize
 from .targets import TargetPath, Waypoint, resolve_targets
-from .tracking import TrackingNlp, pointing_guess, tracking_metrics
+from .tracking import pointing_guess, tracking_metrics
+from .tracking_nlp import Method, TrackingNlp
 
 __all__ = [
+    "Method",
     "OptimizationResult",
     "SolveStatus",
     "TargetPath",

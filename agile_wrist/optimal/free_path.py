@@ -11,6 +11,7 @@ horizon into phases of equal node counts, each with its own duration.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -26,6 +27,7 @@ from .nlp import (
     scale_at_guess,
     solve_opti,
 )
+from .problem import Problem
 from .targets import Waypoint
 
 MIN_TIME_SCALE = 10.0  # the scaled objective of a free-path minimum time at the guessed duration
@@ -104,50 +106,70 @@ def _waypoint_constraints(opti, alpha_col, waypoint: Waypoint, camera_axis):
     opti.subject_to(ca.dot(cam, ca.DM(waypoint.direction)) >= 0)
 
 
-def solve_free(
-    model,
-    task,
-    limits: LimitsConfig,
-    solver,
-    waypoints: list[Waypoint],
-    *,
-    objective: Objective,
-    duration: float | None,
-    guess,
-    phase_durations: list[float],
-    extra: dict[int, list[float]] | None = None,
-    warm: bool = False,
-    functions=None,
-    time_estimate: float | None = None,
-):
-    """Optimal free-path motion through `waypoints` (start, vias..., goal); returns
-    (PiecewiseQuadratic, NlpOutcome). `guess` is any plan with `at_times`; the phases start
-    from `phase_durations`. `time_estimate`: a minimum time the guess makes likely (the
-    geodesic one, or the last solve's), which scales a minimum-time objective."""
-    build_start = time.perf_counter()
-    if functions is None:  # the "node" Function, as Model.node_function gives
-        functions = model.node_function(task.camera_axis)
-    phases = phase_layout(solver.nodes, len(waypoints) - 1)
-    n = sum(phases)
-    phase_of = np.repeat(np.arange(len(phases)), phases)
-    junction = np.concatenate([[0], np.cumsum(phases)])
+@dataclass(frozen=True)
+class FreeStart:
+    """Where a free-path solve starts: any plan with `at_times` (a geodesic timing, a cosine
+    law, the last solve), the duration of each phase on it, and a minimum time it makes likely
+    (the geodesic one, or the last solve's; None for a plain guess), which scales a
+    minimum-time objective."""
 
-    # initial guess on the node grid of the guessed phase durations
+    guess: object
+    phase_durations: list[float]
+    time_estimate: float | None = None
+
+
+@dataclass
+class _FreeNlp:
+    """The transcription being built: variables (scaled by the guess's largest speed and
+    acceleration), the interval lengths h and the guess at the nodes."""
+
+    opti: ca.Opti
+    phases: list[int]
+    alpha: ca.MX
+    vel: ca.MX  # scaled: v = v_scale vel
+    acc: ca.MX  # scaled: u = u_scale acc
+    v: ca.MX
+    u: ca.MX
+    t_phase: ca.MX | ca.DM
+    h: ca.MX  # 1 x N interval lengths
+    h3: ca.MX  # the same, 3 x N
+    a0: np.ndarray
+    v0: np.ndarray
+    v_scale: float
+    u_scale: float
+
+    @property
+    def n(self) -> int:
+        return sum(self.phases)
+
+
+def _guess_at_nodes(start: FreeStart, phases: list[int]):
+    """The guess on the node grid of its phase durations: (alpha, dalpha, ddalpha) rows."""
+    durations = start.phase_durations
     t_nodes = np.concatenate(
         [[0.0]]
         + [
             t0 + np.linspace(0, d, p + 1)[1:]
             for t0, d, p in zip(
-                np.concatenate([[0], np.cumsum(phase_durations)[:-1]]),
-                phase_durations,
+                np.concatenate([[0], np.cumsum(durations)[:-1]]),
+                durations,
                 phases,
                 strict=True,
             )
         ]
     )
-    _, a0, v0, _ = guess.at_times(t_nodes)
-    h0 = np.diff(t_nodes)
-    u0 = np.diff(v0, axis=0) / h0[:, None]
+    _, a0, v0, _ = start.guess.at_times(t_nodes)
+    u0 = np.diff(v0, axis=0) / np.diff(t_nodes)[:, None]
+    return a0, v0, u0
+
+
+def _free_variables(problem: Problem, start: FreeStart) -> _FreeNlp:
+    """States at the N+1 nodes, controls on the N intervals and the phase durations (a
+    variable for minimum time or with vias, summing to the task's duration then)."""
+    phases = phase_layout(problem.solver.nodes, len(problem.waypoints) - 1)
+    n = sum(phases)
+    phase_of = np.repeat(np.arange(len(phases)), phases)
+    a0, v0, u0 = _guess_at_nodes(start, phases)
     v_scale = max(float(np.max(np.abs(v0))), 1e-3)
     u_scale = max(float(np.max(np.abs(u0))), 1e-3)
 
@@ -155,39 +177,62 @@ def solve_free(
     alpha = opti.variable(3, n + 1)
     vel = opti.variable(3, n + 1)
     acc = opti.variable(3, n)
-    v = v_scale * vel
-    u = u_scale * acc
     opti.set_initial(alpha, a0.T)
     opti.set_initial(vel, v0.T / v_scale)
     opti.set_initial(acc, u0.T / u_scale)
+    objective = problem.objective
     if objective is Objective.MIN_TIME or len(phases) > 1:
         t_phase = opti.variable(len(phases))
-        opti.set_initial(t_phase, phase_durations)
+        opti.set_initial(t_phase, start.phase_durations)
         opti.subject_to(t_phase >= 1e-4)
         if objective is not Objective.MIN_TIME:
-            opti.subject_to(ca.sum1(t_phase) == duration)
+            opti.subject_to(ca.sum1(t_phase) == problem.duration)
     else:
-        t_phase = ca.DM([duration])
+        t_phase = ca.DM([problem.duration])
     h = ca.horzcat(*[t_phase[phase_of[k]] / phases[phase_of[k]] for k in range(n)])
+    return _FreeNlp(
+        opti,
+        phases,
+        alpha,
+        vel,
+        acc,
+        v_scale * vel,
+        u_scale * acc,
+        t_phase,
+        h,
+        ca.repmat(h, 3, 1),
+        a0,
+        v0,
+        v_scale,
+        u_scale,
+    )
 
-    # exact integration of the double integrator
-    h3 = ca.repmat(h, 3, 1)
+
+def _free_motion_rows(nlp: _FreeNlp, problem: Problem) -> None:
+    """The double integrator integrated exactly, the targets at the phase junctions and rest
+    at both ends where the task asks."""
+    opti, alpha, v, u, h3 = nlp.opti, nlp.alpha, nlp.v, nlp.u, nlp.h3
     opti.subject_to((alpha[:, 1:] - alpha[:, :-1] - v[:, :-1] * h3 - 0.5 * u * h3**2) == 0)
-    opti.subject_to((v[:, 1:] - v[:, :-1] - u * h3) / v_scale == 0)
+    opti.subject_to((v[:, 1:] - v[:, :-1] - u * h3) / nlp.v_scale == 0)
+    junction = np.concatenate([[0], np.cumsum(nlp.phases)])
+    for j, waypoint in zip(junction, problem.waypoints, strict=True):
+        _waypoint_constraints(opti, alpha[:, int(j)], waypoint, problem.task.camera_axis)
+    if problem.task.rest:
+        opti.subject_to(nlp.vel[:, 0] == 0)
+        opti.subject_to(nlp.vel[:, nlp.n] == 0)
 
-    # boundary conditions and targets
-    for j, waypoint in zip(junction, waypoints, strict=True):
-        _waypoint_constraints(opti, alpha[:, int(j)], waypoint, task.camera_axis)
-    if task.rest:
-        opti.subject_to(vel[:, 0] == 0)
-        opti.subject_to(vel[:, n] == 0)
 
-    # torques at the check points (k, theta): both ends of every interval and the extras
+def _free_limit_rows(nlp: _FreeNlp, problem: Problem, node_fun, extra):
+    """The model at the check points (both ends of every interval and `extra`) and every
+    limit on it; returns the torques there (lifted into variables for minimum energy) and the
+    motor speeds at the states."""
+    opti, n, limits, task = nlp.opti, nlp.n, problem.limits, problem.task
     pk, pth = check_points(n, extra)
-    tau_h = ca.repmat(ca.DM(pth).T, 3, 1) * h3[:, list(pk)]
-    node_fun = functions
-    tau, state, at_state, xk = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
-    if objective is Objective.MIN_ENERGY:
+    tau_h = ca.repmat(ca.DM(pth).T, 3, 1) * nlp.h3[:, list(pk)]
+    tau, state, at_state, xk = model_at_check_points(
+        node_fun, nlp.alpha, nlp.v, nlp.u, tau_h, pk, pth
+    )
+    if problem.objective is Objective.MIN_ENERGY:
         tau = _lift_torques(opti, tau, limits)
     w, margin, serial = state["w10"], state["margin"], state["serial"]
     limit_set = LimitSet.from_config(limits, task)
@@ -209,7 +254,7 @@ def solve_free(
         # imposed where the guess comes near it and at every point the refinement adds;
         # the dense re-check finds any other point. Imposed everywhere, these rows, though
         # never active, cost Ipopt five times the iterations (140 against 28 at 50 nodes).
-        watch = _serial_watch(node_fun, a0, v0, 5 * limits.min_conditioning)
+        watch = _serial_watch(node_fun, nlp.a0, nlp.v0, 5 * limits.min_conditioning)
         watch |= {
             int(k) + int(th)
             for k, th in zip(pk[2 * n :], pth[2 * n :], strict=True)
@@ -223,7 +268,13 @@ def solve_free(
     if limit_set.tilt is not None:
         for row in limit_set.tilt.rows(state["camera"]):
             opti.subject_to(row)
+    return tau, w
 
+
+def _free_objective(nlp: _FreeNlp, problem: Problem, start: FreeStart, node_fun, tau, w):
+    """The duration (with a tiny smoothing penalty), or at a fixed duration the torque or
+    positive-work integral, trapezoidal on the interval ends."""
+    opti, n, h, objective = nlp.opti, nlp.n, nlp.h, problem.objective
     base = 2 * n
     starts, ends = list(range(0, base, 2)), list(range(1, base, 2))
     if objective is Objective.MIN_TIME:
@@ -233,34 +284,39 @@ def solve_free(
         # 1 s cosine law), its accelerations are far too small a unit: the penalty made 6 % of
         # the objective and the optimum 3.4 % longer (sweep example, proximal arc 105 deg);
         # there the unit is the acceleration the torque limits give.
-        u_ref = u_scale
-        if time_estimate is None:
-            u_ref = _acceleration_scale(node_fun, a0[0], limits) or u_scale
-        change = (u_scale / u_ref) * (acc[:, 1:] - acc[:, :-1])  # in units of u_ref
-        smooth = 1e-6 * sum(phase_durations) * ca.sumsqr(change)
-        opti.minimize(ca.sum1(t_phase) + smooth)
-    else:
-        sq = ca.sum1(tau[:, :base] ** 2)
-        integral_sq = ca.dot(h, sq[starts] + sq[ends]) / 2
-        if objective is Objective.MIN_TORQUE:
-            opti.minimize(integral_sq)
-        else:
-            # positive mechanical work: slack `work` >= max(0, m10 w10) at both interval ends
-            w_base = ca.horzcat(w[:, :n], w[:, 1 : n + 1])  # nodes k (starts), k+1 (ends)
-            t_base = ca.horzcat(tau[:, starts], tau[:, ends])
-            work = opti.variable(3, base)
-            opti.subject_to(ca.vec(work) >= 0)
-            opti.subject_to(ca.vec(work - t_base * w_base) >= 0)
-            # start on the slacks' lower bound, max(0, m10 w10) at the guess
-            guess_power = np.asarray(opti.debug.value(t_base * w_base, opti.initial()))
-            opti.set_initial(work, np.maximum(guess_power, 0.0))
-            ws = ca.sum1(work)
-            opti.minimize(
-                ca.dot(h, ws[:n] + ws[n:]) / 2
-                + energy_regularisation(limits, duration) * integral_sq
-            )
+        u_ref = nlp.u_scale
+        if start.time_estimate is None:
+            u_ref = _acceleration_scale(node_fun, nlp.a0[0], problem.limits) or nlp.u_scale
+        change = (nlp.u_scale / u_ref) * (nlp.acc[:, 1:] - nlp.acc[:, :-1])  # units of u_ref
+        smooth = 1e-6 * sum(start.phase_durations) * ca.sumsqr(change)
+        opti.minimize(ca.sum1(nlp.t_phase) + smooth)
+        return
+    sq = ca.sum1(tau[:, :base] ** 2)
+    integral_sq = ca.dot(h, sq[starts] + sq[ends]) / 2
+    if objective is Objective.MIN_TORQUE:
+        opti.minimize(integral_sq)
+        return
+    # positive mechanical work: slack `work` >= max(0, m10 w10) at both interval ends
+    w_base = ca.horzcat(w[:, :n], w[:, 1 : n + 1])  # nodes k (starts), k+1 (ends)
+    t_base = ca.horzcat(tau[:, starts], tau[:, ends])
+    work = opti.variable(3, base)
+    opti.subject_to(ca.vec(work) >= 0)
+    opti.subject_to(ca.vec(work - t_base * w_base) >= 0)
+    # start on the slacks' lower bound, max(0, m10 w10) at the guess
+    guess_power = np.asarray(opti.debug.value(t_base * w_base, opti.initial()))
+    opti.set_initial(work, np.maximum(guess_power, 0.0))
+    ws = ca.sum1(work)
+    opti.minimize(
+        ca.dot(h, ws[:n] + ws[n:]) / 2
+        + energy_regularisation(problem.limits, problem.duration) * integral_sq
+    )
 
-    opts = ipopt_options(solver, warm=warm)
+
+def _free_options(opti: ca.Opti, problem: Problem, start: FreeStart, warm: bool) -> dict:
+    """Ipopt's options for the objective: its scaling at the guess, and for minimum energy
+    the barrier settings measured above."""
+    objective = problem.objective
+    opts = ipopt_options(problem.solver, warm=warm)
     if objective is Objective.MIN_TIME:
         # The duration is a tenth of a second, beside a log barrier over hundreds of rows: at
         # Ipopt's first barrier parameter (0.1) the barrier outweighs it, and the first steps
@@ -269,10 +325,11 @@ def solve_free(
         # adaptive barrier update reaches the optimum in 17-24 iterations instead of 25-43.
         # Without an estimate (the 1 s cosine law), scaled at the guess's duration: unscaled,
         # one task ended at 0.38 s against 0.1076 s from the geodesic timing.
-        opts["ipopt.obj_scaling_factor"] = MIN_TIME_SCALE / (time_estimate or sum(phase_durations))
+        scale = MIN_TIME_SCALE / (start.time_estimate or sum(start.phase_durations))
+        opts["ipopt.obj_scaling_factor"] = scale
         if not warm:
             opts["ipopt.mu_strategy"] = "adaptive"
-    elif objective is not Objective.MIN_TIME:
+    else:
         # Likewise the integrals, about 1e-3 (J, N^2 m^2 s): scaled to 100 at the guess.
         # Measured on three fixed-duration tasks at 50 and 100 nodes: minimum energy
         # converges in 21-51 iterations (were 36-83, and one failure after 517), to optima up
@@ -282,13 +339,32 @@ def solve_free(
         opts.update(ENERGY_OPTIONS)
         if not warm:
             opts.update(ENERGY_COLD_START)
-    opti.solver("ipopt", opts)
-    value, outcome = solve_opti(opti, build_start)
-    t_sol = np.concatenate([[0.0], np.cumsum(np.asarray(value(h), float).ravel())])
+    return opts
+
+
+def solve_free(
+    problem: Problem,
+    start: FreeStart,
+    *,
+    extra: dict[int, list[float]] | None = None,
+    warm: bool = False,
+):
+    """Optimal free-path motion through `problem.waypoints` (start, vias..., goal) from
+    `start`, with the check points `extra` added inside intervals; `warm` starts Ipopt's
+    barrier where a last solve ended. Returns (PiecewiseQuadratic, NlpOutcome)."""
+    build_start = time.perf_counter()
+    node_fun = problem.node_function()
+    nlp = _free_variables(problem, start)
+    _free_motion_rows(nlp, problem)
+    tau, w = _free_limit_rows(nlp, problem, node_fun, extra)
+    _free_objective(nlp, problem, start, node_fun, tau, w)
+    nlp.opti.solver("ipopt", _free_options(nlp.opti, problem, start, warm))
+    value, outcome = solve_opti(nlp.opti, build_start)
+    t_sol = np.concatenate([[0.0], np.cumsum(np.asarray(value(nlp.h), float).ravel())])
     plan = PiecewiseQuadratic(
         t_sol,
-        np.asarray(value(alpha), float).T,
-        np.asarray(value(v), float).T,
-        np.asarray(value(u), float).T,
+        np.asarray(value(nlp.alpha), float).T,
+        np.asarray(value(nlp.v), float).T,
+        np.asarray(value(nlp.u), float).T,
     )
     return plan, outcome

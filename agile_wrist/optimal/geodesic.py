@@ -12,6 +12,7 @@ problem (Verscheure et al. 2009; the reachability view of TOPP-RA, Pham & Pham 2
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -21,6 +22,7 @@ from ..model import LimitSet
 from ..motion import GeodesicPath, PathPlan
 from .nlp import check_points, energy_regularisation, ipopt_options, scale_at_guess, solve_opti
 from .path_form import knot_times, knots, path_coefficients
+from .problem import Problem
 
 
 def path_problem(model, task, limits, path: GeodesicPath) -> str | None:
@@ -79,13 +81,18 @@ def by_reachability(limits: LimitsConfig) -> bool:
     return limits.stall_torque is None
 
 
-def solve_geodesic_min_time(
-    model, task, limits: LimitsConfig, solver, path: GeodesicPath, extra=None, warm=None
-):
-    """Minimum time along `path`: by reachability (optimal.reachability, the same
+def solve_geodesic_min_time(problem: Problem, extra=None, warm=None):
+    """Minimum time along `problem.path`: by reachability (optimal.reachability, the same
     transcription solved exactly by a backward and a forward pass, on nodes x
     reachability_factor intervals since it costs a few microseconds per interval) where every
     limit is linear in (s_ddot, b); with the torque-speed envelope, by Ipopt on `nodes`."""
+    model, task, limits, solver, path = (
+        problem.model,
+        problem.task,
+        problem.limits,
+        problem.solver,
+        problem.path,
+    )
     if by_reachability(limits):
         from .reachability import solve_reachability
 
@@ -93,25 +100,33 @@ def solve_geodesic_min_time(
         fixed = np.zeros(s.size, bool)
         fixed[junctions] = True
         return solve_reachability(model, task, limits, path, s, fixed, extra, solver.compile)
-    return solve_geodesic(
-        model, task, limits, solver, path, objective=Objective.MIN_TIME, extra=extra, warm=warm
-    )
+    return solve_geodesic(problem, objective=Objective.MIN_TIME, extra=extra, warm=warm)
 
 
-def solve_geodesic(
-    model,
-    task,
-    limits: LimitsConfig,
-    solver,
-    path: GeodesicPath,
-    *,
-    objective: Objective,
-    duration: float | None = None,
-    extra: dict[int, list[float]] | None = None,
-    warm: PathPlan | None = None,
-):
-    """Optimal timing of `path` under the limits; returns (PathPlan, NlpOutcome)."""
-    build_start = time.perf_counter()
+@dataclass
+class _PathNlp:
+    """The path-coordinate transcription being built: knots, check points, the profile
+    b = s_dot^2 at the knots (0 at the rest points) and u = s_ddot on each interval."""
+
+    opti: ca.Opti
+    s: np.ndarray
+    ds: np.ndarray
+    is_fixed: np.ndarray
+    pk: np.ndarray
+    pth: np.ndarray
+    coef: dict
+    b: ca.MX
+    u: ca.MX
+
+    @property
+    def n(self) -> int:
+        return self.s.size - 1
+
+
+def _path_variables(problem: Problem, objective, extra, warm) -> _PathNlp:
+    """Knots, check points, path coefficients there, the variables (scaled at the guess)
+    and the profile's own rows: b >= 0 and b_k+1 - b_k = 2 u_k ds."""
+    solver, path = problem.solver, problem.path
     s, junctions = knots(path, solver.nodes)
     n = s.size - 1
     ds = np.diff(s)
@@ -120,7 +135,7 @@ def solve_geodesic(
     free_idx = np.flatnonzero(~is_fixed)
     pk, pth = check_points(n, extra)
     s_pts = s[pk] + pth * ds[pk]
-    coef = path_coefficients(model, task.camera_axis, path, s_pts, solver.compile)
+    coef = path_coefficients(problem.model, problem.task.camera_axis, path, s_pts, solver.compile)
 
     if warm is not None:
         b0 = warm.b.copy()
@@ -128,7 +143,9 @@ def solve_geodesic(
         # the knots are among the check points: (k, 0) for every interval, then (n - 1, 1)
         at_knots = np.append(np.arange(0, 2 * n, 2), 2 * n - 1)
         coef_knots = {key: value[at_knots] for key, value in coef.items()}
-        b0 = _guess_b(coef_knots, limits, s, junctions, objective, duration, path.angles)
+        b0 = _guess_b(
+            coef_knots, problem.limits, s, junctions, objective, problem.duration, path.angles
+        )
     b_scale = max(float(np.max(b0)), 1e-12)
     u0 = np.diff(b0) / (2 * ds)
     u_scale = max(float(np.max(np.abs(u0))), b_scale)
@@ -149,7 +166,13 @@ def solve_geodesic(
     u = u_scale * u_var
     opti.subject_to(b_var >= 0)
     opti.subject_to((b[1:] - b[:-1] - 2 * ca.DM(ds) * u) / b_scale == 0)
+    return _PathNlp(opti, s, ds, is_fixed, pk, pth, coef, b, u)
 
+
+def _path_limits(nlp: _PathNlp, limits: LimitsConfig):
+    """Torques and speeds at the check points, and the limit rows on them; returns
+    (tau per motor, speed per motor) as columns over the check points."""
+    opti, coef, b, pk, pth = nlp.opti, nlp.coef, nlp.b, nlp.pk, nlp.pth
     # b at the check points, linear in the knots; exactly 0 where both ends are rest points
     b_pts = ca.vertcat(
         *[
@@ -159,11 +182,11 @@ def solve_geodesic(
     )
     zero_pts = np.array(
         [
-            (th == 0 and is_fixed[k]) or (th == 1 and is_fixed[k + 1])
+            (th == 0 and nlp.is_fixed[k]) or (th == 1 and nlp.is_fixed[k + 1])
             for k, th in zip(pk, pth, strict=True)
         ]
     )
-    u_pts = u[list(pk)]
+    u_pts = nlp.u[list(pk)]
     tau = []
     for i in range(3):
         tau.append(
@@ -179,42 +202,64 @@ def solve_geodesic(
         if motor.envelope is not None:
             for row in motor.envelope.path_rows(tau[i], coef["w_hat"][:, i], sqrt_b):
                 opti.subject_to(row)
+    return tau, speed
 
-    sb = ca.sqrt(b)
-    dt = 2 * ca.DM(ds) / (sb[:-1] + sb[1:])
+
+def _path_objective(nlp: _PathNlp, tau, speed, objective, limits, duration) -> None:
+    """The duration sum 2 ds / (sqrt(b_k) + sqrt(b_k+1)), or at a fixed duration the torque
+    or energy integral (trapezoidal on the interval ends)."""
+    opti = nlp.opti
+    sb = ca.sqrt(nlp.b)
+    dt = 2 * ca.DM(nlp.ds) / (sb[:-1] + sb[1:])
     total_time = ca.sum1(dt)
-    base = 2 * n  # check_points lists the interval ends first
-    start_pts, end_pts = np.arange(0, base, 2), np.arange(1, base, 2)
+    base = 2 * nlp.n  # check_points lists the interval ends first
+    start_pts, end_pts = list(np.arange(0, base, 2)), list(np.arange(1, base, 2))
+
+    def trapezoid(per_point):
+        return ca.dot(dt, per_point[start_pts] + per_point[end_pts]) / 2
+
     if objective is Objective.MIN_TIME:
         opti.minimize(total_time)
-    else:
-        opti.subject_to(total_time == duration)
-        if objective is Objective.MIN_TORQUE:
-            sq = sum(tau[i] ** 2 for i in range(3))
-            opti.minimize(ca.dot(dt, sq[list(start_pts)] + sq[list(end_pts)]) / 2)
-        else:
-            work = opti.variable(3, base)
-            opti.subject_to(ca.vec(work) >= 0)
-            reg = energy_regularisation(limits, duration)
-            for i in range(3):
-                opti.subject_to(work[i, :].T >= tau[i][:base] * speed[i][:base])
-            wsum = ca.sum1(work).T
-            sq = sum(tau[i][:base] ** 2 for i in range(3))
-            opti.minimize(
-                ca.dot(dt, wsum[list(start_pts)] + wsum[list(end_pts)]) / 2
-                + reg * ca.dot(dt, sq[list(start_pts)] + sq[list(end_pts)]) / 2
-            )
-            opti.set_initial(work, 0)
+        return
+    opti.subject_to(total_time == duration)
+    if objective is Objective.MIN_TORQUE:
+        opti.minimize(trapezoid(sum(tau[i] ** 2 for i in range(3))))
+        return
+    work = opti.variable(3, base)
+    opti.subject_to(ca.vec(work) >= 0)
+    reg = energy_regularisation(limits, duration)
+    for i in range(3):
+        opti.subject_to(work[i, :].T >= tau[i][:base] * speed[i][:base])
+    wsum = ca.sum1(work).T
+    sq = sum(tau[i][:base] ** 2 for i in range(3))
+    opti.minimize(trapezoid(wsum) + reg * trapezoid(sq))
+    opti.set_initial(work, 0)
+
+
+def solve_geodesic(
+    problem: Problem,
+    *,
+    objective: Objective | None = None,
+    extra: dict[int, list[float]] | None = None,
+    warm: PathPlan | None = None,
+):
+    """Optimal timing of `problem.path` under its limits, for `objective` (the task's by
+    default) and, at a fixed duration, the task's duration; returns (PathPlan, NlpOutcome)."""
+    build_start = time.perf_counter()
+    objective = objective or problem.objective
+    nlp = _path_variables(problem, objective, extra, warm)
+    tau, speed = _path_limits(nlp, problem.limits)
+    _path_objective(nlp, tau, speed, objective, problem.limits, problem.duration)
 
     # b >= 0 as a true variable bound, never relaxed: the interior point then keeps every
     # iterate at b > 0, where sqrt(b) in the duration is defined
-    opts = ipopt_options(solver, warm=warm is not None)
+    opts = ipopt_options(problem.solver, warm=warm is not None)
     opts.update({"detect_simple_bounds": True, "ipopt.bound_relax_factor": 0.0})
     if objective is not Objective.MIN_TIME:  # the integrals scaled at the guess, as free_path
-        scale_at_guess(opti, opts)
-    opti.solver("ipopt", opts)
-    value, outcome = solve_opti(opti, build_start)
-    b_sol = np.maximum(np.asarray(value(b), float).ravel(), 0.0)
-    b_sol[is_fixed] = 0.0
-    u_sol = np.asarray(value(u), float).ravel()
-    return PathPlan(path, s, b_sol, u_sol, knot_times(b_sol, ds)), outcome
+        scale_at_guess(nlp.opti, opts)
+    nlp.opti.solver("ipopt", opts)
+    value, outcome = solve_opti(nlp.opti, build_start)
+    b_sol = np.maximum(np.asarray(value(nlp.b), float).ravel(), 0.0)
+    b_sol[nlp.is_fixed] = 0.0
+    u_sol = np.asarray(value(nlp.u), float).ravel()
+    return PathPlan(problem.path, nlp.s, b_sol, u_sol, knot_times(b_sol, nlp.ds)), outcome

@@ -3,37 +3,48 @@ the geodesic on a cosine time law."""
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..config import Objective
 from ..motion import GeodesicPath, PathPlan
+from .free_path import FreeStart
 from .geodesic import solve_geodesic_min_time
+from .problem import Problem
 
 
-def free_guess(model, task, limits, solver, path, path_problem, say, result):
-    """Initial guess for the free path: (plan, phase durations, minimum-time estimate or
-    None). For minimum time, the geodesic minimum-time motion under the torque and speed
-    limits (its duration the estimate), also where the geodesic breaks a pose limit (the
-    singularity margin, the tilt cone): the free path leaves it there. Else, or where the
-    geodesic leaves the legs' reach, the geodesic on a cosine time law.
+@dataclass(frozen=True)
+class Guess:
+    """The free path's start, with what finding it cost and what the result should say."""
+
+    start: FreeStart
+    notes: tuple[str, ...] = ()
+    solve_time_s: float = 0.0
+    build_time_s: float = 0.0
+
+
+def free_guess(problem: Problem, path_problem: str | None, say) -> Guess:
+    """Initial guess for the free path. For minimum time, the geodesic minimum-time motion
+    under the torque and speed limits (its duration the estimate), also where the geodesic
+    breaks a pose limit (the singularity margin, the tilt cone): the free path leaves it
+    there. Else, or where the geodesic leaves the legs' reach, the geodesic on a cosine time
+    law.
 
     Measured on the sweep example (nine robots): where the geodesic passes within the
     singularity margin (proximal arc 105 deg), the cosine law of 1 s took 31, 37 and 439
     Ipopt iterations and ended 3.4 % above the optimum for two payloads (the smoothing term,
     scaled by the guess's accelerations, outweighed the time); from the geodesic timing, 22-24
     iterations to the optimum."""
+    path, task = problem.path, problem.task
     n_phases = path.n_segments
-    duration = task.duration
-    if path_problem:
-        result.notes.append(f"initial guess off the geodesic: {path_problem}")
+    notes = [f"initial guess off the geodesic: {path_problem}"] if path_problem else []
     if task.objective is Objective.MIN_TIME:
-        plan, outcome = solve_geodesic_min_time(
-            model, task, limits, replace(solver, nodes=max(solver.nodes, 20)), path
+        coarse = replace(
+            problem, solver=replace(problem.solver, nodes=max(problem.solver.nodes, 20))
         )
-        result.solve_time_s += outcome.solve_time_s
-        result.build_time_s += outcome.build_time_s
+        plan, outcome = solve_geodesic_min_time(coarse)
+        spent = {"solve_time_s": outcome.solve_time_s, "build_time_s": outcome.build_time_s}
         if outcome.success and plan is not None:
             say(
                 f"guess: geodesic minimum time {plan.duration:.6g} s "
@@ -41,18 +52,19 @@ def free_guess(model, task, limits, solver, path, path_problem, say, result):
                 + (f", though {path_problem}" if path_problem else "")
             )
             if not path_problem:
-                result.notes.append(f"geodesic minimum time {plan.duration:.9g} s")
+                notes.append(f"geodesic minimum time {plan.duration:.9g} s")
             edges = np.flatnonzero(plan.b == 0)
             durations = [float(plan.t[edges[i + 1]] - plan.t[edges[i]]) for i in range(n_phases)]
-            return plan, durations, sum(durations)
+            return Guess(FreeStart(plan, durations, sum(durations)), tuple(notes), **spent)
         say(
             f"guess: the geodesic minimum-time solve failed ({outcome.status}); "
             "starting from a cosine time law"
         )
-    if duration is None:
-        duration = 1.0
+    else:
+        spent = {}
+    duration = 1.0 if task.duration is None else task.duration
     durations = [duration / n_phases] * n_phases
-    return cosine_timing(path, durations), durations, None
+    return Guess(FreeStart(cosine_timing(path, durations), durations), tuple(notes), **spent)
 
 
 def cosine_timing(path: GeodesicPath, durations) -> PathPlan:

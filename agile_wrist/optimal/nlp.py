@@ -4,7 +4,7 @@ model evaluated at them."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -24,6 +24,15 @@ class NlpOutcome:
     solve_time_s: float
     build_time_s: float
     objective: float
+
+    def after(self, earlier: NlpOutcome, *, iterations: bool = True) -> NlpOutcome:
+        """This solve, continued from `earlier` on the same problem: its solve time (and
+        unless `iterations` is false, its iterations) added in."""
+        return replace(
+            self,
+            solve_time_s=self.solve_time_s + earlier.solve_time_s,
+            iterations=self.iterations + (earlier.iterations if iterations else 0),
+        )
 
 
 def ipopt_options(solver, warm: bool = False) -> dict:

@@ -5,14 +5,36 @@ solve (the refinement).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..model import limit_series
+from ..model import LimitSeries, Trajectory, limit_series
 from ..motion import dense_fractions
 
 
-def evaluate_plan(model, task, limits, plan, factor: int):
-    """The plan on the dense grid: (Trajectory, usage series, k, theta, camera)."""
+@dataclass(frozen=True)
+class Check:
+    """A plan on the dense grid: the model's trajectory, the usage of every limit, the
+    grid's (interval, fraction) and the camera axis where a tilt cone asks."""
+
+    trajectory: Trajectory
+    usage: tuple[LimitSeries, ...]
+    k: np.ndarray
+    theta: np.ndarray
+    camera: np.ndarray | None
+
+    @property
+    def worst(self) -> float:
+        """The largest usage of any limit (1 = at the limit)."""
+        return max((s.max_usage for s in self.usage), default=0.0)
+
+    def worst_series(self) -> LimitSeries:
+        return max(self.usage, key=lambda s: s.max_usage)
+
+
+def evaluate_plan(model, task, limits, plan, factor: int) -> Check:
+    """The plan on a grid `factor` times finer than its intervals."""
     k, theta = dense_fractions(plan.n_intervals, factor)
     t, alpha, dalpha, ddalpha = plan.at(k, theta)
     traj = model.evaluate(t, alpha, dalpha, ddalpha, min_conditioning=0.0)
@@ -20,7 +42,7 @@ def evaluate_plan(model, task, limits, plan, factor: int):
     if task.tilt_cone is not None:
         camera = model.camera_path(alpha, task.camera_axis)
     usage = limit_series(traj, limits, camera=camera, task=task)
-    return traj, usage, k, theta, camera
+    return Check(traj, tuple(usage), k, theta, camera)
 
 
 def hidden_margin_points(

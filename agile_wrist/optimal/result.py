@@ -1,10 +1,11 @@
 """The outcome of an optimisation: a status, a message a person can act on, the motion and
-its re-checked limit usage, and the solver's statistics (`solution.json`)."""
+its re-checked limit usage, and the solver's statistics (`solution.json`). One type for every
+objective; built once, at the end of a driver, and never changed after."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -19,7 +20,7 @@ class SolveStatus(Enum):
     FAILED = "failed"  # the solver gave up: the message says how
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class OptimizationResult:
     status: SolveStatus
     message: str
@@ -35,9 +36,9 @@ class OptimizationResult:
     refinements: int = 0
     nodes: int = 0
     ipopt_status: str = ""
-    usage: list[LimitSeries] = field(default_factory=list)
+    usage: tuple[LimitSeries, ...] = ()
     camera: np.ndarray | None = None
-    notes: list[str] = field(default_factory=list)
+    notes: tuple[str, ...] = ()
     tracking: dict | None = None  # min_tracking: acquisition, errors, binding limits
     target: np.ndarray | None = None  # min_tracking: target directions on the dense grid
     pointing_error: np.ndarray | None = None  # min_tracking: [rad] on the dense grid
@@ -102,6 +103,6 @@ class OptimizationResult:
                 }
                 for s in self.usage
             },
-            "notes": self.notes,
+            "notes": list(self.notes),
             **({"tracking": self.tracking} if self.tracking is not None else {}),
         }

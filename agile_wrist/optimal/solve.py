@@ -18,18 +18,20 @@ import numpy as np
 
 from ..config import CompileMode, Config, Objective, PathKind
 from ..model import Model, with_compiler
-from ..motion import GeodesicPath
-from .free_path import plan_phase_durations, solve_free
+from .free_path import FreeStart, plan_phase_durations, solve_free
 from .geodesic import by_reachability, path_problem, solve_geodesic, solve_geodesic_min_time
 from .guess import free_guess
 from .limits import backed_off
+from .problem import Problem
 from .recheck import (
+    Check,
     arc_midpoints,
     evaluate_plan,
     hidden_margin_points,
     merge_points,
     violated_points,
 )
+from .refine import Refined, Tally, refine
 from .result import OptimizationResult, SolveStatus
 from .targets import holding_problem, resolve_targets
 
@@ -59,7 +61,7 @@ def optimize(
             task.objective.value,
         )
     if task.objective is Objective.MIN_TRACKING:
-        from .tracking import optimize_tracking
+        from .solve_tracking import optimize_tracking
 
         return optimize_tracking(model, config, progress)
     # The solve sees limits tightened by the back-off, so that the motion between its points
@@ -71,173 +73,194 @@ def optimize(
     )
     backoff = solver.backoff_for(exact)
     nlp_limits, nlp_task = backed_off(limits, task, backoff)
-    refine_level = 1 - backoff / 2 if backoff > 0 else 1 + REFINE
-    result = OptimizationResult(
-        SolveStatus.FAILED, "", task.objective, task.path, nodes=solver.nodes
-    )
-    waypoints = resolve_targets(task)
-    reason = holding_problem(model, task, limits, waypoints)
+    problem = Problem.of(model, nlp_task, nlp_limits, solver, resolve_targets(task))
+    reason = holding_problem(model, task, limits, list(problem.waypoints))
+    if reason is None and problem.path.angles.min() < 1e-9 and task.path is PathKind.GEODESIC:
+        reason = "start and goal are the same orientation: nothing to move along a geodesic"
+    off_path = None if reason else path_problem(model, task, limits, problem.path)
+    if task.path is PathKind.GEODESIC and reason is None:
+        reason = off_path
     if reason:
-        result.status, result.message = SolveStatus.INFEASIBLE, reason
-        return result
-    path = GeodesicPath([wp.orientation for wp in waypoints])
-    if path.angles.min() < 1e-9 and task.path is PathKind.GEODESIC:
-        result.status, result.message = (
-            SolveStatus.INFEASIBLE,
-            "start and goal are the same orientation: nothing to move along a geodesic",
-        )
-        return result
-    problem = path_problem(model, task, limits, path)
-
+        return _result(config, SolveStatus.INFEASIBLE, reason)
     if task.path is PathKind.GEODESIC:
-        if problem:
-            result.status, result.message = SolveStatus.INFEASIBLE, problem
-            return result
         say(
             f"geodesic {task.objective.value}: {solver.nodes} nodes, rotation "
-            f"{np.degrees(path.angles.sum()):.4g} deg"
+            f"{np.degrees(problem.path.angles.sum()):.4g} deg"
         )
-
-        def solve(extra, warm):
-            if task.objective is Objective.MIN_TIME:
-                return solve_geodesic_min_time(
-                    model, nlp_task, nlp_limits, solver, path, extra=extra, warm=warm
-                )
-            return solve_geodesic(
-                model,
-                nlp_task,
-                nlp_limits,
-                solver,
-                path,
-                objective=task.objective,
-                duration=task.duration,
-                extra=extra,
-                warm=warm,
-            )
+        solve, tally, notes = _geodesic_solve(problem), Tally(), ()
     else:
-        guess, durations, estimate = free_guess(
-            model, nlp_task, nlp_limits, solver, path, problem, say, result
-        )
-        say(
-            f"free-path {task.objective.value}: {solver.nodes} nodes, {len(waypoints) - 1} "
-            f"phase(s), guess duration {sum(durations):.4g} s"
-        )
-        state = {"guess": guess, "durations": durations, "estimate": estimate}
-        functions = nlp_functions(model, task, solver, result, say)
+        solve, tally, notes = _free_solve(problem, off_path, say)
+    refine_level = 1 - backoff / 2 if backoff > 0 else 1 + REFINE
+    refined = refine(
+        solve,
+        lambda plan: evaluate_plan(model, task, limits, plan, solver.check_factor),
+        _more_points(model, limits, solver, refine_level, 1 - backoff),
+        refinements=solver.refinements,
+        say=say,
+        grid=f"{solver.check_factor}x grid",
+        rounds=rounds,
+    )
+    tally = _summed(tally, refined.tally)
+    if refined.check is None:
+        return diagnose_failure(model, config, tally, notes, refined.outcome, say)
+    return _finish(config, refined, tally, notes)
 
-        def solve(extra, warm):
-            return solve_free(
-                model,
-                nlp_task,
-                nlp_limits,
-                solver,
-                waypoints,
-                objective=task.objective,
-                duration=task.duration,
-                guess=state["guess"],
-                phase_durations=state["durations"],
-                time_estimate=state["estimate"],
-                extra=extra,
-                warm=warm is not None,
-                functions=functions,
-            )
 
-    extra: dict[int, list[float]] = {}
-    plan, warm = None, None
-    for round_ in range(solver.refinements + 1):
-        plan, outcome = solve(extra, warm)
-        result.solve_time_s += outcome.solve_time_s
-        result.build_time_s += outcome.build_time_s
-        result.iterations += outcome.iterations
-        result.ipopt_status = outcome.status
-        if not outcome.success:
-            return diagnose_failure(model, config, result, outcome, say)
-        traj, usage, k, theta, camera = evaluate_plan(
-            model, task, limits, plan, solver.check_factor
-        )
-        worst = max((s.max_usage for s in usage), default=0.0)
-        if rounds is not None:
-            rounds(round_ + 1, solver.refinements + 1)
-        say(
-            f"  solve {round_}: {outcome.status}, {outcome.iterations} iterations, "
-            f"{outcome.solve_time_s:.3g} s; objective {outcome.objective:.6g}; worst limit "
-            f"usage on the {solver.check_factor}x grid {worst:.6f}"
-        )
-        more = merge_points(
-            violated_points(usage, k, theta, refine_level),
+def _summed(before: Tally, loop: Tally) -> Tally:
+    """The loop's statistics with the work done before it (the guess, a compilation)."""
+    return loop.add_time(before.solve_time_s, before.build_time_s)
+
+
+def _result(config: Config, status: SolveStatus, message: str, **fields) -> OptimizationResult:
+    task = config.task
+    return OptimizationResult(
+        status=status,
+        message=message,
+        objective=task.objective,
+        path=task.path,
+        nodes=config.solver.nodes,
+        **fields,
+    )
+
+
+def _geodesic_solve(problem: Problem):
+    """The loop's solve for the geodesic: the path form, warm from the last profile."""
+
+    def solve(extra, warm):
+        if problem.objective is Objective.MIN_TIME:
+            plan, outcome = solve_geodesic_min_time(problem, extra=extra, warm=warm)
+        else:
+            plan, outcome = solve_geodesic(problem, extra=extra, warm=warm)
+        return plan, outcome, plan
+
+    return solve
+
+
+def _free_solve(problem: Problem, off_path: str | None, say):
+    """The loop's solve for the free path, from the guess (guess.py) and then from the last
+    solve; also the statistics and notes of finding the guess and compiling the model."""
+    guess = free_guess(problem, off_path, say)
+    start = guess.start
+    say(
+        f"free-path {problem.objective.value}: {problem.solver.nodes} nodes, "
+        f"{len(problem.waypoints) - 1} phase(s), guess duration "
+        f"{sum(start.phase_durations):.4g} s"
+    )
+    functions, compile_s, compile_note = nlp_functions(problem, say)
+    problem = replace(problem, functions=functions)
+    notes = guess.notes + compile_note
+    tally = Tally().add_time(guess.solve_time_s, guess.build_time_s + compile_s)
+    n_phases = len(problem.waypoints) - 1
+
+    def solve(extra, last):
+        begin = start
+        if last is not None:
+            durations = plan_phase_durations(last, n_phases, problem.solver.nodes)
+            begin = FreeStart(last, durations, last.duration)
+        plan, outcome = solve_free(problem, begin, extra=extra, warm=last is not None)
+        return plan, outcome, plan
+
+    return solve, tally, notes
+
+
+def _more_points(model, limits, solver, level: float, backed: float):
+    """The loop's refinement: the points between nodes where a limit or the singularity
+    margin broke, and the midpoints of the intervals where a limit is held (an arc at the
+    limit, which the points alone would chase one interval at a time)."""
+
+    def more(plan, check: Check):
+        broke = merge_points(
+            violated_points(check.usage, check.k, check.theta, level),
             hidden_margin_points(
-                model, plan, traj, k, theta, limits.min_conditioning, solver.check_factor
+                model,
+                plan,
+                check.trajectory,
+                check.k,
+                check.theta,
+                limits.min_conditioning,
+                solver.check_factor,
             ),
         )
-        if not more or round_ == solver.refinements:
-            break
-        broke = sum(len(v) for v in more.values())
-        arcs = arc_midpoints(usage, k, refine_level, 1 - backoff)
-        extra = merge_points(extra, merge_points(more, arcs))
-        result.refinements += 1
-        warm = plan
-        if task.path is PathKind.FREE:
-            state["guess"] = plan
-            state["durations"] = plan_phase_durations(plan, len(waypoints) - 1, solver.nodes)
-            state["estimate"] = plan.duration
-        say(
-            f"  refinement {result.refinements}: {broke} points between nodes broke a limit; "
-            f"adding them and the midpoints of the {len(arcs)} intervals where that limit is "
-            "held"
+        if not broke:
+            return None
+        arcs = arc_midpoints(check.usage, check.k, level, backed)
+        count = sum(len(v) for v in broke.values())
+        return merge_points(broke, arcs), (
+            f"{count} points between nodes broke a limit; adding them and the midpoints of "
+            f"the {len(arcs)} intervals where that limit is held"
         )
 
-    result.plan, result.trajectory, result.usage, result.camera = plan, traj, usage, camera
-    result.duration = plan.duration
-    result.objective_value = outcome.objective
-    worst = max((s.max_usage for s in usage), default=0.0)
-    if worst > 1:
-        bad = max(usage, key=lambda s: s.max_usage)
-        result.notes.append(
+    return more
+
+
+def _finish(config: Config, refined: Refined, tally: Tally, notes) -> OptimizationResult:
+    """The result of a loop whose last solve succeeded: solved, or failed where the dense
+    re-check still finds a limit broken by more than ACCEPT."""
+    check, plan, task = refined.check, refined.plan, config.task
+    if check.worst > 1:
+        bad = check.worst_series()
+        notes = (
+            *notes,
             f"{bad.label} reaches {100 * bad.max_usage:.3f} % of its limit "
-            "between nodes on the dense grid"
+            "between nodes on the dense grid",
         )
-    if worst > 1 + ACCEPT:
-        result.status = SolveStatus.FAILED
-        bad = max(usage, key=lambda s: s.max_usage)
-        result.message = (
-            f"after {result.refinements} refinements the dense re-check still "
-            f"finds {bad.label} at {100 * bad.max_usage:.2f} % of its limit"
-        )
-        return result
-    result.status = SolveStatus.SOLVED
-    result.message = (
-        f"{task.objective.value} over a {task.path.value} path: duration "
-        f"{plan.duration:.6g} s, objective {outcome.objective:.6g}"
+    status, message = (
+        SolveStatus.SOLVED,
+        (
+            f"{task.objective.value} over a {task.path.value} path: duration "
+            f"{plan.duration:.6g} s, objective {refined.outcome.objective:.6g}"
+        ),
     )
-    return result
+    if check.worst > 1 + ACCEPT:
+        bad = check.worst_series()
+        status, message = (
+            SolveStatus.FAILED,
+            (
+                f"after {tally.refinements} refinements the dense re-check still "
+                f"finds {bad.label} at {100 * bad.max_usage:.2f} % of its limit"
+            ),
+        )
+    return _result(
+        config,
+        status,
+        message,
+        plan=plan,
+        trajectory=check.trajectory,
+        usage=check.usage,
+        camera=check.camera,
+        duration=plan.duration,
+        objective_value=refined.outcome.objective,
+        notes=tuple(notes),
+        **tally.fields(),
+    )
 
 
-def nlp_functions(model, task, solver, result, say):
+def nlp_functions(problem: Problem, say):
     """The model Function the free-path NLP calls (Model.node_function): compiled with its
-    derivatives unless solver.compile is false (or, for auto, no C compiler works)."""
+    derivatives unless solver.compile is false (or, for auto, no C compiler works). Returns
+    (Function, compile time [s], notes)."""
+    model, solver, axis = problem.model, problem.solver, problem.task.camera_axis
     start = time.perf_counter()
     functions, failed = with_compiler(
-        lambda: model.node_function(task.camera_axis, compiled=True),
-        lambda: model.node_function(task.camera_axis),
+        lambda: model.node_function(axis, compiled=True),
+        lambda: model.node_function(axis),
         solver.compile,
         "NLP derivatives",
     )
     if failed is not None:
-        result.notes.append(f"NLP derivatives evaluated by the CasADi VM: {failed}")
-    if failed is not None or solver.compile is CompileMode.OFF:
-        return functions
+        return functions, 0.0, (f"NLP derivatives evaluated by the CasADi VM: {failed}",)
+    if solver.compile is CompileMode.OFF:
+        return functions, 0.0, ()
     elapsed = time.perf_counter() - start
-    result.build_time_s += elapsed
     if elapsed > 0.5:
         say(f"compiled the model and its derivatives to C in {elapsed:.3g} s (cached)")
-    return functions
+    return functions, elapsed, ()
 
 
-def diagnose_failure(model, config, result, outcome, say):
+def diagnose_failure(model, config, tally: Tally, notes, outcome, say) -> OptimizationResult:
     """A failed solve in physical terms: for a fixed duration, the shortest that works."""
     task = config.task
-    result.ipopt_status = outcome.status
-    infeasible = "Infeasible" in outcome.status or "infeasible" in outcome.status
+    fields = {"notes": tuple(notes), **tally.fields()}
     if task.objective is not Objective.MIN_TIME:
         say(
             f"  {task.objective.value} failed ({outcome.status}); looking for the shortest "
@@ -249,25 +272,24 @@ def diagnose_failure(model, config, result, outcome, say):
             progress=lambda m: say("    " + m),
         )
         if fastest.ok and fastest.duration > task.duration:
-            result.status = SolveStatus.INFEASIBLE
-            result.message = (
+            message = (
                 f"duration {task.duration:.6g} s is too short: the shortest "
                 f"{task.path.value}-path motion within the limits takes "
                 f"{fastest.duration:.6g} s"
             )
-            return result
+            return _result(config, SolveStatus.INFEASIBLE, message, **fields)
         if not fastest.ok:
-            result.status, result.message = fastest.status, fastest.message
-            return result
-    result.status = SolveStatus.INFEASIBLE if infeasible else SolveStatus.FAILED
-    result.message = (
+            return _result(config, fastest.status, fastest.message, **fields)
+    infeasible = "Infeasible" in outcome.status or "infeasible" in outcome.status
+    message = (
         f"the solver found no motion within the limits (Ipopt: "
         f"{outcome.status}, {outcome.iterations} iterations)"
     )
-    if result.refinements:
-        result.message += (
-            f", after {result.refinements} refinement(s) adding points between nodes where a "
+    if tally.refinements:
+        message += (
+            f", after {tally.refinements} refinement(s) adding points between nodes where a "
             "limit or the singularity margin broke: the task may have to cross a singular "
             "region (try a smaller limits.min_conditioning, more nodes or via targets)"
         )
-    return result
+    status = SolveStatus.INFEASIBLE if infeasible else SolveStatus.FAILED
+    return _result(config, status, message, **fields)

@@ -16,7 +16,7 @@ class SimulationStatus(Enum):
     SINGULAR = "singular"  # the plant reached a singular or unreachable pose: it stopped there
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SimulationResult:
     """Samples at the controller's instants t (N,) [s]: plant alpha, dalpha (N, 3); the
     reference alpha_ref; motor angles phi10 and phi10_ref, speeds w10; the command tau_cmd and

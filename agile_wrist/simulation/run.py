@@ -28,11 +28,12 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..config import Config, SimulateConfig
+from ..config import Config, ControllerConfig, SimulateConfig
 from ..errors import ConfigError
 from ..model import Model, MotorLaw, build, generate_c, with_compiler
 from .plant import Plant, feedforward_function, motor_side_inertia
@@ -43,10 +44,9 @@ MAX_STEPS = 5_000_000  # RK4 steps of one simulation (about 1 GB of reference sa
 PERIOD_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
-def gains(config: Config, model: Model, params: MotorLaw, alpha0) -> tuple:
+def gains(ctrl: ControllerConfig, model: Model, params: MotorLaw, alpha0) -> tuple:
     """(kp, kd) per motor: as given, or from simulate.controller.bandwidth_hz, critically
     damped on the nominal motor-side inertia I at the start pose: kp = I w^2, kd = 2 I w."""
-    ctrl = config.simulate.controller
     if ctrl.kp is not None:
         return ctrl.kp, ctrl.kd
     omega = 2 * np.pi * ctrl.bandwidth_hz
@@ -209,20 +209,28 @@ def run_periods(
 
 
 class ClosedLoop:
-    """The compiled controller-and-plant period of a config (see the module docstring), and
-    the loop state it starts from."""
+    """The compiled controller-and-plant period (see the module docstring), and the loop
+    state it starts from: the controller of `sim` and its feed-forward on the nominal model
+    and motor law, driving the plant's; the gains set at the start pose alpha0.
+    `ClosedLoop.of(config, alpha0)` builds it from a config's robot, motors and plant."""
 
-    def __init__(self, config: Config, alpha0):
-        sim = config.simulate
+    def __init__(
+        self,
+        sim: SimulateConfig,
+        nominal: Model,
+        nominal_law: MotorLaw,
+        plant: Model,
+        plant_law: MotorLaw,
+        alpha0,
+    ):
         self.sim = sim
-        self.nominal = Model(config.robot)
-        self.plant_model = Model(config.plant_robot)
-        nominal_params = MotorLaw.of(config.motors, config.limits)
-        self.plant_params = MotorLaw.of(config.plant_motors, config.limits)
-        self.kp, self.kd = gains(config, self.nominal, nominal_params, alpha0)
+        self.nominal = nominal
+        self.plant_model = plant
+        self.plant_params = plant_law
+        self.kp, self.kd = gains(sim.controller, nominal, nominal_law, alpha0)
         self.quantum = encoder_quantum(sim, self.plant_params)
         self.plant = Plant(self.plant_model, self.plant_params, sim.coulomb_speed)
-        self.ff = feedforward_function(self.nominal, nominal_params, sim.coulomb_speed)
+        self.ff = feedforward_function(nominal, nominal_law, sim.coulomb_speed)
         self.period = compiled(
             period_function(
                 self.plant, self.ff, sim, self.kp, self.kd, self.quantum, sim.controller.feedforward
@@ -230,6 +238,19 @@ class ClosedLoop:
         )
         self.width = 3 * sim.substeps
         self.maps: dict = {}
+
+    @classmethod
+    def of(cls, config: Config, alpha0) -> ClosedLoop:
+        """The loop of `config`: its `simulate` section, the nominal robot and motors against
+        the plant's (simulate.plant)."""
+        return cls(
+            config.simulate,
+            Model(config.robot),
+            MotorLaw.of(config.motors, config.limits),
+            Model(config.plant_robot),
+            MotorLaw.of(config.plant_motors, config.limits),
+            alpha0,
+        )
 
     def initial_state(self, alpha, dalpha, reference) -> np.ndarray:
         """s = (alpha, dalpha, e_prev, d_prev) with no derivative kick at the first sample."""
@@ -269,14 +290,26 @@ def split_outputs(y: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
+@dataclass(frozen=True)
+class LoopRun:
+    """What simulate_loop ran: the samples by OUTPUTS name (and "t") at every held piece up
+    to the end, the reference at those instants, the loop it built (models, motor laws,
+    gains, encoder quantum) and the times it took [s]."""
+
+    samples: dict[str, np.ndarray]
+    reference: object
+    loop: ClosedLoop
+    build_time_s: float
+    wall_time_s: float
+
+
 def simulate_loop(
     config: Config,
     reference,
-    *,
-    camera_axis,
     progress: Callable[[int, int], None] | None = None,
-) -> dict:
-    """Run the closed loop along `reference`; the raw samples and what was built, as a dict."""
+) -> LoopRun:
+    """Run the closed loop along `reference` from its start (plus simulate.initial_error)
+    until its end plus simulate.settle."""
     sim = config.simulate
     build_start = time.perf_counter()
     end = reference.duration + sim.settle
@@ -307,7 +340,7 @@ def simulate_loop(
         refs[:, j::3] = np.vstack([r.alpha.T, r.dalpha.T, r.ddalpha.T])
     ref = samples_at[0]
 
-    loop = ClosedLoop(config, ref.alpha[0])
+    loop = ClosedLoop.of(config, ref.alpha[0])
     build_time = time.perf_counter() - build_start
     alpha0 = ref.alpha[0] + sim.initial_error
     s0 = loop.initial_state(alpha0, ref.dalpha[0], (ref.alpha[0], ref.dalpha[0], ref.ddalpha[0]))
@@ -319,17 +352,4 @@ def simulate_loop(
     rows = int(round(end / sim.sample_period)) + 1  # the last period's pieces up to `end`
     samples = {name: value[:rows] for name, value in split_outputs(y).items()}
     samples["t"] = np.arange(rows) * sim.sample_period
-    ref_rows = reference.at(samples["t"])
-    return {
-        "samples": samples,
-        "reference": ref_rows,
-        "plant_model": loop.plant_model,
-        "nominal_model": loop.nominal,
-        "plant_params": loop.plant_params,
-        "kp": np.asarray(loop.kp, float),
-        "kd": np.asarray(loop.kd, float),
-        "quantum": loop.quantum,
-        "build_time_s": build_time,
-        "wall_time_s": wall,
-        "camera_axis": camera_axis,
-    }
+    return LoopRun(samples, reference.at(samples["t"]), loop, build_time, wall)

@@ -13,7 +13,7 @@ from ..errors import MotionError
 from ..model import LEG_NAMES
 from .reference import reference_from
 from .result import SimulationResult, SimulationStatus, errors
-from .run import simulate_loop
+from .run import LoopRun, simulate_loop
 
 
 def simulate(
@@ -28,20 +28,61 @@ def simulate(
     sim = config.simulate
     camera_axis = config.task.camera_axis if config.task is not None else DEFAULT_CAMERA_AXIS
     reference = reference_from(config, trajectory)
-    raw = simulate_loop(config, reference, camera_axis=camera_axis, progress=progress)
-    s, ref = raw["samples"], raw["reference"]
+    raw = simulate_loop(config, reference, progress=progress)
+    s, ref, loop = raw.samples, raw.reference, raw.loop
     t, x = s["t"], s["x"]
+    keep, status, message = _where_it_stopped(raw, sim.min_conditioning)
+    cut = slice(0, keep)
+    alpha, alpha_ref = x[cut, :3], ref.alpha[cut]
+    pointing, orientation = errors(
+        alpha,
+        alpha_ref,
+        loop.plant_model.camera_path(alpha, camera_axis),
+        loop.nominal.camera_path(alpha_ref, camera_axis),
+    )
+    saturated = s["saturated"][cut] > 0.5
+    if status is SimulationStatus.TRACKED:
+        status, message = _pointing_verdict(t, pointing, sim.max_pointing_error)
+    busy = [leg for leg, on in zip("ABC", saturated.any(axis=0), strict=True) if on]
+    if busy:
+        message += f"; motor(s) {', '.join(busy)} saturated"
+    return SimulationResult(
+        status=status,
+        message=message,
+        t=t[cut],
+        alpha=alpha,
+        dalpha=x[cut, 3:],
+        alpha_ref=alpha_ref,
+        phi10=s["phi10"][cut],
+        phi10_ref=s["phi10_ref"][cut],
+        w10=s["w10"][cut],
+        tau_cmd=s["tau_cmd"][cut],
+        tau=s["tau"][cut],
+        saturated=saturated,
+        pointing_error=pointing,
+        orientation_error=orientation,
+        torque_limit=loop.plant_params.joint_limit(),
+        info=_info(raw, sim, reference, t, keep),
+        drive=_sensed(s["drive"][cut], sim.drive_noise, sim.noise_seed),
+        phi10_meas=s["phi10_meas"][cut],
+    )
 
+
+def _where_it_stopped(raw: LoopRun, min_conditioning: float):
+    """(samples to keep, status, message): all of them and TRACKED, or up to where the plant
+    reached a singularity or its state became non-finite, and SINGULAR."""
+    s, plant = raw.samples, raw.loop.plant_model
+    t, x = s["t"], s["x"]
     status, message = SimulationStatus.TRACKED, ""
     finite = np.isfinite(x).all(axis=1) & np.isfinite(s["tau"]).all(axis=1)
     keep = int(np.argmin(finite)) if not finite.all() else t.size
     try:
-        raw["plant_model"].evaluate(
+        plant.evaluate(
             t[:keep],
             x[:keep, :3],
             x[:keep, 3:],
             np.zeros((keep, 3)),
-            min_conditioning=sim.min_conditioning,
+            min_conditioning=min_conditioning,
         )
     except MotionError as exc:
         keep = int(np.searchsorted(t, exc.t))
@@ -53,76 +94,49 @@ def simulate(
             "between two samples, or the integration diverged (try a smaller step)"
         )
         if keep > 0:
-            message += "; " + _nearest_singularity(raw["plant_model"], t, x, keep - 1)
-    keep = max(keep, 1)
-    cut = slice(0, keep)
-    alpha, alpha_ref = x[cut, :3], ref.alpha[cut]
-    pointing, orientation = errors(
-        alpha,
-        alpha_ref,
-        raw["plant_model"].camera_path(alpha, camera_axis),
-        raw["nominal_model"].camera_path(alpha_ref, camera_axis),
-    )
-    saturated = s["saturated"][cut] > 0.5
+            message += "; " + _nearest_singularity(plant, t, x, keep - 1)
+    return max(keep, 1), status, message
+
+
+def _pointing_verdict(t, pointing, bound):
+    """TRACKED or EXCEEDED (simulate.max_pointing_error), with the worst pointing error."""
     worst = int(np.argmax(pointing))
-    if status is SimulationStatus.TRACKED:
-        bound = sim.max_pointing_error
-        if bound is not None and pointing[worst] > bound:
-            status = SimulationStatus.EXCEEDED
-            message = (
-                f"the pointing error reaches {np.degrees(pointing[worst]):.4g} deg at t = "
-                f"{t[worst]:.4g} s, above simulate.max_pointing_error "
-                f"{np.degrees(bound):.4g} deg"
-            )
-        else:
-            message = (
-                f"the plant followed the reference: pointing error at most "
-                f"{np.degrees(pointing[worst]):.4g} deg (t = {t[worst]:.4g} s)"
-            )
-    busy = [leg for leg, on in zip("ABC", saturated.any(axis=0), strict=True) if on]
-    if busy:
-        message += f"; motor(s) {', '.join(busy)} saturated"
-    ctrl = sim.controller
-    info = {
-        "wall_time_s": raw["wall_time_s"],
-        "build_time_s": raw["build_time_s"],
-        "realtime_factor": float((t[keep - 1] - t[0]) / max(raw["wall_time_s"], 1e-12)),
+    if bound is not None and pointing[worst] > bound:
+        return SimulationStatus.EXCEEDED, (
+            f"the pointing error reaches {np.degrees(pointing[worst]):.4g} deg at t = "
+            f"{t[worst]:.4g} s, above simulate.max_pointing_error "
+            f"{np.degrees(bound):.4g} deg"
+        )
+    return SimulationStatus.TRACKED, (
+        f"the plant followed the reference: pointing error at most "
+        f"{np.degrees(pointing[worst]):.4g} deg (t = {t[worst]:.4g} s)"
+    )
+
+
+def _info(raw: LoopRun, sim, reference, t, keep: int) -> dict:
+    """simulation.json's run information: times, rates, the controller's gains, the encoder
+    quantum and the reference's source."""
+    ctrl, loop = sim.controller, raw.loop
+    return {
+        "wall_time_s": raw.wall_time_s,
+        "build_time_s": raw.build_time_s,
+        "realtime_factor": float((t[keep - 1] - t[0]) / max(raw.wall_time_s, 1e-12)),
         "control_rate": sim.control_rate,
         "feedforward_rate": sim.control_rate * sim.feedforward_pieces,
         "step": sim.step,
         "substeps": sim.substeps,
         "controller": {
             "feedforward": ctrl.feedforward,
-            "kp": raw["kp"].tolist(),
-            "kd": raw["kd"].tolist(),
+            "kp": np.asarray(loop.kp, float).tolist(),
+            "kd": np.asarray(loop.kd, float).tolist(),
             "bandwidth_hz": ctrl.bandwidth_hz,
             "derivative_cutoff_hz": ctrl.derivative_cutoff_hz,
         },
-        "encoder_quantum_rad": None if raw["quantum"] is None else raw["quantum"].tolist(),
+        "encoder_quantum_rad": None if loop.quantum is None else loop.quantum.tolist(),
         "coulomb_speed": sim.coulomb_speed,
         "reference": reference.source,
         "reference_duration_s": reference.duration,
     }
-    return SimulationResult(
-        status,
-        message,
-        t[cut],
-        alpha,
-        x[cut, 3:],
-        alpha_ref,
-        s["phi10"][cut],
-        s["phi10_ref"][cut],
-        s["w10"][cut],
-        s["tau_cmd"][cut],
-        s["tau"][cut],
-        saturated,
-        pointing,
-        orientation,
-        raw["plant_params"].joint_limit(),
-        info,
-        drive=_sensed(s["drive"][cut], sim.drive_noise, sim.noise_seed),
-        phi10_meas=s["phi10_meas"][cut],
-    )
 
 
 def _nearest_singularity(model, t, x, i: int) -> str:

@@ -44,8 +44,9 @@ from threadpoolctl import threadpool_limits
 
 from ..config import Config, Latency, Preview
 from ..errors import ConfigError, MotionError
-from ..model import angle_between, euler_from_matrix
+from ..model import Model, MotorLaw, angle_between, euler_from_matrix
 from ..optimal import (
+    Method,
     TargetPath,
     TrackingNlp,
     backed_off,
@@ -101,7 +102,9 @@ class _Predictor:
         sim = replace(
             config.simulate, plant_robot=None, plant_motors=None, step=config.simulate.sample_period
         )
-        self.loop = ClosedLoop(replace(config, simulate=sim), alpha0)
+        nominal = Model(config.robot)
+        law = MotorLaw.of(config.motors, config.limits)
+        self.loop = ClosedLoop(sim, nominal, law, nominal, law, alpha0)
         self.per = per
         self.interval = self.loop.period.mapaccum("prediction", per)
 
@@ -155,20 +158,15 @@ class Planner:
         self.preview = tr.preview
         self.nodes = h * np.arange(n + 1)
         self.h = h
-        self.first = TrackingNlp(
-            model, nlp_task, limits, n, h, compiled=compiled, tol=config.solver.tol
-        )
-        self.nlp = TrackingNlp(
-            model,
-            nlp_task,
-            limits,
-            n,
-            h,
+        first = Method(compiled=compiled, tol=config.solver.tol)
+        self.first = TrackingNlp(model, nlp_task, limits, n, h, method=first)
+        rti = Method(
+            "rti",
             compiled=compiled,
             max_iter=tr.max_iterations,
-            method="rti",
-            method_options={"qpsol": "daqp", "max_catch_up": CATCH_UP_ITERATIONS},
+            options={"qpsol": "daqp", "max_catch_up": CATCH_UP_ITERATIONS},
         )
+        self.nlp = TrackingNlp(model, nlp_task, limits, n, h, method=rti)
         self.catch_ups = self.rescues = self.dropped = 0
 
     def _targets(self, t_now: float, t_start: float):
@@ -215,15 +213,12 @@ class Planner:
             limit = min(limit, int((budget - sol.solve_time_s) / max(per_iteration, 1e-9)))
         if not sol.success and sol.status != "QP failed" and limit >= 1:
             more = nlp.solve(x0, targets, mids, sol.w, t0=t_start, max_iter=limit)
-            more.solve_time_s += sol.solve_time_s
-            more.iterations += sol.iterations
-            sol = more
+            sol = more.after(sol)
             self.catch_ups += 1
         if not sol.success and fallback:  # the real-time iteration lost its way: Ipopt
             rescue = self.first.solve(x0, targets, mids, _as_full(self.first, sol.plan), t0=t_start)
-            rescue.solve_time_s += sol.solve_time_s
             self.rescues += 1
-            sol = rescue
+            sol = rescue.after(sol, iterations=False)
         elif not sol.success:
             self.dropped += 1
         return self._record(t_now, x0, sol)
@@ -256,7 +251,7 @@ def _track(config: Config, progress) -> TrackResult:
     start_wp = resolve_targets(task)[0]
     alpha0 = euler_from_matrix(start_wp.orientation)
     build_start = time.perf_counter()
-    loop = ClosedLoop(config, alpha0)
+    loop = ClosedLoop.of(config, alpha0)
     planner = Planner(config, loop.nominal)
     predict = _Predictor(config, alpha0, per) if latency is Latency.INTERVAL else None
     build_time = time.perf_counter() - build_start
@@ -357,18 +352,7 @@ def _result(config, loop, planner, records, late, samples, stopped, timing) -> T
     pointing error, the metrics and the message."""
     task, tr, sim = config.task, config.tracking, config.simulate
     h = tr.interval
-    x = np.vstack(samples["x"])
-    t = np.arange(x.shape[0]) * sim.sample_period
-    tau = np.vstack(samples["tau"])
-    keep = t.size
-    try:
-        loop.plant_model.evaluate(
-            t, x[:, :3], x[:, 3:], np.zeros((t.size, 3)), min_conditioning=sim.min_conditioning
-        )
-    except MotionError as exc:
-        keep = max(int(np.searchsorted(t, exc.t)), 1)
-        stopped = f"the plant stopped: {exc}"
-    t, x, tau = t[:keep], x[:keep], tau[:keep]
+    t, x, tau, stopped = _plant_samples(loop, samples, sim, stopped)
     target = planner.path.at(t)
     camera = loop.plant_model.camera_path(x[:, :3], task.camera_axis)
     error = angle_between(camera, target)
@@ -379,34 +363,7 @@ def _result(config, loop, planner, records, late, samples, stopped, timing) -> T
     # j + 1 is computed during interval j: record 0 is the start-up before it)
     offset = 1 if tr.latency is Latency.INTERVAL else 0
     index = np.minimum((t / h + 1e-9).astype(int) + offset, len(records) - 1)
-    misses = int(late.sum())
-    counted = tr.latency is not Latency.NONE
-    exceeded = bool(metrics.get("exceeded", False))
-    status = (
-        "stopped"
-        if stopped
-        else "exceeded"
-        if exceeded
-        else "late"
-        if misses and counted
-        else "tracked"
-    )
-    message = stopped or _message(metrics, error)
-    if exceeded and not stopped:
-        message += (
-            f"; above tracking.max_pointing_error {metrics['max_pointing_error_bound_deg']:g} deg"
-        )
-    if misses and not stopped:
-        times = solve_t[1:]
-        message += (
-            f"; {misses} of {late.size} re-plans missed their {1e3 * h:g} ms deadline "
-            f"(p95 {1e3 * np.percentile(times, 95):.3g} ms, max {1e3 * times.max():.3g} ms)"
-            + (
-                ": their plans were dropped and the plan in force ran on"
-                if counted
-                else " (latency none: ignored, as if the computer were infinitely fast)"
-            )
-        )
+    status, message = _verdict(tr, metrics, error, stopped, late, solve_t)
     info = {
         "realtime_factor": float(t[-1] / max(timing["wall_time_s"], 1e-12)),
         **timing,
@@ -414,7 +371,7 @@ def _result(config, loop, planner, records, late, samples, stopped, timing) -> T
         "interval": h,
         "preview": tr.preview.value,
         "latency": tr.latency.value,
-        "idealised": not counted,
+        "idealised": tr.latency is Latency.NONE,
         "threads": tr.threads,
         "max_iterations": tr.max_iterations,
         "compiled_replan": planner.nlp.replan_compiled,
@@ -445,6 +402,57 @@ def _result(config, loop, planner, records, late, samples, stopped, timing) -> T
         metrics=metrics,
         info=info,
     )
+
+
+def _plant_samples(loop, samples, sim, stopped):
+    """(t, x, tau, stopped): the plant's samples up to where it reached a singular or
+    unreachable pose (then `stopped` says so), all of them otherwise."""
+    x = np.vstack(samples["x"])
+    t = np.arange(x.shape[0]) * sim.sample_period
+    tau = np.vstack(samples["tau"])
+    keep = t.size
+    try:
+        loop.plant_model.evaluate(
+            t, x[:, :3], x[:, 3:], np.zeros((t.size, 3)), min_conditioning=sim.min_conditioning
+        )
+    except MotionError as exc:
+        keep = max(int(np.searchsorted(t, exc.t)), 1)
+        stopped = f"the plant stopped: {exc}"
+    return t[:keep], x[:keep], tau[:keep], stopped
+
+
+def _verdict(tr, metrics, error, stopped, late, solve_t):
+    """(status, message): stopped, exceeded (tracking.max_pointing_error), late (a deadline
+    missed, where the latency is counted) or tracked."""
+    misses = int(late.sum())
+    counted = tr.latency is not Latency.NONE
+    exceeded = bool(metrics.get("exceeded", False))
+    status = (
+        "stopped"
+        if stopped
+        else "exceeded"
+        if exceeded
+        else "late"
+        if misses and counted
+        else "tracked"
+    )
+    message = stopped or _message(metrics, error)
+    if exceeded and not stopped:
+        message += (
+            f"; above tracking.max_pointing_error {metrics['max_pointing_error_bound_deg']:g} deg"
+        )
+    if misses and not stopped:
+        times = solve_t[1:]
+        message += (
+            f"; {misses} of {late.size} re-plans missed their {1e3 * tr.interval:g} ms deadline "
+            f"(p95 {1e3 * np.percentile(times, 95):.3g} ms, max {1e3 * times.max():.3g} ms)"
+            + (
+                ": their plans were dropped and the plan in force ran on"
+                if counted
+                else " (latency none: ignored, as if the computer were infinitely fast)"
+            )
+        )
+    return status, message
 
 
 def _message(metrics, error) -> str:

@@ -319,10 +319,11 @@ def test_free_min_time_from_a_cosine_guess_reaches_the_optimum_of_the_geodesic_g
     unscaled duration let the barrier walk to 0.38 s (paper's robot), and the smoothing
     penalty in units of the slow guess's accelerations cost 1.7 % (beta 105 deg)."""
     from agile_wrist.config import Objective
-    from agile_wrist.optimal.free_path import solve_free
+    from agile_wrist.optimal.free_path import FreeStart, solve_free
     from agile_wrist.optimal.geodesic import solve_geodesic_min_time
     from agile_wrist.optimal.guess import cosine_timing
     from agile_wrist.optimal.limits import backed_off
+    from agile_wrist.optimal.problem import Problem
     from agile_wrist.optimal.targets import resolve_targets
 
     cfg = config(robot=robot)
@@ -330,14 +331,11 @@ def test_free_min_time_from_a_cosine_guess_reaches_the_optimum_of_the_geodesic_g
     limits, task = backed_off(cfg.limits, cfg.task, cfg.solver.backoff_for(False))
     waypoints = resolve_targets(cfg.task)
     path = GeodesicPath([w.orientation for w in waypoints])
-    timing, _ = solve_geodesic_min_time(model, task, limits, cfg.solver, path)
-    common = (model, task, limits, cfg.solver, waypoints)
-    kw = {"objective": Objective.MIN_TIME, "duration": None}
-    ref, a = solve_free(
-        *common, guess=timing, phase_durations=[timing.duration],
-        time_estimate=timing.duration, **kw,
-    )  # fmt: skip
-    slow, b = solve_free(*common, guess=cosine_timing(path, [1.0]), phase_durations=[1.0], **kw)
+    task = replace(task, objective=Objective.MIN_TIME, duration=None)
+    problem = Problem.of(model, task, limits, cfg.solver, waypoints)
+    timing, _ = solve_geodesic_min_time(problem)
+    ref, a = solve_free(problem, FreeStart(timing, [timing.duration], timing.duration))
+    slow, b = solve_free(problem, FreeStart(cosine_timing(path, [1.0]), [1.0]))
     assert a.success and b.success
     assert slow.duration == pytest.approx(ref.duration, rel=1e-4)  # measured 2e-5, 3e-6
 

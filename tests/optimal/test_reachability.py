@@ -13,6 +13,7 @@ from agile_wrist.model import Model
 from agile_wrist.model.orientation import euler_to_matrix
 from agile_wrist.motion import GeodesicPath
 from agile_wrist.optimal.geodesic import knots, solve_geodesic
+from agile_wrist.optimal.problem import Problem
 from agile_wrist.optimal.reachability import solve_reachability
 
 PAYLOAD = {
@@ -68,7 +69,7 @@ def test_reachability_equals_the_ipopt_path_form_at_the_same_knots(robot, limits
     cfg, model, path, s, fixed = setup(robot, limits, targets)
     plan, outcome = solve_reachability(model, cfg.task, cfg.limits, path, s, fixed)
     ipopt, ip_out = solve_geodesic(
-        model, cfg.task, cfg.limits, cfg.solver, path, objective=Objective.MIN_TIME
+        Problem(model, cfg.task, cfg.limits, cfg.solver, (), path), objective=Objective.MIN_TIME
     )
     assert outcome.success and ip_out.success
     assert plan.duration == pytest.approx(ipopt.duration, rel=1e-6)
@@ -116,7 +117,9 @@ def test_refined_points_and_the_c_build_change_nothing_but_what_they_should(tmp_
     extra = {3: [0.5], 17: [0.25, 0.75], 40: [0.5]}
     plan, outcome = solve_reachability(model, cfg.task, cfg.limits, path, s, fixed, extra)
     ipopt, ip_out = solve_geodesic(
-        model, cfg.task, cfg.limits, cfg.solver, path, objective=Objective.MIN_TIME, extra=extra
+        Problem(model, cfg.task, cfg.limits, cfg.solver, (), path),
+        objective=Objective.MIN_TIME,
+        extra=extra,
     )
     assert outcome.success and ip_out.success
     assert plan.duration == pytest.approx(ipopt.duration, rel=1e-6)

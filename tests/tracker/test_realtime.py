@@ -16,7 +16,7 @@ from threadpoolctl import threadpool_info
 from agile_wrist.cli import main
 from agile_wrist.config import load_config
 from agile_wrist.model import Model
-from agile_wrist.optimal import TrackingNlp, backed_off
+from agile_wrist.optimal import Method, TrackingNlp, backed_off
 from agile_wrist.tracker import CATCH_UP_ITERATIONS, Planner, track
 from agile_wrist.usecases import codegen
 
@@ -32,10 +32,12 @@ def _rti(cfg, compiled: bool) -> TrackingNlp:
         limits,
         tr.horizon,
         tr.interval,
-        compiled=compiled,
-        max_iter=tr.max_iterations,
-        method="rti",
-        method_options={"max_catch_up": CATCH_UP_ITERATIONS},  # as the tracker builds it
+        method=Method(
+            "rti",
+            compiled=compiled,
+            max_iter=tr.max_iterations,
+            options={"max_catch_up": CATCH_UP_ITERATIONS},  # as the tracker builds it
+        ),
     )
 
 

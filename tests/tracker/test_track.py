@@ -163,16 +163,16 @@ def test_real_time_iterations_converge_to_the_ipopt_optimum_of_the_same_horizon(
     reaches the KKT point Ipopt finds on the full transcription of the same horizon, from the
     same start: a wrong condensing matrix, Jacobian or QP layout would stop elsewhere."""
     from agile_wrist.model.orientation import euler_from_matrix
+    from agile_wrist.optimal import Method, TrackingNlp, pointing_guess
     from agile_wrist.optimal.limits import backed_off
     from agile_wrist.optimal.targets import resolve_targets
-    from agile_wrist.optimal.tracking import TrackingNlp, pointing_guess
 
     cfg = config()
     model = Model(cfg.robot)
     limits, task = backed_off(cfg.limits, cfg.task, 2e-3)
     n, h = 10, 0.01
-    ipopt = TrackingNlp(model, task, limits, n, h, tol=1e-12)
-    rti = TrackingNlp(model, task, limits, n, h, max_iter=100, method="rti")
+    ipopt = TrackingNlp(model, task, limits, n, h, method=Method(tol=1e-12))
+    rti = TrackingNlp(model, task, limits, n, h, method=Method("rti", max_iter=100))
     path = TargetPath(cfg.task.target)
     alpha0 = euler_from_matrix(resolve_targets(cfg.task)[0].orientation)
     nodes = h * np.arange(n + 1)

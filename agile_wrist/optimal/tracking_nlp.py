@@ -1,0 +1,292 @@
+"""The tracking transcription (tracking.py) as a solver: Ipopt, warm started from the last
+solution, for the offline optimum and the tracker's start-up; or the real-time Gauss-Newton
+iteration on the condensed problem (realtime.py), generated as C, for the tracker's re-plans.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from ..config import CompileMode
+from ..model import Model, with_compiler
+from ..motion import PiecewiseQuadratic
+from .nlp import NlpOutcome
+from .realtime import FAILED, RTI_STATUS, CondensedProblem, compile_replan, replan_function
+from .tracking import U_SCALE, V_SCALE, model_functions, transcribe
+
+
+@dataclass(frozen=True)
+class TrackingSolution:
+    """One solve of the tracking transcription: the plan, the solution vector (a warm start
+    for the next) and the solve's outcome."""
+
+    plan: PiecewiseQuadratic
+    w: np.ndarray
+    outcome: NlpOutcome
+
+    @property
+    def success(self) -> bool:
+        return self.outcome.success
+
+    @property
+    def status(self) -> str:
+        return self.outcome.status
+
+    @property
+    def iterations(self) -> int:
+        return self.outcome.iterations
+
+    @property
+    def solve_time_s(self) -> float:
+        return self.outcome.solve_time_s
+
+    @property
+    def objective(self) -> float:
+        return self.outcome.objective
+
+    def after(self, earlier: TrackingSolution, *, iterations: bool = True) -> TrackingSolution:
+        """This solve, continued from `earlier` (NlpOutcome.after)."""
+        return replace(self, outcome=self.outcome.after(earlier.outcome, iterations=iterations))
+
+
+class _Evaluator:
+    """A casadi.Function evaluated into preallocated numpy arrays (Function.buffer): no
+    conversion of its outputs, which costs more than the arithmetic at these sizes. Returns
+    scalars as floats, vectors as 1-D arrays and matrices as 2-D (dense outputs only)."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self._buffer, self._trigger = f.buffer()
+        self._in = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._out = []
+        for i in range(f.n_out()):
+            rows, cols = f.size_out(i)
+            out = np.zeros((rows, cols), order="F") if cols > 1 else np.zeros(rows)
+            self._out.append(out)
+            self._buffer.set_res(i, memoryview(out.reshape(-1, order="F")))
+        for i, arr in enumerate(self._in):
+            self._buffer.set_arg(i, memoryview(arr))
+
+    def __call__(self, *args):
+        for buf, arg in zip(self._in, args, strict=True):
+            buf[:] = np.ravel(arg)
+        self._trigger()
+        if self._buffer.ret():
+            raise RuntimeError(f"{self.f.name()} failed (return code {self._buffer.ret()})")
+        return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]
+
+
+@dataclass(frozen=True)
+class Method:
+    """How a TrackingNlp is solved. "ipopt": to `tol`, in at most `max_iter` iterations, warm
+    started. "rti": the real-time Gauss-Newton iteration (optimal.realtime), at most
+    `max_iter` iterations per call; `options` of realtime.replan_function (qpsol,
+    max_catch_up). Where `compiled`, the model (and the re-plan) as C."""
+
+    name: str = "ipopt"
+    compiled: bool = True
+    max_iter: int = 1000
+    tol: float = 1e-8
+    verbose: bool = False
+    options: dict | None = None
+
+
+class TrackingNlp:
+    """The transcription, built once: `solve(x0, targets, guess)` for any start state and
+    target directions (parameters), warm-started from `guess`."""
+
+    def __init__(
+        self,
+        model: Model,
+        task,
+        limits,
+        n: int,
+        h: float,
+        *,
+        method: Method = Method(),
+        extra: dict[int, list[float]] | None = None,
+    ):
+        self.n, self.h = n, h
+        self.condensed = method.name == "rti"
+        start = time.perf_counter()
+        node_fun, point_fun = model_functions(
+            model, task.camera_axis, self.condensed, method.compiled
+        )
+        tr = transcribe(node_fun, point_fun, task, limits, n, h, extra)
+        self._sizes = (3 * (n + 1), 3 * (n + 1), 3 * n)
+        self._x0 = np.zeros(6)
+        self._n_dynamics = tr.n_dynamics
+        self.lbg, self.ubg = tr.lbg, tr.ubg
+        self.method = method.name
+        self._lam_g = None
+        self._lam_x = None
+        max_iter, tol, verbose = method.max_iter, method.tol, method.verbose
+        if self.condensed:
+            self._build_rti(
+                tr.w,
+                tr.p,
+                tr.residual,
+                tr.constraints,
+                max_iter,
+                dict(method.options or {}),
+                method.compiled,
+            )
+        else:
+            opts = {
+                "print_time": False,
+                "expand": False,
+                "ipopt.print_level": 5 if verbose else 0,
+                "ipopt.sb": "yes",
+                "ipopt.max_iter": max_iter,
+                "ipopt.tol": tol,
+                "ipopt.constr_viol_tol": 1e-9,
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_mult_bound_push": 1e-9,
+                "ipopt.mu_init": 1e-4,
+            }
+            nlp = {"x": tr.w, "p": tr.p, "f": ca.sumsqr(tr.residual), "g": tr.constraints}
+            self.solver = ca.nlpsol("tracking", "ipopt", nlp, opts)
+        self.build_time_s = time.perf_counter() - start
+
+    def _build_rti(self, w, p, residual, constraints, max_iter, options, compiled):
+        """The re-plan as one graph (optimal.realtime): on the condensed problem, posed in the
+        scaled accelerations u alone (3 n variables, no dynamics rows: the double integrator
+        is linear, so w = S u + B x0 exactly), at most `max_iter` Gauss-Newton iterations per
+        call (up to CATCH_UP more when asked). As C (DAQP linked in) where `compiled`."""
+        self._s_matrix = self._condensing_matrix()
+        self._b_matrix = self._start_matrix()
+        self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
+        self._max_iter = max_iter
+        problem = CondensedProblem(
+            residual,
+            constraints[self._n_dynamics :],  # the dynamics hold by construction
+            w,
+            p,
+            self._s_matrix,
+            self._b_matrix,
+            self._lbq,
+            self._ubq,
+        )
+        f = replan_function(
+            problem,
+            iterations=max(max_iter, options.get("max_catch_up", max_iter)),
+            qpsol=options.get("qpsol", "daqp"),
+            regularisation=options.get("regularisation", 1e-10),
+        )
+        self.replan_graph = f  # what `codegen --tracker` writes as C
+        self.replan, self.compile_error = with_compiler(
+            lambda: compile_replan(f),
+            lambda: f,
+            CompileMode.AUTO if compiled else CompileMode.OFF,
+            "the tracker's re-plan",
+        )
+        self.replan_compiled = self.replan is not f
+        self._replan = _Evaluator(self.replan)
+
+    def _condensing_matrix(self) -> np.ndarray:
+        """S with w = S u_scaled + B x0: alpha_k, vel_k of the exact integration per unit
+        scaled acceleration."""
+        n, h = self.n, self.h
+        na, nv, nu = self._sizes
+        s = np.zeros((na + nv + nu, nu))
+        for j in range(n):
+            for i in range(3):
+                col = 3 * j + i
+                for k in range(j + 1, n + 1):
+                    s[3 * k + i, col] = U_SCALE * ((k - j - 1) * h**2 + 0.5 * h**2)
+                    s[na + 3 * k + i, col] = U_SCALE * h / V_SCALE
+                s[na + nv + col, col] = 1.0
+        return s
+
+    def _start_matrix(self) -> np.ndarray:
+        """B with w = S u_scaled + B x0: the states of zero accelerations from x0,
+        alpha_k = alpha0 + k h dalpha0, vel_k = dalpha0 / V_SCALE."""
+        n, h = self.n, self.h
+        na, nv, nu = self._sizes
+        b = np.zeros((na + nv + nu, 6))
+        for k in range(n + 1):
+            for i in range(3):
+                b[3 * k + i, i] = 1.0
+                b[3 * k + i, 3 + i] = k * h
+                b[na + 3 * k + i, 3 + i] = 1.0 / V_SCALE
+        return b
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(alpha (n+1, 3), dalpha (n+1, 3), ddalpha (n, 3)) of a solution vector (condensed:
+        the states integrated from the last start state)."""
+        na, nv, nu = self._sizes
+        ddalpha = U_SCALE * np.asarray(w, float)[-nu:].reshape(-1, 3)
+        if not self.condensed:
+            return w[:na].reshape(-1, 3), V_SCALE * w[na : na + nv].reshape(-1, 3), ddalpha
+        alpha, dalpha = [self._x0[:3]], [self._x0[3:]]
+        for uk in ddalpha:
+            alpha.append(alpha[-1] + dalpha[-1] * self.h + 0.5 * uk * self.h**2)
+            dalpha.append(dalpha[-1] + uk * self.h)
+        return np.array(alpha), np.array(dalpha), ddalpha
+
+    def pack(self, alpha, dalpha, ddalpha) -> np.ndarray:
+        if self.condensed:
+            return np.ravel(ddalpha) / U_SCALE
+        return np.concatenate(
+            [np.ravel(alpha), np.ravel(dalpha) / V_SCALE, np.ravel(ddalpha) / U_SCALE]
+        )
+
+    @staticmethod
+    def parameters(x0, targets, mids) -> np.ndarray:
+        """The parameter vector p of a horizon: the start state (6), the target directions at
+        the nodes ((n+1, 3), node by node) and at the midpoints ((n, 3))."""
+        return np.concatenate(
+            [
+                np.asarray(x0, float),
+                np.ravel(np.asarray(targets, float).T, order="F"),
+                np.ravel(np.asarray(mids, float).T, order="F"),
+            ]
+        )
+
+    @property
+    def n_qp_constraints(self) -> int:
+        """The limits of a re-plan's QP (rows of G; the dynamics are condensed away)."""
+        return int(self._lbq.size)
+
+    def solve(
+        self, x0, targets, mids, guess, *, t0: float = 0.0, warm: bool = False, max_iter=None
+    ):
+        """From state x0 (6), the target directions at the nodes (n+1, 3) and at the interval
+        midpoints (n, 3), warm-started from the solution vector `guess`."""
+        start = time.perf_counter()
+        self._x0 = np.asarray(x0, float).copy()  # the condensed states start here
+        args = {
+            "x0": guess,
+            "p": self.parameters(x0, targets, mids),
+            "lbg": self.lbg,
+            "ubg": self.ubg,
+        }
+        if self.method == "rti":
+            w, code, iterations, f, violation = self._replan(
+                guess, args["p"], float(max_iter or self._max_iter)
+            )
+            iterations = int(iterations)
+            status = RTI_STATUS[int(code)]
+            # at the iteration limit a plan that holds every limit is a plan
+            success = code != FAILED and bool(violation < 1e-6) and bool(np.all(np.isfinite(w)))
+        else:
+            if warm and self._lam_g is not None:
+                args["lam_g0"], args["lam_x0"] = self._lam_g, self._lam_x
+            sol = self.solver(**args)
+            stats = self.solver.stats()
+            w = np.asarray(sol["x"], float).ravel()
+            self._lam_g = np.asarray(sol["lam_g"], float).ravel()
+            self._lam_x = np.asarray(sol["lam_x"], float).ravel()
+            success = bool(stats.get("success", False))
+            status = str(stats.get("return_status", ""))
+            iterations, f = int(stats.get("iter_count", -1)), float(sol["f"])
+        elapsed = time.perf_counter() - start
+        alpha, dalpha, ddalpha = self.unpack(w)
+        t = t0 + self.h * np.arange(self.n + 1)
+        outcome = NlpOutcome(success, status, iterations, elapsed, 0.0, float(f))
+        return TrackingSolution(PiecewiseQuadratic(t, alpha, dalpha, ddalpha), w, outcome)
