@@ -1,140 +1,15 @@
-"""The commands: each one's words for the parser, and how its arguments become a call of
-its use case. Shared options (`--out`, `-q`, `--no-plots`) are declared in main.py, once."""
+"""The commands: each one's words for the parser, and the handler (handlers.py) that turns
+its arguments into a call of its use case. Shared options (`--out`, `-q`, `--no-plots`) are
+declared in main.py, once."""
 
 from __future__ import annotations
 
-import argparse
-from collections.abc import Callable
-from dataclasses import dataclass
-
-import numpy as np
-
-from ..config import load_config, load_yaml
 from ..reports import DEFAULT_REFINE
-from ..usecases import (
-    CommandResult,
-    animate,
-    codegen,
-    export,
-    fk,
-    identify,
-    optimize,
-    report,
-    simulate,
-    sweep,
-    torques,
-    track,
-    workspace,
-)
-from .progress import Reporter, after_a_second, each_second
+from ..usecases import workspace
+from . import handlers
+from .handlers import Command
+from .progress import after_a_second, each_second
 from .types import angle_deg, finite, int_at_least, size, tilt
-
-Option = tuple[tuple[str, ...], dict]
-
-
-@dataclass(frozen=True)
-class Command:
-    """One subcommand. `output`: "folder" (an --out folder published whole), "file" (one
-    --out file), "journal" (the sweep's folder, written as cases finish) or None (stdout
-    only); `plots`: it draws figures (--no-plots); `progress`: the Reporter's words, where it
-    reports progress; `run(args, reporter)`: its use case."""
-
-    name: str
-    help: str
-    description: str
-    positional: tuple[str, str]
-    run: Callable[[argparse.Namespace, Reporter], CommandResult]
-    options: tuple[Option, ...] = ()
-    one_of: tuple[Option, ...] = ()  # a required choice of exactly one of these
-    output: str | None = "folder"
-    out_help: str = "output folder"
-    out_aliases: tuple[str, ...] = ()
-    plots: bool = False
-    progress: dict | None = None
-
-
-def _config(**requires):
-    return lambda args: load_config(args.config, **requires)
-
-
-def _torques(args, reporter):
-    return torques.run(_config(require_motion=True)(args))
-
-
-def _optimize(args, reporter):
-    return optimize.run(_config(require_task=True)(args), progress=reporter)
-
-
-def _report(args, reporter):
-    config = _config(require_motion=args.trajectory is None)(args)
-    return report.run(config, trajectory=args.trajectory, refine=args.refine)
-
-
-def _simulate(args, reporter):
-    config = _config(require_motion=args.trajectory is None)(args)
-    return simulate.run(config, trajectory=args.trajectory, progress=reporter)
-
-
-def _track(args, reporter):
-    track.check_objective(load_yaml(args.config), args.config)  # before the task's own keys
-    return track.run(_config(require_task=True)(args), progress=reporter)
-
-
-def _sweep(args, reporter):
-    return sweep.run(
-        args.sweep,
-        args.out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        resume=args.resume,
-        progress=reporter,
-    )
-
-
-def _export(args, reporter):
-    out = export.check_out(args.out, args.out_flag)  # before any work, named as typed
-    return export.run(_config()(args), out=out, plant=args.plant)
-
-
-def _identify(args, reporter):
-    return identify.run(_config()(args), logs=args.log, validate=args.validate)
-
-
-def _codegen(args, reporter):
-    if args.tracker:
-        track.check_objective(load_yaml(args.config), args.config)
-        return codegen.run(_config(require_task=True)(args), tracker=True)
-    return codegen.run(_config()(args))
-
-
-def _fk(args, reporter):
-    motors = np.radians(args.motors_deg) if args.motors_deg else np.asarray(args.motors, float)
-    return fk.run(_config()(args), motors=motors)
-
-
-def _workspace(args, reporter):
-    return workspace.run(
-        _config()(args),
-        tilt_max_deg=args.tilt_max_deg,
-        tilt_steps=args.tilt_steps,
-        azimuth_steps=args.azimuth_steps,
-        roll_deg=tuple(args.roll_deg),
-        progress=reporter,
-    )
-
-
-def _animate(args, reporter):
-    animate.check_out(args.out, args.frames)  # before the config is read
-    return animate.run(
-        _config()(args),
-        out=args.out,
-        pose_deg=args.pose_deg,
-        trajectory=args.trajectory,
-        frames=args.frames,
-        fps=args.fps,
-        size=args.size,
-    )
-
 
 _CONFIG = "YAML config with a `robot` section"
 _TRAJECTORY = (("--trajectory",), {"metavar": "CSV", "help": "a trajectory file to follow"})
@@ -146,7 +21,7 @@ COMMANDS = (
         "Evaluate the config's `motion` with the inverse dynamic model and write "
         "DIR/torques.csv and plots.",
         ("config", "YAML config with `robot` and `motion` sections"),
-        _torques,
+        handlers.run_torques,
         plots=True,
     ),
     Command(
@@ -155,7 +30,7 @@ COMMANDS = (
         "Solve the config's `task` under its `limits` and write DIR/trajectory.csv, "
         "DIR/solution.json and plots.",
         ("config", "YAML config with `robot` and `task` (and `limits`, `solver`)"),
-        _optimize,
+        handlers.run_optimize,
         plots=True,
         progress={"desc": "optimize: solves", "unit": "solve", "notes": True},
     ),
@@ -165,7 +40,7 @@ COMMANDS = (
         "Check the config's `motion`, or a trajectory CSV, against the motors of `limits` and "
         "`motors`; write DIR/report.html and DIR/report.json.",
         ("config", "YAML config with `robot` (and `limits`, `motors`, `motion`)"),
-        _report,
+        handlers.run_report,
         options=(
             (("--trajectory",), {"metavar": "CSV", "help": "a trajectory file (t, alpha1..3)"}),
             (
@@ -188,7 +63,7 @@ COMMANDS = (
         "config's `motion` or a trajectory file, with its controller at its rate; write "
         "DIR/simulation.csv, DIR/simulation.json and plots.",
         ("config", "YAML config with `robot`, `simulate` (and `motion`)"),
-        _simulate,
+        handlers.run_simulate,
         options=(_TRAJECTORY,),
         plots=True,
         progress={
@@ -205,7 +80,7 @@ COMMANDS = (
         "tracking.interval over tracking.horizon nodes, on the plant and controller of the "
         "`simulate` section; write DIR/track.csv, DIR/track.json and plots.",
         ("config", "YAML config with `robot`, `task` (min_tracking), `tracking`"),
-        _track,
+        handlers.run_track,
         plots=True,
         progress={
             "desc": "track: re-plans",
@@ -220,7 +95,7 @@ COMMANDS = (
         "Run the base config of SWEEP.yaml with the varied keys set, case by case, on Dask; "
         "write DIR/sweep.db (SQLite, as cases finish), DIR/sweep.csv, plots.",
         ("sweep", "YAML sweep file (base, run, vary, sample, plots)"),
-        _sweep,
+        handlers.run_sweep,
         options=(
             (
                 ("--workers",),
@@ -248,7 +123,7 @@ COMMANDS = (
         "written in), DIR/identification.json and plots. Exit 1 where the logs do not excite "
         "what the `identify` section asks for.",
         ("config", "YAML config with a `robot` (and `motors`, `identify`) section: the prior"),
-        _identify,
+        handlers.run_identify,
         options=(
             (
                 ("--log",),
@@ -272,7 +147,7 @@ COMMANDS = (
         "Write the robot as MJCF: leg A in the tree up to the platform, legs B and C closed by "
         "connect equalities, motors on the phi10 joints.",
         ("config", _CONFIG),
-        _export,
+        handlers.run_export,
         options=(
             (
                 ("--plant",),
@@ -292,7 +167,7 @@ COMMANDS = (
         "(state, target samples and previous plan in, plan out; DAQP linked statically), "
         "tracker_driver.c and a Makefile that times one recorded re-plan.",
         ("config", _CONFIG),
-        _codegen,
+        handlers.run_codegen,
         options=(
             (
                 ("--tracker",),
@@ -308,7 +183,7 @@ COMMANDS = (
         "forward kinematics: every platform orientation for three motor angles",
         "Print every assembly mode (up to eight), the one reached from the home pose first.",
         ("config", _CONFIG),
-        _fk,
+        handlers.run_fk,
         options=((("--json",), {"action": "store_true", "help": "a JSON list of solutions"}),),
         one_of=(
             (
@@ -339,7 +214,7 @@ COMMANDS = (
         "the acceleration from rest, over camera-axis tilt, azimuth and roll; "
         "DIR/workspace.csv and polar maps.",
         ("config", _CONFIG),
-        _workspace,
+        handlers.run_workspace,
         options=(
             (
                 ("--tilt-max-deg",),
@@ -384,7 +259,7 @@ COMMANDS = (
         "A 3-D drawing (.png) at --pose-deg, or an animation (.gif, or .mp4 with ffmpeg) of "
         "--trajectory or the config's motion.",
         ("config", _CONFIG),
-        _animate,
+        handlers.run_animate,
         options=(
             (("--trajectory",), {"metavar": "CSV", "help": "a trajectory file to animate"}),
             (

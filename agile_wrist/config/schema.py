@@ -9,6 +9,7 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,33 @@ _MISSING = object()
 
 def _is_number(x: object) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+@dataclass(frozen=True)
+class _Range:
+    """The bounds of a number, in SI units, with the scale and unit the config writes it in
+    (degrees for a `_deg` key)."""
+
+    minimum: float | None = None
+    maximum: float | None = None
+    strict_min: bool = False
+    strict_max: bool = False
+    scale: float = 1.0
+    unit: str = ""
+
+    def violated_by(self, x: float) -> str | None:
+        """What was expected, where x (SI) breaks a bound; None where it does not."""
+        lo, hi = self.minimum, self.maximum
+        lo_bad = lo is not None and (x <= lo if self.strict_min else x < lo)
+        hi_bad = hi is not None and (x >= hi if self.strict_max else x > hi)
+        if not (lo_bad or hi_bad):
+            return None
+        parts = []
+        if lo is not None:
+            parts.append(f"{'>' if self.strict_min else '>='} {lo / self.scale:g}")
+        if hi is not None:
+            parts.append(f"{'<' if self.strict_max else '<='} {hi / self.scale:g}")
+        return f"a number {' and '.join(parts)}{self.unit}"
 
 
 class Section:
@@ -147,24 +175,18 @@ class Section:
         unit: str = "",
     ) -> float:
         value = self.raw(key, default)
-        return self._check_number(key, value, minimum, maximum, strict_min, strict_max, scale, unit)
+        return self._check_number(
+            key, value, _Range(minimum, maximum, strict_min, strict_max, scale, unit)
+        )
 
-    def _check_number(
-        self, key, value, minimum, maximum, strict_min, strict_max, scale, unit, shown=None
-    ):
-        shown = value if shown is None else shown
+    def _check_number(self, key, value, bounds: _Range):
+        """`value` as a float in SI units, within `bounds`, or the error naming `key`."""
         if not _is_number(value) or not math.isfinite(value):
-            raise self.error(key, f"a finite number{unit}", shown)
-        x = float(value) * scale
-        lo_bad = minimum is not None and (x <= minimum if strict_min else x < minimum)
-        hi_bad = maximum is not None and (x >= maximum if strict_max else x > maximum)
-        if lo_bad or hi_bad:
-            parts = []
-            if minimum is not None:
-                parts.append(f"{'>' if strict_min else '>='} {minimum / scale:g}")
-            if maximum is not None:
-                parts.append(f"{'<' if strict_max else '<='} {maximum / scale:g}")
-            raise self.error(key, f"a number {' and '.join(parts)}{unit}", value)
+            raise self.error(key, f"a finite number{bounds.unit}", value)
+        x = float(value) * bounds.scale
+        problem = bounds.violated_by(x)
+        if problem:
+            raise self.error(key, problem, value)
         return x
 
     def integer(
@@ -281,7 +303,8 @@ class Section:
         else:
             use, scale, unit, value = key, 1.0, " (radians)", self.raw(key)
         if n is None:
-            return self._check_number(use, value, minimum, maximum, strict, strict, scale, unit)
+            bounds = _Range(minimum, maximum, strict, strict, scale, unit)
+            return self._check_number(use, value, bounds)
         vec = self._check_vector(use, value, n, scale, unit)
         for x in vec:
             lo_bad = minimum is not None and (x <= minimum if strict else x < minimum)

@@ -213,38 +213,8 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
     goal = HOME if (tracking or excitation) and not sec.has("goal") else None
     if goal is None:
         goal = read_target(sec.section("goal", required=True), camera_axis)
-    via = []
-    if sec.has("via"):
-        raw = sec.raw("via")
-        if not isinstance(raw, list):
-            raise sec.error("via", "a list of targets", raw)
-        for i, item in enumerate(raw):
-            via.append(
-                read_target(
-                    Section(
-                        item,
-                        f"{sec.key_path('via')}[{i}]",
-                        line=sec.line_of("via"),
-                        source=sec.source,
-                    ),
-                    camera_axis,
-                )
-            )
-    duration, period, harmonics = None, None, 5
-    if excitation:
-        period = sec.number("period", minimum=0.0, strict_min=True, maximum=600.0, unit=" [s]")
-        harmonics = sec.integer("harmonics", 5, minimum=1, maximum=20)
-        duration = period
-    elif sec.has("duration"):
-        duration = sec.number("duration", minimum=0.0, strict_min=True, maximum=1e4, unit=" [s]")
-        if duration < 1e-6:
-            raise sec.error("duration", "a duration of at least 1e-6 s", duration)
-    elif objective is not Objective.MIN_TIME:
-        raise sec.missing(
-            "duration",
-            "a duration [s]",
-            f"objective {objective.value} optimises over a fixed duration",
-        )
+    via = _read_via(sec, camera_axis)
+    duration, period, harmonics = _read_timing(sec, objective)
     target, roll, weights = None, RollMode.FREE, TrackingWeights()
     if tracking:
         target = read_target_motion(sec.section("target", required=True), base_dir)
@@ -256,6 +226,67 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
     tilt_cone = sec.angle("tilt_cone", None, minimum=0.0, maximum=math.pi, strict=True)
     cone_axis = unit_vector(sec, "cone_axis", camera_axis)
     sec.finish()
+    _check_combinations(sec, tracking, path, via, rest)
+    return TaskConfig(
+        objective,
+        path,
+        start,
+        goal,
+        tuple(via),
+        duration,
+        camera_axis,
+        rest,
+        tilt_cone,
+        cone_axis,
+        target,
+        roll,
+        weights,
+        period,
+        harmonics,
+    )
+
+
+def _read_via(sec: Section, camera_axis) -> list[Target]:
+    """task.via: a list of targets, each read as a start or goal is."""
+    if not sec.has("via"):
+        return []
+    raw = sec.raw("via")
+    if not isinstance(raw, list):
+        raise sec.error("via", "a list of targets", raw)
+    return [
+        read_target(
+            Section(
+                item, f"{sec.key_path('via')}[{i}]", line=sec.line_of("via"), source=sec.source
+            ),
+            camera_axis,
+        )
+        for i, item in enumerate(raw)
+    ]
+
+
+def _read_timing(sec: Section, objective: Objective):
+    """(duration, period, harmonics): an excitation's period is its duration; every objective
+    but minimum time needs a duration."""
+    if objective is Objective.EXCITATION:
+        period = sec.number("period", minimum=0.0, strict_min=True, maximum=600.0, unit=" [s]")
+        harmonics = sec.integer("harmonics", 5, minimum=1, maximum=20)
+        return period, period, harmonics
+    if sec.has("duration"):
+        duration = sec.number("duration", minimum=0.0, strict_min=True, maximum=1e4, unit=" [s]")
+        if duration < 1e-6:
+            raise sec.error("duration", "a duration of at least 1e-6 s", duration)
+        return duration, None, 5
+    if objective is not Objective.MIN_TIME:
+        raise sec.missing(
+            "duration",
+            "a duration [s]",
+            f"objective {objective.value} optimises over a fixed duration",
+        )
+    return None, None, 5
+
+
+def _check_combinations(sec: Section, tracking: bool, path: PathKind, via, rest: bool) -> None:
+    """Keys valid alone that do not go together."""
     if tracking and path is PathKind.GEODESIC:
         raise sec.error(
             "path",
@@ -277,23 +308,6 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
             rest,
             message="a geodesic path starts and ends at rest (rest: true)",
         )
-    return TaskConfig(
-        objective,
-        path,
-        start,
-        goal,
-        tuple(via),
-        duration,
-        camera_axis,
-        rest,
-        tilt_cone,
-        cone_axis,
-        target,
-        roll,
-        weights,
-        period,
-        harmonics,
-    )
 
 
 def read_weights(sec: Section | None) -> TrackingWeights:

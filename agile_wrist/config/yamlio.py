@@ -105,6 +105,27 @@ _LineLoader.add_implicit_resolver(
 def load_yaml(path: str | Path) -> LineDict:
     """Read a YAML file into LineDicts. Raises ConfigError naming the file and `line N`."""
     path = Path(path)
+    data = _parse(_read_text(path), str(path))
+    if data is None:
+        data = LineDict()
+    if not isinstance(data, dict):
+        looks = ""
+        if isinstance(data, str) and "," in data.splitlines()[0] if data else False:
+            looks = ": this looks like a CSV table, not a YAML config"
+        raise ConfigError(
+            "(top level)",
+            "a mapping of sections such as 'robot:'",
+            type(data).__name__,
+            1,
+            source=str(path),
+            message=f"expected a mapping of sections such as 'robot:', got a "
+            f"{type(data).__name__}{looks}",
+        )
+    return data
+
+
+def _read_text(path: Path) -> str:
+    """The file's text, at most MAX_BYTES of it."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -124,38 +145,48 @@ def load_yaml(path: str | Path) -> LineDict:
             message=f"{len(text) / 1e6:.3g} MB is more than a config should hold "
             f"(at most {MAX_BYTES // 1_000_000} MB; put long tables in CSV files)",
         )
+    return text
+
+
+def _compose(text: str):
+    """The document built from `text`, refused where its aliases expand past MAX_EXPANDED."""
+    loader = _LineLoader(text)
     try:
-        loader = _LineLoader(text)
-        try:
-            node = loader.get_single_node()
-            if node is not None and _expanded_size(node, {}) > MAX_EXPANDED:
-                raise ConfigError(
-                    "YAML",
-                    f"at most {MAX_EXPANDED} nodes",
-                    None,
-                    node.start_mark.line + 1,
-                    message=f"the document expands to more than {MAX_EXPANDED} nodes through "
-                    "its aliases (&anchor / *alias): refused",
-                )
-            data = loader.construct_document(node) if node is not None else None
-        finally:
-            loader.dispose()
+        node = loader.get_single_node()
+        if node is not None and _expanded_size(node, {}) > MAX_EXPANDED:
+            raise ConfigError(
+                "YAML",
+                f"at most {MAX_EXPANDED} nodes",
+                None,
+                node.start_mark.line + 1,
+                message=f"the document expands to more than {MAX_EXPANDED} nodes through "
+                "its aliases (&anchor / *alias): refused",
+            )
+        return loader.construct_document(node) if node is not None else None
+    finally:
+        loader.dispose()
+
+
+def _parse(text: str, source: str):
+    """The YAML document of `text`, every failure a ConfigError naming `source` and a line."""
+    try:
+        return _compose(text)
     except RecursionError:
         raise ConfigError(
             "YAML",
             "a document nested less deeply",
             None,
-            source=str(path),
+            source=source,
             message="nested too deeply to read",
         ) from None
     except ConfigError as exc:
-        exc.source = str(path)
+        exc.source = source
         raise ConfigError(
             exc.path,
             exc.expected,
             None,
             exc.line,
-            source=str(path),
+            source=source,
             message=str(exc).split(": ", 1)[1],
         ) from None
     except yaml.MarkedYAMLError as exc:
@@ -167,29 +198,13 @@ def load_yaml(path: str | Path) -> LineDict:
             "well-formed YAML",
             None,
             line,
-            source=str(path),
+            source=source,
             message=f"malformed YAML: {problem}",
         ) from None
     except yaml.YAMLError as exc:
         raise ConfigError(
-            "YAML", "well-formed YAML", None, source=str(path), message=f"malformed YAML: {exc}"
+            "YAML", "well-formed YAML", None, source=source, message=f"malformed YAML: {exc}"
         ) from None
-    if data is None:
-        data = LineDict()
-    if not isinstance(data, dict):
-        looks = ""
-        if isinstance(data, str) and "," in data.splitlines()[0] if data else False:
-            looks = ": this looks like a CSV table, not a YAML config"
-        raise ConfigError(
-            "(top level)",
-            "a mapping of sections such as 'robot:'",
-            type(data).__name__,
-            1,
-            source=str(path),
-            message=f"expected a mapping of sections such as 'robot:', got a "
-            f"{type(data).__name__}{looks}",
-        )
-    return data
 
 
 def merge_over(base: dict | None, over: dict) -> LineDict:

@@ -123,16 +123,31 @@ def _solve_columns(z1, z2, z3, rhs):
     return (rows @ rhs) / det, det
 
 
-def leg_kinematics(c1, c2, c3, beta, gamma, elbow, a, omega_p, eps_p) -> LegKinematics:
-    """Positions, rates and accelerations of one leg for a platform motion (base coordinates).
+@dataclass(frozen=True)
+class LegGeometry:
+    """One leg as built: its constant rotations c1, c2, c3 (frames.leg_constants), the arcs
+    beta, gamma of its links [rad] and its working mode (elbow +1 or -1)."""
+
+    c1: ca.DM
+    c2: ca.DM
+    c3: ca.DM
+    beta: float
+    gamma: float
+    elbow: int
+
+
+def leg_kinematics(leg: LegGeometry, a, omega_p, eps_p) -> LegKinematics:
+    """Positions, rates and accelerations of one leg for a platform motion (base coordinates):
+    the platform's rotation `a`, angular velocity omega_p and acceleration eps_p.
 
     Rates from the connectivity relations (10): z1 w10 + z2 w21 + z3 w32 = omega_platform.
     Accelerations from (13), its time derivative:
     [z1 z2 z3] eps = eps_platform - w21 (w10 z1 x z2) - w32 ((w10 z1 + w21 z2) x z3),
     since each axis z_k turns with the body before it.
     """
+    c1, c2, c3 = leg.c1, leg.c2, leg.c3
     phi10, phi21, phi32, reach, a10, a21, a32 = leg_inverse_kinematics(
-        c1, c2, c3, beta, gamma, elbow, a
+        c1, c2, c3, leg.beta, leg.gamma, leg.elbow, a
     )
     a20 = a21 @ a10
     a30 = a32 @ a20

@@ -20,7 +20,13 @@ from ..errors import MotionError
 from . import frames
 from .dynamics import energies, motor_torques
 from .inertia import RobotBodies, robot_bodies
-from .kinematics import inverse_3x3_rows, leg_kinematics, platform_motion, wrist_jacobian
+from .kinematics import (
+    LegGeometry,
+    inverse_3x3_rows,
+    leg_kinematics,
+    platform_motion,
+    wrist_jacobian,
+)
 from .singularity import inverse_condition_numbers
 from .trajectory import Trajectory
 
@@ -85,7 +91,8 @@ class Model:
         legs, link_data = [], []
         for leg, links in zip(r.legs, self.bodies.links, strict=True):
             c1, c2, c3 = frames.leg_constants(r.theta, r.delta, r.beta, r.gamma, leg.azimuth)
-            legs.append(leg_kinematics(c1, c2, c3, r.beta, r.gamma, leg.elbow, a, omega_p, eps_p))
+            geometry = LegGeometry(c1, c2, c3, r.beta, r.gamma, leg.elbow)
+            legs.append(leg_kinematics(geometry, a, omega_p, eps_p))
             link_data.append(
                 [(ca.DM(b.inertia_about_origin()), ca.DM(b.first_moment())) for b in links]
             )

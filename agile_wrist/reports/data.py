@@ -80,7 +80,7 @@ def _num(x):
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class MotorReport:
     name: str
     motor: str | None
@@ -217,14 +217,7 @@ def build_report(
     t = traj.t
     rate = ratings(motors, limits)
     dw = traj.ddphi[:, 0::3]
-    shaft = [
-        MotorLaw.of_motor(entry).shaft(traj.tau[:, i], traj.motor_speed[:, i], dw[:, i])
-        if entry is not None
-        else (traj.tau[:, i].copy(), traj.motor_speed[:, i].copy())
-        for i, entry in enumerate(motors.entries)
-    ]
-    torque = np.column_stack([s[0] for s in shaft])
-    speed = np.column_stack([s[1] for s in shaft])
+    torque, speed = _shaft_side(traj, motors, dw)
     usage = LimitSet.of(
         torque=rate.peak_torque,
         speed=rate.max_speed,
@@ -233,44 +226,10 @@ def build_report(
         min_conditioning=limits.min_conditioning,
     ).series(torque, speed, traj.singularity_margin)
     by_key = {series.key: series for series in usage}
-    out = []
-    for i, leg in enumerate(LEG_NAMES):
-        entry = motors.entries[i]
-        a_t = np.abs(torque[:, i])
-        k = int(np.argmax(a_t))
-        violations, margins = [], {}
-        for kind, label in _LIMIT_LABELS.items():
-            series = by_key.get(f"{kind}_{leg}")
-            if series is not None:
-                violations += violation_intervals(t, series.usage, series.value, label, series.unit)
-                margins[kind] = _pct(1 - series.max_usage)
-        torque_rms, rated = float(rms(t, torque[:, i])), rate.rated_torque[i]
-        rms_exceeded = False
-        if np.isfinite(rated):
-            margins["rms"] = _pct(1 - torque_rms / rated)
-            rms_exceeded = torque_rms > rated
-        violations.sort(key=lambda v: v.t_start)
-        out.append(
-            MotorReport(
-                leg,
-                entry.name if entry is not None else None,
-                torque[:, i],
-                speed[:, i],
-                float(a_t[k]),
-                float(t[k]),
-                torque_rms,
-                float(np.abs(speed[:, i]).max()),
-                _num(rate.peak_torque[i]),
-                _num(rate.max_speed[i]),
-                _num(rated),
-                _num(rate.stall_torque[i]),
-                _num(rate.no_load_speed[i]),
-                entry.gear_ratio if entry is not None else 1.0,
-                margins,
-                violations,
-                rms_exceeded,
-            )
-        )
+    out = [
+        _motor_report(i, t, torque[:, i], speed[:, i], motors.entries[i], rate, by_key)
+        for i in range(len(LEG_NAMES))
+    ]
     sing = by_key.get(SingularityMargin.key)
     sing_violations = (
         [] if sing is None else violation_intervals(t, sing.usage, sing.value, "singularity margin")
@@ -301,6 +260,56 @@ def build_report(
         closure,
         usage,
         findings=findings,
+    )
+
+
+def _shaft_side(traj: Trajectory, motors: MotorSet, dw):
+    """(torque, speed) (N, 3) each motor delivers at its shaft (model.motors.MotorLaw), the
+    joint side where a leg has no motor data."""
+    shaft = [
+        MotorLaw.of_motor(entry).shaft(traj.tau[:, i], traj.motor_speed[:, i], dw[:, i])
+        if entry is not None
+        else (traj.tau[:, i].copy(), traj.motor_speed[:, i].copy())
+        for i, entry in enumerate(motors.entries)
+    ]
+    return np.column_stack([s[0] for s in shaft]), np.column_stack([s[1] for s in shaft])
+
+
+def _motor_report(i: int, t, torque, speed, entry, rate, by_key) -> MotorReport:
+    """Motor i's peaks, RMS against its rating, margins and violation intervals."""
+    leg = LEG_NAMES[i]
+    a_t = np.abs(torque)
+    k = int(np.argmax(a_t))
+    violations, margins = [], {}
+    for kind, label in _LIMIT_LABELS.items():
+        series = by_key.get(f"{kind}_{leg}")
+        if series is not None:
+            violations += violation_intervals(t, series.usage, series.value, label, series.unit)
+            margins[kind] = _pct(1 - series.max_usage)
+    torque_rms, rated = float(rms(t, torque)), rate.rated_torque[i]
+    rms_exceeded = False
+    if np.isfinite(rated):
+        margins["rms"] = _pct(1 - torque_rms / rated)
+        rms_exceeded = torque_rms > rated
+    violations.sort(key=lambda v: v.t_start)
+    return MotorReport(
+        name=leg,
+        motor=entry.name if entry is not None else None,
+        torque=torque,
+        speed=speed,
+        peak_torque=float(a_t[k]),
+        peak_torque_time=float(t[k]),
+        rms_torque=torque_rms,
+        peak_speed=float(np.abs(speed).max()),
+        torque_limit=_num(rate.peak_torque[i]),
+        speed_limit=_num(rate.max_speed[i]),
+        rated_torque=_num(rated),
+        stall_torque=_num(rate.stall_torque[i]),
+        no_load_speed=_num(rate.no_load_speed[i]),
+        gear_ratio=entry.gear_ratio if entry is not None else 1.0,
+        margins=margins,
+        violations=violations,
+        rms_exceeded=rms_exceeded,
     )
 
 

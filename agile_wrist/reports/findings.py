@@ -118,8 +118,6 @@ def _gear_sentence(motor: Motor | None, m10, w10, dw10, t) -> str:
 def motor_findings(m, motor: Motor | None, m10, w10, dw10, t) -> list[Finding]:
     """The findings of one motor report `m` (a MotorReport), with `motor` its entry (None
     without motor data) and (m10, w10, dw10) the joint motion behind it."""
-    out = []
-    subject = f"motor {m.name}"
     if motor is not None:  # the ratings the report checked (the limits section's fill gaps)
         motor = replace(
             motor,
@@ -140,85 +138,98 @@ def motor_findings(m, motor: Motor | None, m10, w10, dw10, t) -> list[Finding]:
     by_limit: dict[str, list] = {}
     for v in m.violations:
         by_limit.setdefault(v.limit, []).append(v)
-    if "peak torque" in by_limit:
-        vs = by_limit["peak torque"]
-        out.append(
-            Finding(
-                "peak torque",
-                subject,
-                _intervals_text(vs),
-                m.peak_torque,
-                m.torque_limit,
-                "N m",
-                f"peak |torque| {m.peak_torque:.4g} N m at t = {m.peak_torque_time:.4g} s, "
-                f"{100 * m.peak_torque / m.torque_limit:.4g} % of the limit",
-                f"A peak rating of at least {m.peak_torque:.4g} N m would pass." + gear_text(),
-            )
-        )
-    if "speed" in by_limit:
-        vs = by_limit["speed"]
-        out.append(
-            Finding(
-                "speed",
-                subject,
-                _intervals_text(vs),
-                m.peak_speed,
-                m.speed_limit,
-                "rad/s",
-                f"peak |speed| {m.peak_speed:.4g} rad/s, "
-                f"{100 * m.peak_speed / m.speed_limit:.4g} % of the limit",
-                f"A speed rating of at least {m.peak_speed:.4g} rad/s would pass." + gear_text(),
-            )
-        )
-    if "torque-speed envelope" in by_limit:
-        vs = by_limit["torque-speed envelope"]
-        stall, no_load = m.stall_torque, m.no_load_speed
-        use = np.abs(m.torque) / stall + np.abs(m.speed) / no_load
-        outside = np.flatnonzero(use > 1.0)
-        k = int(np.argmax(use))
-        detail = (
-            f"{outside.size} of {use.size} operating points outside; worst at t = {t[k]:.4g} s: "
-            f"torque {m.torque[k]:.4g} N m at speed {m.speed[k]:.4g} rad/s "
-            f"({100 * use[k]:.4g} % of the envelope)"
-        )
-        a_w = np.abs(m.speed)
-        if a_w.max() >= no_load:
-            fix = (
-                f"The speed reaches the no-load speed {no_load:.4g} rad/s, so no stall torque "
-                f"helps: a no-load speed above {a_w.max():.4g} rad/s is needed."
-            )
-        else:
-            need = float(np.max(np.abs(m.torque) / (1.0 - a_w / no_load)))
-            fix = f"A stall torque of at least {need:.4g} N m (same no-load speed) would pass."
-        out.append(
-            Finding(
-                "torque-speed envelope",
-                subject,
-                _intervals_text(vs),
-                float(use[k]),
-                1.0,
-                "usage",
-                detail,
-                fix + gear_text(),
-            )
-        )
+    out = []
+    for limit, finding in _FINDINGS.items():
+        if limit in by_limit:
+            out.append(finding(m, _intervals_text(by_limit[limit]), t, gear_text))
     if m.rms_exceeded:
-        share = (m.rms_torque / m.rated_torque) ** 2
-        out.append(
-            Finding(
-                "RMS torque",
-                subject,
-                "the whole motion",
-                m.rms_torque,
-                m.rated_torque,
-                "N m",
-                f"RMS {m.rms_torque:.4g} N m against a continuous rating of "
-                f"{m.rated_torque:.4g} N m: {100 * share:.4g} % of the heat budget "
-                f"(heat goes as torque squared)",
-                f"A continuous rating of at least {m.rms_torque:.4g} N m would pass." + gear_text(),
-            )
-        )
+        out.append(_rms_finding(m, gear_text))
     return out
+
+
+def _peak_torque_finding(m, when: str, t, gear_text) -> Finding:
+    return Finding(
+        "peak torque",
+        f"motor {m.name}",
+        when,
+        m.peak_torque,
+        m.torque_limit,
+        "N m",
+        f"peak |torque| {m.peak_torque:.4g} N m at t = {m.peak_torque_time:.4g} s, "
+        f"{100 * m.peak_torque / m.torque_limit:.4g} % of the limit",
+        f"A peak rating of at least {m.peak_torque:.4g} N m would pass." + gear_text(),
+    )
+
+
+def _speed_finding(m, when: str, t, gear_text) -> Finding:
+    return Finding(
+        "speed",
+        f"motor {m.name}",
+        when,
+        m.peak_speed,
+        m.speed_limit,
+        "rad/s",
+        f"peak |speed| {m.peak_speed:.4g} rad/s, "
+        f"{100 * m.peak_speed / m.speed_limit:.4g} % of the limit",
+        f"A speed rating of at least {m.peak_speed:.4g} rad/s would pass." + gear_text(),
+    )
+
+
+def _envelope_finding(m, when: str, t, gear_text) -> Finding:
+    """The worst operating point outside the envelope, and the stall torque (or no-load
+    speed) that would take every point inside."""
+    stall, no_load = m.stall_torque, m.no_load_speed
+    use = np.abs(m.torque) / stall + np.abs(m.speed) / no_load
+    outside = np.flatnonzero(use > 1.0)
+    k = int(np.argmax(use))
+    detail = (
+        f"{outside.size} of {use.size} operating points outside; worst at t = {t[k]:.4g} s: "
+        f"torque {m.torque[k]:.4g} N m at speed {m.speed[k]:.4g} rad/s "
+        f"({100 * use[k]:.4g} % of the envelope)"
+    )
+    a_w = np.abs(m.speed)
+    if a_w.max() >= no_load:
+        fix = (
+            f"The speed reaches the no-load speed {no_load:.4g} rad/s, so no stall torque "
+            f"helps: a no-load speed above {a_w.max():.4g} rad/s is needed."
+        )
+    else:
+        need = float(np.max(np.abs(m.torque) / (1.0 - a_w / no_load)))
+        fix = f"A stall torque of at least {need:.4g} N m (same no-load speed) would pass."
+    return Finding(
+        "torque-speed envelope",
+        f"motor {m.name}",
+        when,
+        float(use[k]),
+        1.0,
+        "usage",
+        detail,
+        fix + gear_text(),
+    )
+
+
+def _rms_finding(m, gear_text) -> Finding:
+    share = (m.rms_torque / m.rated_torque) ** 2
+    return Finding(
+        "RMS torque",
+        f"motor {m.name}",
+        "the whole motion",
+        m.rms_torque,
+        m.rated_torque,
+        "N m",
+        f"RMS {m.rms_torque:.4g} N m against a continuous rating of "
+        f"{m.rated_torque:.4g} N m: {100 * share:.4g} % of the heat budget "
+        f"(heat goes as torque squared)",
+        f"A continuous rating of at least {m.rms_torque:.4g} N m would pass." + gear_text(),
+    )
+
+
+# the findings of the limits a violation interval can break, in the report's order
+_FINDINGS = {
+    "peak torque": _peak_torque_finding,
+    "speed": _speed_finding,
+    "torque-speed envelope": _envelope_finding,
+}
 
 
 def singularity_findings(violations, margin_limit: float) -> list[Finding]:

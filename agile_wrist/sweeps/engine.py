@@ -8,6 +8,8 @@ import logging
 import os
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..config import Plot, SweepSpec, load_yaml, parse_config, read_sweep
@@ -115,8 +117,6 @@ def sweep(
     finish, then DIR/sweep.csv. `case` must be importable on the workers (a module-level
     function) and return the case's row. `progress(done, failed, total, elapsed)` is told
     each finished case. Ctrl-C keeps every finished row."""
-    from distributed import Client, LocalCluster, as_completed
-
     spec = spec if isinstance(spec, SweepSpec) else read_sweep(spec)
     base = load_yaml(spec.base)
     check_keys(spec, base)
@@ -129,35 +129,74 @@ def sweep(
             str(out),
             message=f"{db} exists: give --resume to continue that sweep, or another --out",
         )
+    own_client = client is None
     if client is None and scheduler:
         client = connect(scheduler)  # before anything is written
-        own_client = True
-    else:
-        own_client = client is None
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        if own_client and client is not None:
-            client.close()
-        raise cannot_create(out, exc) from None
     cases = spec.cases()
     try:
-        store = CaseStore(db, list(spec.vary), spec.metrics, identity(spec, base))
+        store = _open_journal(spec, base, out)
     except ConfigError:
         if own_client and client is not None:
             client.close()
         raise
     done = store.done()
     todo = [(i, c) for i, c in enumerate(cases) if i not in done]
-    cluster = None
+    start = time.perf_counter()
+    interrupted, ran, n_workers = False, 0, 0
+    try:
+        with _quiet_logs(), _client(client, own_client, workers, bool(todo)) as client:
+            n_workers = len(client.scheduler_info()["workers"]) if client is not None else 0
+            if todo:
+                journal = _Journal(store, len(done), len(cases), start, progress)
+                _run(client, case, spec, base, todo, journal)
+                ran = journal.ran
+    except KeyboardInterrupt:
+        interrupted = True
+    rows = store.rows()
+    store.close()
+    elapsed = time.perf_counter() - start
+    result = SweepResult(
+        spec, rows, len(cases), ran, interrupted, elapsed, n_workers if todo else 0
+    )
+    for i, plot in enumerate(spec.plots):
+        if plot.value is None:
+            result.fronts[i] = pareto([r for r in rows if r["status"] == "ok"], plot.x, plot.y)
+    _write_outputs(result, out)
+    return result
+
+
+def _open_journal(spec: SweepSpec, base: dict, out: Path) -> CaseStore:
+    """The folder and its journal DIR/sweep.db (new, or the same sweep's to resume)."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise cannot_create(out, exc) from None
+    return CaseStore(out / "sweep.db", list(spec.vary), spec.metrics, identity(spec, base))
+
+
+@contextmanager
+def _quiet_logs():
+    """Dask's, tornado's and bokeh's loggers at WARNING while the sweep runs."""
     quiet = {name: logging.getLogger(name) for name in ("distributed", "tornado", "bokeh")}
     levels = {name: log.level for name, log in quiet.items()}
     for log in quiet.values():
         log.setLevel(logging.WARNING)
-    start = time.perf_counter()
-    interrupted, ran, failed = False, 0, 0
     try:
-        if client is None and todo:
+        yield
+    finally:
+        for name, log in quiet.items():
+            log.setLevel(levels[name])
+
+
+@contextmanager
+def _client(client, own_client: bool, workers: int | None, needed: bool):
+    """The client to submit to: the given one, or (where cases are left to run) one of a
+    LocalCluster of single-threaded worker processes; closed after where it is ours."""
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    try:
+        if client is None and needed:
             cluster = LocalCluster(
                 n_workers=workers or os.cpu_count() or 1,
                 threads_per_worker=1,
@@ -166,68 +205,70 @@ def sweep(
                 silence_logs=logging.WARNING,
             )
             client = Client(cluster)
-        n_workers = len(client.scheduler_info()["workers"]) if client is not None else 0
-        if todo:
-            # a key of its own (hash=False): two sweeps of one base on one client must not share
-            # the scattered data, or releasing the first one cancels the second one's cases
-            base_future = client.scatter(base, broadcast=True, hash=False)
-            futures = [
-                client.submit(
-                    case,
-                    i,
-                    values,
-                    base_future,
-                    str(spec.base),
-                    spec.run.value,
-                    key=f"case-{spec.run.value}-{i}-{os.getpid()}-{start}",
-                    retries=spec.retries,
-                    pure=False,
-                )
-                for i, values in todo
-            ]
-            by_key = {f.key: (i, values) for f, (i, values) in zip(futures, todo, strict=True)}
-            for future in as_completed(futures):
-                i, values = by_key[future.key]
-                try:
-                    row = future.result()
-                except Exception as exc:  # the case's worker died more often than allowed
-                    row = {
-                        "case_id": i,
-                        **values,
-                        "status": "error",
-                        "message": f"{type(exc).__name__}: {exc}"[:2000],
-                    }
-                if row["status"] in ("bad_input", "error"):
-                    failed += 1
-                store.add(row)
-                ran += 1
-                if progress is not None:
-                    progress(len(done) + ran, failed, len(cases), time.perf_counter() - start)
-    except KeyboardInterrupt:
-        interrupted = True
+        yield client
     finally:
         if own_client and client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
-        for name, log in quiet.items():
-            log.setLevel(levels[name])
-    rows = store.rows()
-    store.close()
-    result = SweepResult(
-        spec,
-        rows,
-        len(cases),
-        ran,
-        interrupted,
-        time.perf_counter() - start,
-        n_workers if todo else 0,
-    )
-    for i, plot in enumerate(spec.plots):
-        if plot.value is None:
-            result.fronts[i] = pareto([r for r in rows if r["status"] == "ok"], plot.x, plot.y)
-    _write_outputs(result, out)
-    return result
+
+
+@dataclass
+class _Journal:
+    """Rows into the journal as cases finish, with the count and the progress callback."""
+
+    store: CaseStore
+    done_before: int
+    total: int
+    start: float
+    progress: Callable[[int, int, int, float], None] | None
+    ran: int = 0
+    failed: int = 0
+
+    def add(self, row: dict) -> None:
+        if row["status"] in ("bad_input", "error"):
+            self.failed += 1
+        self.store.add(row)
+        self.ran += 1
+        if self.progress is not None:
+            elapsed = time.perf_counter() - self.start
+            self.progress(self.done_before + self.ran, self.failed, self.total, elapsed)
+
+
+def _run(client, case, spec: SweepSpec, base: dict, todo, journal: _Journal) -> None:
+    """Submit every case left to do, and journal each row as its case finishes."""
+    from distributed import as_completed
+
+    # a key of its own (hash=False): two sweeps of one base on one client must not share
+    # the scattered data, or releasing the first one cancels the second one's cases
+    base_future = client.scatter(base, broadcast=True, hash=False)
+    futures = [
+        client.submit(
+            case,
+            i,
+            values,
+            base_future,
+            str(spec.base),
+            spec.run.value,
+            key=f"case-{spec.run.value}-{i}-{os.getpid()}-{journal.start}",
+            retries=spec.retries,
+            pure=False,
+        )
+        for i, values in todo
+    ]
+    by_key = {f.key: (i, values) for f, (i, values) in zip(futures, todo, strict=True)}
+    for future in as_completed(futures):
+        i, values = by_key[future.key]
+        try:
+            row = future.result()
+        except Exception as exc:  # the case's worker died more often than allowed
+            row = {
+                "case_id": i,
+                **values,
+                "status": "error",
+                "message": f"{type(exc).__name__}: {exc}"[:2000],
+            }
+        journal.add(row)
 
 
 def _write_outputs(result: SweepResult, out: Path) -> None:

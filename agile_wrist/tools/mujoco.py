@@ -21,6 +21,7 @@ Geoms only draw the wrist (no mass, no contacts).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -81,67 +82,80 @@ def _arc(start: np.ndarray, end: np.ndarray, radius: float, pieces: int = 4) -> 
     ]
 
 
-def mjcf(
-    robot: RobotConfig,
-    limits: LimitsConfig | None = None,
-    motors: MotorSet | None = None,
-    *,
-    timestep: float = DEFAULT_TIMESTEP,
-    camera_axis=(0.0, 0.0, 1.0),
-    name: str = "agile_wrist",
-) -> str:
-    """The MJCF text of `robot` (see the module docstring)."""
-    bodies = robot_bodies(robot)
-    r = robot.radius
-    sb, cb = math.sin(robot.beta), math.cos(robot.beta)
-    sg, cg = math.sin(robot.gamma), math.cos(robot.gamma)
-    z2_in_1 = np.array([-sb, 0.0, cb])
-    z3_in_2 = np.array([sg, 0.0, cg])
-    e3 = np.array([0.0, 0.0, 1.0])
-    homes = []
-    for leg in robot.legs:
-        c1, c2, c3 = (
-            np.asarray(c, float)
-            for c in leg_constants(robot.theta, robot.delta, robot.beta, robot.gamma, leg.azimuth)
-        )
-        homes.append((c1, c2 @ c1, c3 @ c2 @ c1))  # a10, a20, a30 at home
-    motor_entries = motors.entries if motors is not None else (None, None, None)
+@dataclass(frozen=True)
+class _Tree:
+    """What the body tree is written from: the robot, its bodies, each leg's link frames at
+    home (a10, a20, a30 as numpy) and motor entries."""
 
-    def motor_joint(i, leg_name):
-        extra = ""
-        entry = motor_entries[i]
-        if entry is not None:
-            law = MotorLaw.of_motor(entry)
-            extra = (
-                f' armature="{_num(law.armature)}"'
-                f' damping="{_num(law.damping)}"'
-                f' frictionloss="{_num(law.frictionloss)}"'
+    robot: RobotConfig
+    bodies: object
+    homes: list
+    motors: tuple
+
+    @classmethod
+    def of(cls, robot: RobotConfig, motors: MotorSet | None) -> _Tree:
+        homes = []
+        for leg in robot.legs:
+            c1, c2, c3 = (
+                np.asarray(c, float)
+                for c in leg_constants(
+                    robot.theta, robot.delta, robot.beta, robot.gamma, leg.azimuth
+                )
             )
-        return f'<joint name="phi10_{leg_name}" type="hinge" axis="0 0 1"{extra}/>'
+            homes.append((c1, c2 @ c1, c3 @ c2 @ c1))  # a10, a20, a30 at home
+        entries = tuple(motors.entries) if motors is not None else (None, None, None)
+        return cls(robot, robot_bodies(robot), homes, entries)
 
-    def leg_bodies(i, indent, inner):
-        leg = LEG_NAMES[i]
-        a10, a20, _ = homes[i]
-        prox, dist = bodies.links[i]
-        pad = " " * indent
-        lines = [
-            f'{pad}<body name="proximal_{leg}" xyaxes="{_xyaxes(a10.T)}">',
-            f"{pad}  {motor_joint(i, leg)}",
-            f"{pad}  {_inertial(prox)}",
-            *(f"{pad}  {g}" for g in _arc(e3, z2_in_1, r)),
-            f'{pad}  <body name="distal_{leg}" xyaxes="{_xyaxes(a10 @ a20.T)}">',
-            f'{pad}    <joint name="phi21_{leg}" type="hinge" axis="0 0 1"/>',
-            f"{pad}    {_inertial(dist)}",
-            *(f"{pad}    {g}" for g in _arc(e3, z3_in_2, r)),
-            *inner,
-            f"{pad}  </body>",
-            f"{pad}</body>",
-        ]
-        return lines
+    @property
+    def z2_in_1(self) -> np.ndarray:
+        return np.array([-math.sin(self.robot.beta), 0.0, math.cos(self.robot.beta)])
 
-    # platform in the tree of leg A: its frame is the base frame at home
-    a20_a, a30_a = homes[0][1], homes[0][2]
-    corners = [r * h[2][2] for h in homes]  # r z3 of each leg at home (platform coordinates)
+    @property
+    def z3_in_2(self) -> np.ndarray:
+        return np.array([math.sin(self.robot.gamma), 0.0, math.cos(self.robot.gamma)])
+
+
+def _motor_joint(entry, leg: str) -> str:
+    """The motor's hinge, with the rotor inertia and friction of its MotorLaw."""
+    extra = ""
+    if entry is not None:
+        law = MotorLaw.of_motor(entry)
+        extra = (
+            f' armature="{_num(law.armature)}"'
+            f' damping="{_num(law.damping)}"'
+            f' frictionloss="{_num(law.frictionloss)}"'
+        )
+    return f'<joint name="phi10_{leg}" type="hinge" axis="0 0 1"{extra}/>'
+
+
+def _leg_bodies(tree: _Tree, i: int, indent: int, inner: list[str]) -> list[str]:
+    """Leg i's proximal and distal bodies, `inner` (the platform, in leg A) inside."""
+    leg = LEG_NAMES[i]
+    a10, a20, _ = tree.homes[i]
+    prox, dist = tree.bodies.links[i]
+    r, e3 = tree.robot.radius, np.array([0.0, 0.0, 1.0])
+    pad = " " * indent
+    return [
+        f'{pad}<body name="proximal_{leg}" xyaxes="{_xyaxes(a10.T)}">',
+        f"{pad}  {_motor_joint(tree.motors[i], leg)}",
+        f"{pad}  {_inertial(prox)}",
+        *(f"{pad}  {g}" for g in _arc(e3, tree.z2_in_1, r)),
+        f'{pad}  <body name="distal_{leg}" xyaxes="{_xyaxes(a10 @ a20.T)}">',
+        f'{pad}    <joint name="phi21_{leg}" type="hinge" axis="0 0 1"/>',
+        f"{pad}    {_inertial(dist)}",
+        *(f"{pad}    {g}" for g in _arc(e3, tree.z3_in_2, r)),
+        *inner,
+        f"{pad}  </body>",
+        f"{pad}</body>",
+    ]
+
+
+def _platform(tree: _Tree, camera_axis) -> list[str]:
+    """The platform (and payload) in the tree of leg A: its frame is the base frame at
+    home; a triangle between the legs' joints and the camera axis as a rod."""
+    r, bodies = tree.robot.radius, tree.bodies
+    a20_a, a30_a = tree.homes[0][1], tree.homes[0][2]
+    corners = [r * h[2][2] for h in tree.homes]  # r z3 of each leg at home
     cam = np.asarray(camera_axis, float) / np.linalg.norm(camera_axis)
     platform = [
         f'      <body name="platform" xyaxes="{_xyaxes(a20_a)}">',
@@ -162,20 +176,37 @@ def mjcf(
             "        </body>",
         ]
     platform.append("      </body>")
+    return platform
 
-    limits = limits or LimitsConfig()
-    actuators = []
+
+def _actuators(limits: LimitsConfig) -> list[str]:
+    """One torque motor per leg, its control range the torque limit where one is given."""
+    out = []
     for i, leg in enumerate(LEG_NAMES):
         if limits.torque is not None:
             lim = _num(limits.torque[i])
             rng = f' ctrllimited="true" ctrlrange="-{lim} {lim}"'
         else:
             rng = ' ctrllimited="false"'
-        actuators.append(f'    <motor name="motor_{leg}" joint="phi10_{leg}" gear="1"{rng}/>')
+        out.append(f'    <motor name="motor_{leg}" joint="phi10_{leg}" gear="1"{rng}/>')
+    return out
+
+
+def mjcf(
+    robot: RobotConfig,
+    limits: LimitsConfig | None = None,
+    motors: MotorSet | None = None,
+    *,
+    timestep: float = DEFAULT_TIMESTEP,
+    camera_axis=(0.0, 0.0, 1.0),
+    name: str = "agile_wrist",
+) -> str:
+    """The MJCF text of `robot` (see the module docstring)."""
+    tree = _Tree.of(robot, motors)
     solref, solimp = _vec(CONNECT_SOLREF), _vec(CONNECT_SOLIMP)
     equality = [
         f'    <connect name="close_{leg}" body1="distal_{leg}" body2="platform" '
-        f'anchor="{_vec(r * z3_in_2)}" solref="{solref}" solimp="{solimp}"/>'
+        f'anchor="{_vec(robot.radius * tree.z3_in_2)}" solref="{solref}" solimp="{solimp}"/>'
         for leg in LEG_NAMES[1:]
     ]
     lines = [
@@ -194,15 +225,15 @@ def mjcf(
         "  </asset>",
         "  <worldbody>",
         '    <light pos="0 0 1" dir="0 0 -1"/>',
-        *leg_bodies(0, 4, platform),
-        *leg_bodies(1, 4, []),
-        *leg_bodies(2, 4, []),
+        *_leg_bodies(tree, 0, 4, _platform(tree, camera_axis)),
+        *_leg_bodies(tree, 1, 4, []),
+        *_leg_bodies(tree, 2, 4, []),
         "  </worldbody>",
         "  <equality>",
         *equality,
         "  </equality>",
         "  <actuator>",
-        *actuators,
+        *_actuators(limits or LimitsConfig()),
         "  </actuator>",
         "</mujoco>",
     ]

@@ -141,28 +141,10 @@ def workspace_map(
     tilt = np.linspace(0.0, tilt_max, tilt_steps)
     azimuth = np.linspace(0.0, 2 * math.pi, azimuth_steps, endpoint=False)
     rolls = np.asarray(rolls, float)
-    cam = np.asarray(camera_axis, float) / np.linalg.norm(camera_axis)
-    alphas = []
-    for roll in rolls:
-        for t in tilt:
-            for z in azimuth:
-                d = np.array([math.sin(t) * math.cos(z), math.sin(t) * math.sin(z), math.cos(t)])
-                alphas.append(euler_from_matrix(pointing_matrix(cam, d, roll)))
-    alpha = np.array(alphas)
+    alpha = _orientations(tilt, azimuth, rolls, camera_axis)
     n = alpha.shape[0]
     zero = np.zeros_like(alpha)
-    total, done = n * (5 if torque_limits is not None else 1), [0]
-
-    def mapped(f, ddalpha):
-        parts = []
-        for a in range(0, n, CHUNK):
-            b = min(a + CHUNK, n)
-            parts.append(call_mapped(f, alpha[a:b], zero[a:b], ddalpha[a:b]))
-            done[0] += b - a
-            if progress is not None:
-                progress(done[0], total)
-        return {k: np.concatenate([p[k] for p in parts], axis=1) for k in parts[0]}
-
+    mapped = _Chunked(alpha, n * (5 if torque_limits is not None else 1), progress)
     val = mapped(model.evaluation_function(), zero)
     reach = val["reach"].T
     leg_det = np.abs(val["leg_det"].T)
@@ -175,23 +157,9 @@ def workspace_map(
         parallel = np.where(finite, np.abs(np.linalg.det(np.nan_to_num(rows))), 0.0)
     reachable = reach.min(axis=1) >= 0
     static = np.abs(val["tau"].T)
-
     max_acc = None
     if torque_limits is not None:
-        f = model.inverse_dynamics_function()
-        g = mapped(f, zero)["tau"].T  # (n, 3) holding torques
-        m_cols = [mapped(f, np.tile(e, (n, 1)))["tau"].T - g for e in np.eye(3)]
-        m_alpha = np.stack(m_cols, axis=2)  # tau = m_alpha ddalpha + g
-        e_mat = np.array([np.asarray(euler_rate_matrix(a), float) for a in alpha])
-        a_mat = m_alpha @ np.linalg.inv(e_mat)  # tau = A eps + g at rest
-        dirs = fibonacci_sphere(500)
-        an = np.einsum("nij,dj->ndi", a_mat, dirs)  # (n, dirs, 3)
-        lim = np.asarray(torque_limits, float)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            room = lim - np.sign(an) * g[:, None, :]
-            s = np.where(np.abs(an) > 1e-300, room / np.abs(an), np.inf)
-        s = np.where(room < 0, 0.0, s)
-        max_acc = np.maximum(s.min(axis=2).min(axis=1), 0.0)
+        max_acc = _max_acceleration(model, alpha, mapped, torque_limits)
         max_acc = np.where(reachable & finite, max_acc, 0.0)
 
     shape = (rolls.size, tilt.size, azimuth.size)
@@ -208,6 +176,61 @@ def workspace_map(
         static.reshape(*shape, 3),
         None if max_acc is None else max_acc.reshape(shape),
     )
+
+
+def _orientations(tilt, azimuth, rolls, camera_axis) -> np.ndarray:
+    """Euler angles (n, 3) pointing the camera at every (roll, tilt, azimuth), roll
+    outermost."""
+    cam = np.asarray(camera_axis, float) / np.linalg.norm(camera_axis)
+    alphas = []
+    for roll in rolls:
+        for t in tilt:
+            for z in azimuth:
+                d = np.array([math.sin(t) * math.cos(z), math.sin(t) * math.sin(z), math.cos(t)])
+                alphas.append(euler_from_matrix(pointing_matrix(cam, d, roll)))
+    return np.array(alphas)
+
+
+class _Chunked:
+    """A model Function mapped over the orientations at rest, CHUNK at a time, counting the
+    evaluations for `progress(done, total)`."""
+
+    def __init__(self, alpha, total: int, progress):
+        self.alpha, self.total, self.progress, self.done = alpha, total, progress, 0
+
+    def __call__(self, f, ddalpha) -> dict:
+        alpha = self.alpha
+        n = alpha.shape[0]
+        zero = np.zeros_like(alpha)
+        parts = []
+        for a in range(0, n, CHUNK):
+            b = min(a + CHUNK, n)
+            parts.append(call_mapped(f, alpha[a:b], zero[a:b], ddalpha[a:b]))
+            self.done += b - a
+            if self.progress is not None:
+                self.progress(self.done, self.total)
+        return {k: np.concatenate([p[k] for p in parts], axis=1) for k in parts[0]}
+
+
+def _max_acceleration(model, alpha, mapped: _Chunked, torque_limits) -> np.ndarray:
+    """At rest at each orientation, the largest platform angular acceleration the torque
+    limits allow in every direction (500 directions on the sphere): tau = A eps + g."""
+    n = alpha.shape[0]
+    zero = np.zeros_like(alpha)
+    f = model.inverse_dynamics_function()
+    g = mapped(f, zero)["tau"].T  # (n, 3) holding torques
+    m_cols = [mapped(f, np.tile(e, (n, 1)))["tau"].T - g for e in np.eye(3)]
+    m_alpha = np.stack(m_cols, axis=2)  # tau = m_alpha ddalpha + g
+    e_mat = np.array([np.asarray(euler_rate_matrix(a), float) for a in alpha])
+    a_mat = m_alpha @ np.linalg.inv(e_mat)  # tau = A eps + g at rest
+    dirs = fibonacci_sphere(500)
+    an = np.einsum("nij,dj->ndi", a_mat, dirs)  # (n, dirs, 3)
+    lim = np.asarray(torque_limits, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = lim - np.sign(an) * g[:, None, :]
+        s = np.where(np.abs(an) > 1e-300, room / np.abs(an), np.inf)
+    s = np.where(room < 0, 0.0, s)
+    return np.maximum(s.min(axis=2).min(axis=1), 0.0)
 
 
 def workspace_csv(ws: WorkspaceMap) -> str:
