@@ -230,6 +230,13 @@ def test_publishing_keeps_what_the_run_did_not_write_and_refuses_conflicts(tmp_p
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out.tmp")]
 
 
+def _as_at_a_terminal():
+    """Ctrl-C as a terminal delivers it: a shell without job control (a CI script's `cmd &`,
+    nohup) starts its background jobs with SIGINT ignored, the child inherits that, and
+    Python then installs no KeyboardInterrupt handler at all."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _slow_workspace(tmp_path):
     """A workspace map that computes in about a second and then writes its maps for some
     seconds more, inside its temporary output folder."""
@@ -253,7 +260,13 @@ def _slow_workspace(tmp_path):
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_run_leaves_no_temporary_folder(tmp_path, sig, code):
-    proc = subprocess.Popen(_slow_workspace(tmp_path), cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        _slow_workspace(tmp_path),
+        cwd=ROOT,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_as_at_a_terminal,
+    )
     deadline = time.time() + 60
     while time.time() < deadline and not any(
         p.name.startswith(".out.tmp") for p in tmp_path.iterdir()
@@ -489,6 +502,57 @@ def test_mutated_tracking_and_simulate_sections_are_read_or_refused(case):
             assert "np.float64" not in str(exc)
         else:
             assert per >= 1 and 1 <= replans <= 100_000
+
+
+@st.composite
+def mutated_robot(draw):
+    """The simulate example (robot, motors, limits and a plant) with one to three of those
+    values replaced by nasty ones, deleted or joined by a misspelt key."""
+    data = copy.deepcopy(SECTIONS["simulate"])
+    library = data["motors"]["library"]  # relative to the config, which moves to tmp
+    data["motors"]["library"] = str(ROOT / "configs" / library)
+    leaves = [p for p in SECTION_LEAVES["simulate"] if p[0] in ("robot", "motors", "limits")]
+    leaves += [p for p in SECTION_LEAVES["simulate"] if p[:2] == ("simulate", "plant")]
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(leaves))
+        node = data
+        for key in path[:-1]:
+            node = node.get(key) if isinstance(node, dict) else None
+        if not isinstance(node, dict):
+            continue
+        action = draw(st.sampled_from(["replace", "delete", "extra"]))
+        if action == "replace":
+            node[path[-1]] = draw(NASTY)
+        elif action == "delete":
+            node.pop(path[-1], None)
+        else:
+            node[draw(st.sampled_from(["mas", "gear", "radius_deg"]))] = 1
+    return data, draw(st.booleans())
+
+
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(case=mutated_robot())
+def test_mutated_robots_export_a_model_mujoco_loads_or_are_refused(tmp_path_factory, capsys, case):
+    """`export` (and `export --plant`) of a mutated robot: exit 0 with an MJCF that MuJoCo
+    loads (three motors, the connect equalities of legs B and C), or exit 2 with one line
+    naming a key and nothing written."""
+    mujoco = pytest.importorskip("mujoco")
+    data, plant = case
+    tmp = tmp_path_factory.mktemp("export")
+    cfg = write(tmp / "c.yaml", yaml.safe_dump(data))
+    out = tmp / "robot.xml"
+    code, err = run(["export", cfg, "--out", out] + (["--plant"] if plant else []), capsys)
+    assert code in (0, 2), err
+    if code == 2:
+        assert not out.exists() and "Traceback" not in err
+        assert err.startswith("agile-wrist: error:") and "np.float64" not in err
+        assert len(err.strip().splitlines()) == 1
+        return
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert model.nu == 3 and model.neq == 2
+    assert not list(tmp.glob(".*.tmp*"))  # no temporary left beside it
 
 
 CELL = st.one_of(

@@ -135,7 +135,7 @@ def _timed_rows(src: str, rows: list, what: str) -> np.ndarray:
             f"rows at least {MIN_STEP:g} s apart",
             data[k, 0],
             rows[k][0],
-            message=f"time {data[k, 0]!r} is {dt[k - 1]:.3g} s after the row before: rows "
+            message=f"time {float(data[k, 0])!r} is {dt[k - 1]:.3g} s after the row before: rows "
             f"closer than {MIN_STEP:g} s make the derivatives meaningless",
         )
     if np.any(dt <= 0):
@@ -145,7 +145,8 @@ def _timed_rows(src: str, rows: list, what: str) -> np.ndarray:
             "strictly increasing times",
             data[k, 0],
             rows[k][0],
-            message=f"time {data[k, 0]!r} does not increase (previous row has {data[k - 1, 0]!r})",
+            message=f"time {float(data[k, 0])!r} does not increase (previous row has "
+            f"{float(data[k - 1, 0])!r})",
         )
     return data
 

@@ -246,6 +246,7 @@ def test_bad_motor_input_is_exit_2_and_writes_nothing(tmp_path, capsys, text, ke
         ("t,alpha1,alpha2\n0,0,0\n1,0,0\n", "missing column"),
         ("t,alpha1,alpha2,alpha3\n0,0,0,0\n0.5,nan,0,0\n1,0,0,0\n", "finite"),
         ("t,alpha1,alpha2,alpha3\n0,0,0,0\n0.5,0,0,0\n0.5,0,0,0\n", "does not increase"),
+        ("t,alpha1,alpha2,alpha3\n0,0,0,0\n0.5,0,0,0\n0.5000000000001,0,0,0\n", "after the row"),
     ],
 )
 def test_bad_trajectory_file_is_exit_2(tmp_path, capsys, csv, fragment):
@@ -264,4 +265,5 @@ def test_bad_trajectory_file_is_exit_2(tmp_path, capsys, csv, fragment):
     assert code == 2
     err = capsys.readouterr().err
     assert fragment in err and "traj.csv" in err
+    assert "np.float64" not in err  # values as a person writes them
     assert not (tmp_path / "out").exists()
