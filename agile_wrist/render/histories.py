@@ -11,11 +11,42 @@ from ..model import LEG_NAMES, Trajectory
 from .common import COLOURS, DRAW_REACH, limit_note, plt, save
 
 
-def history_figure(t, ys, limits, unit: str, symbol: str, title: str, extra=None, also=None):
+def binned(t, y, bins: int):
+    """(t, min, mean, max) of y over `bins` equal stretches of t: a noisy history (the
+    encoder's quantisation in a PD command) as its trend and its band."""
+    edges = np.linspace(t[0], t[-1], bins + 1)
+    index = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, bins - 1)
+    count = np.bincount(index, minlength=bins)
+    keep = count > 0
+    total = np.bincount(index, weights=y, minlength=bins)
+    lo = np.full(bins, np.inf)
+    hi = np.full(bins, -np.inf)
+    np.minimum.at(lo, index, y)
+    np.maximum.at(hi, index, y)
+    mid = 0.5 * (edges[:-1] + edges[1:])
+    return mid[keep], lo[keep], total[keep] / count[keep], hi[keep]
+
+
+def draw_banded(ax, t, y, colour, bins, **line) -> None:
+    """y as a line, or, with more than 4 samples per one of `bins` stretches, as its mean
+    line in its min-max band."""
+    if bins is None or len(t) <= 4 * bins:
+        ax.plot(t, y, color=colour, **line)
+        return
+    tc, lo, mean, hi = binned(np.asarray(t), np.asarray(y), bins)
+    ax.fill_between(tc, lo, hi, color=colour, alpha=0.25, lw=0)
+    ax.plot(tc, mean, color=colour, **line)
+
+
+def history_figure(
+    t, ys, limits, unit: str, symbol: str, title: str, extra=None, also=None, bins=None
+):
     """One row per motor: the history scaled to its data (left) and its usage, |value| / limit
     in % (right). `ys` (n, 3); `limits` three numbers (None or nan: no limit) or None;
     `extra(ax, i)` draws more on motor i's left panel (command lines, shading) and `also`
-    (n, 3), if given, is what it draws, so that the scale holds it too."""
+    (n, 3), if given, is what it draws, so that the scale holds it too. With `bins`, a long
+    history is drawn as its mean over that many stretches in its min-max band (draw_banded);
+    the peak and the usage are those of every sample."""
     # fixed margins: the constrained layout measured 0.2 s of the 0.5 s this figure costs
     fig, axes = plt.subplots(3, 2, sharex=True, figsize=(10, 7), width_ratios=(3, 1.3))
     fig.subplots_adjust(left=0.085, right=0.985, bottom=0.075, top=0.91, hspace=0.12, wspace=0.2)
@@ -24,7 +55,7 @@ def history_figure(t, ys, limits, unit: str, symbol: str, title: str, extra=None
         y = np.asarray(ys)[:, i]
         if extra is not None:
             extra(ax, i)
-        ax.plot(t, y, color=COLOURS[leg], lw=1.3)
+        draw_banded(ax, t, y, COLOURS[leg], bins, lw=1.3)
         ax.axhline(0, color="0.6", lw=0.6)
         peak = float(np.max(np.abs(y))) if y.size else 0.0  # the usage is of y
         reach = peak  # the scale holds y and `also`
@@ -104,46 +135,105 @@ def plot_joints(traj: Trajectory, path: Path, title: str = "") -> None:
     save(fig, path)
 
 
+def _usage_groups(usage) -> dict[str, list]:
+    """The limit series by kind: the motors' torques, speeds and envelopes, and the pose
+    limits (singularity margin, tilt cone)."""
+    names = {"torque": "torque", "speed": "speed", "envelope": "torque-speed envelope"}
+    groups: dict[str, list] = {}
+    for series in usage:
+        kind, _, leg = series.key.rpartition("_")
+        name = names.get(kind) if leg in LEG_NAMES else None
+        groups.setdefault(name or "pose limits", []).append(series)
+    return groups
+
+
 def plot_usage(traj: Trajectory, usage, path: Path, title: str = "") -> None:
-    """Every limit's usage (value / limit, 1 = at the limit) against time."""
-    fig, ax = plt.subplots(figsize=(9.5, 3.8), constrained_layout=True)
-    colours = plt.cm.tab20(np.linspace(0, 1, 20))
-    for i, series in enumerate(usage):
-        ax.plot(traj.t, series.usage, label=series.label, lw=1.2, color=colours[(2 * i) % 19])
-    ax.axhline(1.0, color="tab:red", ls="--", lw=1)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("usage of the limit")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax.set_title(title or "Limits along the motion (1 = at the limit)")
+    """Every limit's usage (value / limit, 1 = at the limit) against time, one panel per kind
+    of limit (at most three curves each: a minimum-time motion holds its torques at the
+    limit, and eight curves at 1.0 in one panel hide each other)."""
+    groups = _usage_groups(usage)
+    rows = max(len(groups), 1)
+    fig, axes = plt.subplots(
+        rows,
+        1,
+        sharex=True,
+        figsize=(9.5, 1.9 + 1.7 * rows),
+        constrained_layout=True,
+        squeeze=False,
+    )
+    for ax, (kind, series_list) in zip(axes[:, 0], groups.items(), strict=False):
+        for k, series in enumerate(series_list):
+            leg = series.key.rpartition("_")[2]
+            colour = COLOURS.get(leg, plt.cm.tab10(k + 4))
+            label = f"motor {leg}" if leg in LEG_NAMES else series.label
+            ax.plot(traj.t, series.usage, label=label, lw=1.2, color=colour)
+        ax.axhline(1.0, color="tab:red", ls="--", lw=1)
+        top = max([1.05] + [1.05 * float(s.usage.max()) for s in series_list if s.usage.size])
+        ax.set_ylim(0, top)
+        ax.set_ylabel(f"{kind}\n[x limit]", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle(
+        (title or "Limits along the motion") + " (usage: 1 = at the limit)",
+        fontsize=11,
+    )
     save(fig, path)
 
 
-def plot_motion(traj: Trajectory, camera, path: Path, title: str = "") -> None:
-    """Platform Euler angles against time, and the camera axis path (tilt/azimuth, polar)."""
-    fig = plt.figure(figsize=(10, 4), constrained_layout=True)
+def _cone_boundary(half_angle: float, axis, n: int = 181):
+    """(azimuth, tilt [deg]) of the tilt cone's boundary about `axis`, seen from base z."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    phi = np.linspace(0, 2 * np.pi, n)
+    d = np.cos(half_angle) * axis[None, :] + np.sin(half_angle) * (
+        np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+    )
+    return np.arctan2(d[:, 1], d[:, 0]), np.degrees(np.arccos(np.clip(d[:, 2], -1, 1)))
+
+
+def plot_motion(traj: Trajectory, camera, path: Path, title: str = "", cone=None) -> None:
+    """Platform Euler angles against time, and the camera axis path (tilt/azimuth, polar),
+    with the task's tilt cone (half angle [rad], axis) where it has one."""
+    fig = plt.figure(figsize=(10.5, 4.2), constrained_layout=True)
     ax = fig.add_subplot(1, 2, 1)
     for k in range(3):
         ax.plot(traj.t, np.degrees(traj.alpha[:, k]), label=f"$\\alpha_{k + 1}$")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("Euler angle [deg]")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(loc="best")
     polar = fig.add_subplot(1, 2, 2, projection="polar")
+    reach = 0.0
     if camera is not None:
         tilt = np.degrees(np.arccos(np.clip(camera[:, 2], -1, 1)))
         azimuth = np.arctan2(camera[:, 1], camera[:, 0])
-        polar.plot(azimuth, tilt, color="tab:purple")
+        reach = float(tilt.max())
+        polar.plot(azimuth, tilt, color="tab:purple", label="camera axis")
         polar.plot(azimuth[0], tilt[0], "o", color="tab:green", label="start")
         polar.plot(azimuth[-1], tilt[-1], "s", color="tab:red", label="goal")
-        polar.legend(loc="lower left", fontsize=7)
-    polar.set_title("camera axis: tilt from base z [deg] / azimuth", fontsize=9)
+    if cone is not None:
+        az, tilt_c = _cone_boundary(*cone)
+        reach = max(reach, float(tilt_c.max()))
+        polar.plot(
+            az, tilt_c, "--", color="0.35", lw=1.1, label=f"tilt cone {np.degrees(cone[0]):g} deg"
+        )
+    polar.set_rmax(1.1 * reach if reach > 0 else 1.0)
+    polar.set_rlabel_position(157.5)
+    polar.set_title("camera axis: tilt from base z [deg] over azimuth", fontsize=9)
+    if camera is not None or cone is not None:
+        polar.legend(loc="upper left", bbox_to_anchor=(1.08, 1.0), fontsize=7)
     fig.suptitle(title or "Motion")
     save(fig, path)
 
 
 # -- closed-loop simulation ---------------------------------------------------------------------
+BINS = 600  # stretches of a long simulated history drawn as mean and band
+
+
 def _shade_true(ax, t, flags, color="tab:red", alpha=0.15, label=None):
     """Shade the stretches of time where `flags` holds."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], flags.astype(np.int8), [0]])))
@@ -183,42 +273,48 @@ def plot_simulation(result, folder: Path, title: str = "", bound: float | None =
 
     def command(ax, i):
         _shade_true(ax, t, result.saturated[:, i], label="saturated")
-        ax.plot(t, result.tau_cmd[:, i], color="0.5", ls="--", lw=1, label="command")
+        draw_banded(ax, t, result.tau_cmd[:, i], "0.5", BINS, ls="--", lw=1)
 
+    heading = (
+        "Motor torques on the link (grey dashed: command; bands: the spread within "
+        f"{1e3 * (t[-1] - t[0]) / BINS:.2g} ms)"
+        if t.size > 4 * BINS
+        else "Motor torques on the link (grey dashed: command)"
+    )
     fig = history_figure(
         t,
         result.tau,
         [float(x) for x in result.torque_limit],
         "N m",
         "motor",
-        f"Motor torques on the link (dashed grey: command) - {title}"
-        if title
-        else "Motor torques on the link (dashed grey: command)",
+        f"{heading} - {title}" if title else heading,
         extra=command,
         also=result.tau_cmd,
+        bins=BINS,
     )
-    fig.axes[0].legend(fontsize=7, ncol=2, loc="lower left")
     save(fig, folder / "torques.png")
 
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7), constrained_layout=True)
-    for i, (ax, leg) in enumerate(zip(axes, LEG_NAMES, strict=True)):
+    fig, axes = plt.subplots(
+        3, 2, sharex=True, figsize=(10, 7), constrained_layout=True, width_ratios=(1.4, 1)
+    )
+    for i, leg in enumerate(LEG_NAMES):
+        ax, err = axes[i]
         ax.plot(
             t, np.degrees(result.phi10_ref[:, i]), color="0.5", ls="--", lw=1.2, label="reference"
         )
         ax.plot(t, np.degrees(result.phi10[:, i]), color=COLOURS[leg], lw=1.2, label="plant")
         ax.set_ylabel(f"$\\varphi_{{10}}^{leg}$ [deg]")
         ax.grid(alpha=0.3)
-        err = ax.twinx()
         err.plot(
-            t,
-            1e3 * np.degrees(result.phi10[:, i] - result.phi10_ref[:, i]),
-            color="tab:red",
-            lw=0.8,
-            alpha=0.7,
+            t, 1e3 * np.degrees(result.phi10[:, i] - result.phi10_ref[:, i]), color=COLOURS[leg]
         )
-        err.set_ylabel("plant - reference [mdeg]", color="tab:red", fontsize=8)
-    axes[0].legend(fontsize=8, loc="upper left")
-    axes[-1].set_xlabel("t [s]")
+        err.axhline(0, color="0.6", lw=0.6)
+        err.set_ylabel("plant - reference [mdeg]", fontsize=9)
+        err.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8, loc="best")
+    axes[0, 1].set_title("error", fontsize=9)
+    axes[-1, 0].set_xlabel("t [s]")
+    axes[-1, 1].set_xlabel("t [s]")
     fig.suptitle(f"Motor angles - {title}" if title else "Motor angles")
     save(fig, folder / "motor_angles.png")
 

@@ -76,7 +76,9 @@ def _(result: OptimizeResult, folder: Path, *, plots: bool, pdf: bool) -> None:
         return
     plot_torques(traj, folder / "torques.png", f"Motor torques - {title}", result.torque_limits)
     plot_speeds(traj, folder / "speeds.png", f"Motor speeds - {title}", result.speed_limits)
-    plot_motion(traj, result.camera_path, folder / "motion.png", f"Motion - {title}")
+    plot_motion(
+        traj, result.camera_path, folder / "motion.png", f"Motion - {title}", result.tilt_cone
+    )
     plot_usage(traj, result.solution.usage, folder / "limits.png", f"Limits - {title}")
 
 
@@ -107,7 +109,8 @@ def _(result: TrackingResult, folder: Path, *, plots: bool, pdf: bool) -> None:
 def _(result: WorkspaceResult, folder: Path, *, plots: bool, pdf: bool) -> None:
     if plots:
         for quantity in result.map.quantities:
-            plot_workspace(result.map, quantity, folder / f"{quantity.value}.png", _name(result))
+            path = folder / f"{quantity.value}.png"
+            plot_workspace(result.map, quantity, path, _name(result), result.level(quantity))
 
 
 @extra.register

@@ -57,7 +57,7 @@ class MapQuantity(Enum):
             "conditioning": "inverse condition number of K",
             "serial": "min over legs of |z1 . (z2 x z3)|",
             "static_torque": "largest motor torque at rest [N m]",
-            "max_acceleration": "angular acceleration available in every direction [rad/s^2]",
+            "max_acceleration": "acceleration in every direction [rad/s^2]",
         }[self.value]
 
     @property

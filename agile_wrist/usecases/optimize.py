@@ -26,6 +26,7 @@ class OptimizeResult(CommandResult):
     leg_names: tuple[str, ...]
     torque_limits: tuple[float, float, float] | None
     speed_limits: tuple[float, float, float] | None
+    tilt_cone: tuple[float, np.ndarray] | None = None  # (half angle [rad], axis): task.tilt_cone
 
     def metrics(self) -> dict[str, float | None]:
         s = self.solution
@@ -100,4 +101,7 @@ def run(
         leg_names=tuple(model.leg_names),
         torque_limits=config.limits.torque,
         speed_limits=config.limits.speed,
+        tilt_cone=None
+        if config.task.tilt_cone is None
+        else (config.task.tilt_cone, np.asarray(config.task.cone_axis, float)),
     )

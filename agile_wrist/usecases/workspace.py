@@ -10,7 +10,7 @@ import numpy as np
 from ..config import DEFAULT_CAMERA_AXIS, Config
 from ..errors import ConfigError
 from ..model import Model
-from ..tools import PointKind, WorkspaceMap, workspace_csv, workspace_map
+from ..tools import MapQuantity, PointKind, WorkspaceMap, workspace_csv, workspace_map
 from .base import CommandResult, Progress
 
 MAX_MAP_POINTS = 200_000
@@ -26,6 +26,19 @@ class WorkspaceResult(CommandResult):
     tilt_max_deg: float
     roll_deg: tuple[float, ...]
     min_conditioning: float | None = None  # the config's singularity margin
+    torque_limit: tuple[float, ...] | None = None  # limits.torque [N m], per motor
+
+    def level(self, quantity: MapQuantity) -> tuple[float, str] | None:
+        """The config's own bound on a mapped quantity, with its legend: the singularity margin
+        for the conditioning and serial maps, the smallest torque limit for the holding
+        torque; None where the config gives none."""
+        if quantity in (MapQuantity.CONDITIONING, MapQuantity.SERIAL) and self.min_conditioning:
+            margin = self.min_conditioning
+            return margin, f"singularity margin (limits.min_conditioning {margin:g})"
+        if quantity is MapQuantity.STATIC_TORQUE and self.torque_limit is not None:
+            limit = min(self.torque_limit)
+            return limit, f"torque limit {limit:.3g} N m"
+        return None
 
     def below_margin(self) -> np.ndarray:
         """Reachable orientations whose singularity margin (the smaller of the inverse
@@ -93,4 +106,7 @@ def run(
         tilt_max_deg=tilt_max_deg,
         roll_deg=tuple(roll_deg),
         min_conditioning=config.limits.min_conditioning,
+        torque_limit=None
+        if config.limits.torque is None
+        else tuple(float(x) for x in config.limits.torque),
     )
