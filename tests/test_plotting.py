@@ -178,3 +178,13 @@ def test_workspace_colour_scale_ignores_spikes_and_keeps_the_limit_in_view():
     assert clipped and 0.75 <= top < 3.0
     top, clipped = _colour_top(np.linspace(0, 1, 100), None)
     assert not clipped and top == 1.0
+
+
+def test_the_narrow_usage_panels_take_few_time_ticks():
+    """Shared with the wide history, the usage panel's time labels ran into each other."""
+    t = np.linspace(0, 2.0, 401)
+    fig = history_figure(t, np.column_stack([np.sin(t)] * 3), [1.0] * 3, "N m", "m", "")
+    history, usage = panels(fig)[2]
+    shown = [x for x in usage.get_xticks() if 0 <= x <= 2.0]
+    assert 2 <= len(shown) <= 5 < len([x for x in history.get_xticks() if 0 <= x <= 2.0])
+    assert usage.get_xlim() == history.get_xlim()

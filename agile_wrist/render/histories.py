@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from ..model import LEG_NAMES, Trajectory
 from .common import COLOURS, DRAW_REACH, limit_note, plt, save
@@ -48,7 +49,8 @@ def history_figure(
     history is drawn as its mean over that many stretches in its min-max band (draw_banded);
     the peak and the usage are those of every sample."""
     # fixed margins: the constrained layout measured 0.2 s of the 0.5 s this figure costs
-    fig, axes = plt.subplots(3, 2, sharex=True, figsize=(10, 7), width_ratios=(3, 1.3))
+    # a column each shares its time axis: the narrow usage panels take fewer time ticks
+    fig, axes = plt.subplots(3, 2, sharex="col", figsize=(10, 7), width_ratios=(3, 1.3))
     fig.subplots_adjust(left=0.085, right=0.985, bottom=0.075, top=0.91, hspace=0.12, wspace=0.2)
     for i, leg in enumerate(LEG_NAMES):
         ax, ax_use = axes[i]
@@ -95,6 +97,7 @@ def history_figure(
         ax_use.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")
     axes[-1, 1].set_xlabel("t [s]")
+    axes[-1, 1].xaxis.set_major_locator(MaxNLocator(4))
     axes[0, 1].set_title("usage: |value| / limit", fontsize=9)
     fig.suptitle(title)
     return fig

@@ -55,7 +55,22 @@ def _setup_3d(fig, radius):
     ax.set_zlabel("z [m]")
     for v, c in ((np.eye(3)[0], "r"), (np.eye(3)[1], "g"), (np.eye(3)[2], "b")):
         ax.plot(*np.array([np.zeros(3), 0.5 * radius * v]).T, color=c, lw=1)
+    _legend(ax)
     return ax
+
+
+def _legend(ax) -> None:
+    """What the colours are, drawn once (the poses change, the key does not)."""
+    handles = [plt.Line2D([], [], color=COLOURS[leg], lw=3) for leg in LEG_NAMES]
+    labels = [f"leg {leg}" for leg in LEG_NAMES]
+    handles += [
+        plt.Line2D([], [], color="0.35", lw=3),
+        plt.Line2D([], [], color="k", lw=2),
+        plt.Line2D([], [], color="tab:purple", lw=2),
+        plt.Line2D([], [], color="r", lw=1),
+    ]
+    labels += ["motor axes", "platform", "camera axis", "base x, y, z (r, g, b)"]
+    ax.legend(handles, labels, loc="upper left", fontsize=7, framealpha=0.8)
 
 
 def figure_pixels(size: tuple[int, int], dpi: int = 100):
