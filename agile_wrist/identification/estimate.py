@@ -92,17 +92,37 @@ class _Barrier:
         self.body_free = [free[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)].any() for i in bodies]
         self.motor_free = np.flatnonzero(free[n - n_motor :]) + n - n_motor
         self.free = np.concatenate([np.flatnonzero(free), n + np.flatnonzero(self.body_free)])
+        self.pull = self._pull(np.flatnonzero(free))
+
+    def _pull(self, free: np.ndarray) -> np.ndarray:
+        """D^1/2 P D^1/2 (n x n): the prior's weight on the directions the logs leave free
+        alone, P the projector onto the null space of R B in the scaled free parameters.
+        A pull on every direction biased the identified ones by about prior_weight over their
+        curvature: 1.4e-6 of the largest base parameter on a log without noise."""
+        n, scale = self.n, np.sqrt(self.weight)
+        out = np.zeros((n, n))
+        if not free.size:
+            return out
+        rb = self.rb[:, free] / scale[free]
+        _, sv, vt = np.linalg.svd(rb, full_matrices=True)
+        rank = int((sv > 1e-9 * sv.max(initial=0.0)).sum()) if sv.size else 0
+        null = vt[rank:].T  # orthonormal, scaled coordinates
+        block = scale[free][:, None] * (null @ null.T) * scale[free][None, :]
+        out[np.ix_(free, free)] = block
+        return out
 
     def __call__(self, x, eps):
         """(f, gradient, Hessian) at x, or None outside the physical set."""
-        n, w, pw, m0 = self.n, self.weight, self.prior_weight, self.m0
+        n, pw, m0 = self.n, self.prior_weight, self.m0
         pi, mass = x[:n], x[n:]
         res = self.rb @ pi - self.target
-        f = (res @ res + pw * (w * (pi - self.prior) ** 2).sum()) / self.norm
+        off = pi - self.prior
+        pulled = self.pull @ off
+        f = (res @ res + pw * off @ pulled) / self.norm
         f += pw * (((mass - m0) / m0) ** 2).sum()
         g, h = np.zeros(x.size), np.zeros((x.size, x.size))
-        g[:n] = (2 * self.rb.T @ res + 2 * pw * w * (pi - self.prior)) / self.norm
-        h[:n, :n] = (2 * self.rb.T @ self.rb + 2 * pw * np.diag(w)) / self.norm
+        g[:n] = (2 * self.rb.T @ res + 2 * pw * pulled) / self.norm
+        h[:n, :n] = (2 * self.rb.T @ self.rb + 2 * pw * self.pull) / self.norm
         g[n:] = 2 * pw * (mass - m0) / m0**2
         h[n:, n:] = np.diag(2 * pw / m0**2)
         for i, free in enumerate(self.body_free):
@@ -137,7 +157,7 @@ def _damped_newton(problem: _Barrier, x: np.ndarray, eps: float, steps: int = 50
         d = 1 / np.sqrt(np.maximum(np.diag(hi), 1e-300))  # Jacobi scaling of the solve
         step = -d * np.linalg.solve(hi * d[:, None] * d[None, :], d * gi)
         decrement = -gi @ step
-        if decrement < 1e-14:
+        if decrement < 1e-3 * eps:  # the barrier problem solved well inside its own gap
             return x, k + 1
         t = 1.0
         while t > 1e-12:
@@ -159,7 +179,8 @@ def consistent(base_fit, prior, bodies, masses, estimate, prior_weight, n_motor:
     semi-definite (a linear matrix inequality: the pseudo-inertia is affine in the body's
     parameters), every motor term >= 0. The problem is convex; it is solved by a barrier
     method (the log-determinant of each pseudo-inertia, the log of each motor term, with a
-    weight falling from 1e-4 to 1e-14 of the data term) with damped Newton steps, from the
+    weight falling from 1e-4 to 1e-20 of the data term, each barrier problem solved until its
+    Newton decrement is below 1e-3 of that weight) with damped Newton steps, from the
     prior thickened by 1 % so that it is strictly inside. `base_fit` = (base, columns,
     beta_hat, R) with R^T R = W^T W; D weights each parameter by the data's curvature."""
     free = np.asarray(estimate, bool)
@@ -173,7 +194,7 @@ def consistent(base_fit, prior, bodies, masses, estimate, prior_weight, n_motor:
     floor = 1e-3 * max(np.abs(prior[motors]).max(initial=0.0), 1e-9)
     x[motors] = np.maximum(x[motors], floor)
     newton = 0
-    for eps in 10.0 ** -np.arange(4, 15):
+    for eps in 10.0 ** -np.arange(4, 21):
         x, steps = _damped_newton(problem, x, eps)
         newton += steps
     n = prior.size

@@ -160,16 +160,17 @@ def clean_logs(tmp_path_factory):
 
 def test_noise_free_logs_recover_the_plant(clean_logs):
     """Identification predicts the plant's drive on a held-out motion to 1e-6 of its RMS and
-    recovers every base parameter by least squares to 3e-6 of the largest, the physically
-    consistent estimate to 1e-5 (measured 4.3e-6: the default planar bodies sit on the
-    boundary of the physical set, which the barrier approaches from inside). A log without
+    recovers every base parameter by least squares to 3e-6 of the largest (measured 1.2e-7),
+    the physically consistent estimate to 1e-6 (measured 3.4e-7; it was 4.3e-6 while each
+    barrier problem stopped at an absolute Newton decrement of 1e-14, loose beside a data
+    term of 3e-13 near the boundary where the default planar bodies sit). A log without
     noise needs no filter: the test sets identify.cutoff_hz: none."""
     data, cfg, (train, held_out) = clean_logs
     result = identify(cfg, [train], validate=held_out)
     truth = truth_of(data)
     beta = result.beta(truth)
     assert np.abs(result.beta_ls - beta).max() < 3e-6 * np.abs(beta).max()
-    assert np.abs(result.beta(result.estimate) - beta).max() < 1e-5 * np.abs(beta).max()
+    assert np.abs(result.beta(result.estimate) - beta).max() < 1e-6 * np.abs(beta).max()
     for motor in result.validation["motors"].values():
         assert motor["error_rms_relative"] < 1e-6
         assert motor["prior_error_rms_relative"] > 0.2  # the plant differs from the config
