@@ -4,12 +4,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import load_config, load_yaml
+from ..config import load_config, load_yaml, read_sweep
+from ..errors import ConfigError
 from ..usecases import (
     CommandResult,
     animate,
@@ -79,6 +81,14 @@ def run_track(args, reporter):
 
 
 def run_sweep(args, reporter):
+    if not args.quiet:
+        try:
+            spec = read_sweep(args.sweep)
+            note = sweep.solving_note(spec, load_yaml(spec.base))
+        except ConfigError:  # the run itself refuses it, with its own message
+            note = None
+        if note:
+            print(f"sweep: {note}", file=sys.stderr)
     return sweep.run(
         args.sweep,
         args.out,

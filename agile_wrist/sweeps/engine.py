@@ -176,7 +176,10 @@ def _open_journal(spec: SweepSpec, base: dict, out: Path) -> CaseStore:
 
 @contextmanager
 def _quiet_logs():
-    """Dask's, tornado's and bokeh's loggers at WARNING while the sweep runs."""
+    """Dask's, tornado's and bokeh's loggers at WARNING while the sweep runs. distributed is
+    imported first: its import sets its loggers' levels from its own config, over ours."""
+    import distributed  # noqa: F401
+
     quiet = {name: logging.getLogger(name) for name in ("distributed", "tornado", "bokeh")}
     levels = {name: log.level for name, log in quiet.items()}
     for log in quiet.values():

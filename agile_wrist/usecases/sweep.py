@@ -9,10 +9,10 @@ import pickle
 import socket
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..config import RunKind, SweepSpec, parse_config
+from ..config import CompileMode, RunKind, SweepSpec, parse_config
 from ..errors import ConfigError, MotionError
 from ..model import Model
 from ..sweeps import SweepResult, with_values
@@ -44,6 +44,40 @@ def model_for(robot) -> Model:
     return model
 
 
+def on_the_vm_if_new_robots(config, values: dict):
+    """A case that varies the robot solves on the CasADi VM where solver.compile is auto.
+    Each such case is a new robot, and its C code is compiled before its first solve:
+    measured on the sweep example's optimize (cold cache, this 2-core VM), 3.0 s to compile
+    and 0.2 s to solve, against 1.0 s on the VM. With solver.compile: true in the base the
+    cases compile anyway; a sweep that varies only limits, motors or the task shares one
+    robot, compiled once per worker."""
+    if config.solver.compile is not CompileMode.AUTO:
+        return config
+    if not any(key.startswith("robot.") for key in values):
+        return config
+    return replace(config, solver=replace(config.solver, compile=CompileMode.OFF))
+
+
+def solving_note(spec: SweepSpec, base: dict) -> str | None:
+    """What an optimize sweep's cases compile, said before it starts (the cost a first run
+    pays): None where nothing is compiled per case."""
+    if spec.run is not RunKind.OPTIMIZE:
+        return None
+    solver = base.get("solver") if isinstance(base.get("solver"), dict) else {}
+    mode = str(solver.get("compile", "auto")).lower()
+    robots = any(key.startswith("robot.") for key in spec.vary)
+    if mode == "auto" and robots:
+        return (
+            "the cases vary the robot: each solves on the CasADi VM (solver.compile: auto), "
+            "since compiling a new robot's C costs more than its solve; give solver.compile: "
+            "true in the base to compile each robot first (slower the first time, faster when "
+            "the sweep is run again)"
+        )
+    if mode in ("auto", "true") and robots:
+        return "the cases vary the robot: each compiles its robot's C before its first solve"
+    return None
+
+
 def _finite(x) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
@@ -63,6 +97,7 @@ def run_case(case_id: int, values: dict, base: dict, base_path: str, run: str) -
             require_motion=kind in (RunKind.TORQUES, RunKind.REPORT),
             require_task=kind is RunKind.OPTIMIZE,
         )
+        config = on_the_vm_if_new_robots(config, values)
         result: CommandResult = _RUNS[kind](config, model=model_for(config.robot))
         status, metrics = result.status, result.metrics()
         message = "" if result.ok else result.message  # a row says why only where it failed

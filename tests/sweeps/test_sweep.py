@@ -4,6 +4,7 @@ file: worker counts agree, a killed worker loses no case, resume runs only what 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import signal
 import sqlite3
@@ -226,3 +227,52 @@ def test_sampled_sweeps_are_seeded(tmp_path):
     assert a == b and len(a) == 7
     assert all(0.0 <= c["robot.payload.mass"] <= 0.1 for c in a)
     assert all(c["robot.beta_deg"] in (80, 90, 100) for c in a)
+
+
+def test_cases_over_robots_solve_on_the_vm_unless_compilation_is_asked_for():
+    """Each case that varies the robot is a new robot: under solver.compile auto it solves
+    on the CasADi VM (compiling its C first costs 3 times the VM's solve, measured); a case
+    of the same robot, or a base that asks for compilation, is left alone."""
+    from agile_wrist.config import CompileMode, load_config
+    from agile_wrist.usecases.sweep import on_the_vm_if_new_robots
+
+    config = load_config("configs/reorient_example.yaml", require_task=True)
+    assert config.solver.compile is CompileMode.AUTO
+    over_robots = on_the_vm_if_new_robots(config, {"robot.beta_deg": 80})
+    assert over_robots.solver.compile is CompileMode.OFF
+    assert over_robots.robot == config.robot and over_robots.task == config.task
+    assert on_the_vm_if_new_robots(config, {"limits.torque": [0.4] * 3}) is config
+    asked = dataclasses.replace(
+        config, solver=dataclasses.replace(config.solver, compile=CompileMode.ON)
+    )
+    assert on_the_vm_if_new_robots(asked, {"robot.beta_deg": 80}) is asked
+
+
+def test_the_command_line_says_what_it_compiles_and_keeps_dask_quiet(tmp_path):
+    """Run as a user runs it: the cluster's own INFO lines stay out of the terminal (the
+    sweep sets them to WARNING, after importing distributed, whose import resets them), and
+    an optimize sweep over robots says before it starts that its cases solve on the VM."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    path = make(tmp_path, {"robot.beta_deg": [80, 90]}, run="optimize", base=_optimize_base())
+    out = subprocess.run(
+        [sys.executable, "-m", "agile_wrist", "sweep", str(path), "--out", str(tmp_path / "o"),
+         "--workers", "1", "--no-plots"],
+        cwd=root, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "distributed." not in out.stderr and "tornado" not in out.stderr
+    assert "each solves on the CasADi VM" in out.stderr
+    assert "status: ok 2" in out.stdout
+
+
+def _optimize_base() -> dict:
+    return {
+        "robot": {},
+        "limits": {"torque": [0.5, 0.5, 0.5]},
+        "task": {"objective": "min_time", "goal": {"euler_deg": [5, 5, 5]}},
+        "solver": {"nodes": 20},
+    }
