@@ -2,7 +2,8 @@
 limits, task, solver, motors, simulate, tracking). Imports nothing of the package but `errors`.
 """
 
-from .identify import IdentifySettings
+from .identify import AUTO as AUTO_CUTOFF
+from .identify import DEFAULT_CUTOFF_HZ, IdentifySettings
 from .limits import DEFAULT_MIN_CONDITIONING, LimitsConfig
 from .loader import Config, load_config, parse_config
 from .motion import MAX_SAMPLES, SAMPLE_COST, MotionConfig, MotionLaw
@@ -27,6 +28,8 @@ from .tracking import Latency, Preview, TrackingConfig
 from .yamlio import LineDict, load_yaml, merge_over
 
 __all__ = [
+    "AUTO_CUTOFF",
+    "DEFAULT_CUTOFF_HZ",
     "MAX_SAMPLES",
     "SAMPLE_COST",
     "ratings",

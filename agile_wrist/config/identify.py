@@ -15,7 +15,8 @@ BODY_NAMES = tuple(f"{part}_{leg}" for leg in LEG_NAMES for part in ("proximal",
     "platform",
 )
 MOTOR_TERMS = ("armature", "damping", "coulomb")
-DEFAULT_CUTOFF_HZ = 20.0
+DEFAULT_CUTOFF_HZ = 20.0  # the low-pass of a log with measurement noise
+AUTO = "auto"  # cutoff_hz: DEFAULT_CUTOFF_HZ where a log has noise, no filter where it has none
 DEFAULT_PRIOR_WEIGHT = 1e-10
 
 
@@ -23,11 +24,13 @@ DEFAULT_PRIOR_WEIGHT = 1e-10
 class IdentifySettings:
     """bodies: the bodies estimated (the platform with its payload is one body); motor_terms:
     the motor terms estimated, for every motor; cutoff_hz: the zero-phase low-pass (None: no
-    filter); prior_weight: the pull towards the config's values, relative to the data."""
+    filter; "auto": 20 Hz for a log whose angles carry noise, none for one without, judged
+    per log by identification.signals.needs_filter); prior_weight: the pull towards the
+    config's values on the directions the logs leave free, relative to the data."""
 
     bodies: tuple[str, ...] = BODY_NAMES
     motor_terms: tuple[str, ...] = MOTOR_TERMS
-    cutoff_hz: float | None = DEFAULT_CUTOFF_HZ
+    cutoff_hz: float | str | None = AUTO
     prior_weight: float = DEFAULT_PRIOR_WEIGHT
 
     def mask(self) -> np.ndarray:
@@ -58,16 +61,21 @@ def read_identify(sec: Section | None) -> IdentifySettings | None:
     d = IdentifySettings()
     bodies = _names(sec, "bodies", BODY_NAMES, d.bodies)
     terms = _names(sec, "motor_terms", MOTOR_TERMS, d.motor_terms)
-    cutoff: float | None = d.cutoff_hz
+    cutoff: float | str | None = d.cutoff_hz
     if sec.has("cutoff_hz"):
         raw = sec.raw("cutoff_hz")
-        cutoff = (
-            None
-            if raw in ("none", None)
-            else sec.number(
-                "cutoff_hz", minimum=0.0, strict_min=True, maximum=1e6, unit=" [Hz] (or none)"
+        if raw in ("none", None):
+            cutoff = None
+        elif raw == AUTO:
+            cutoff = AUTO
+        else:
+            cutoff = sec.number(
+                "cutoff_hz",
+                minimum=0.0,
+                strict_min=True,
+                maximum=1e6,
+                unit=" [Hz] (or none, or auto)",
             )
-        )
     weight = sec.number("prior_weight", d.prior_weight, minimum=0.0, maximum=1e6)
     sec.finish()
     return IdentifySettings(bodies, terms, cutoff, weight)

@@ -12,18 +12,18 @@ Coulomb friction steps faster than any log resolves, are left out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..config import Config
+from ..config import AUTO_CUTOFF, DEFAULT_CUTOFF_HZ, Config
 from ..errors import ConfigError, MotionError, NotIdentifiable
 from ..model import BODIES, PARAMETER_NAMES, Model, MotorLaw, call_mapped, parameters
 from ..tools import ForwardKinematics
 from .base import BaseParameters, base_parameters
 from .estimate import consistent, least_squares
 from .log import MotorLog, read_log
-from .signals import LowPass, derivatives, held_at_samples
+from .signals import LowPass, derivatives, held_at_samples, needs_filter
 
 N_PARAMS = len(PARAMETER_NAMES)
 EXCITATION_TOL = 1e-7  # smallest singular value of the scaled base regressor / the largest
@@ -42,6 +42,7 @@ class Samples:
     ddalpha: np.ndarray
     drive: np.ndarray
     y: np.ndarray
+    cutoff_hz: float | None = None  # the low-pass it went through (None: none)
 
     def rhs(self) -> np.ndarray:
         return self.drive.reshape(-1)
@@ -200,6 +201,9 @@ class _Setup:
         log = read_log(path, self.torque_constant, self.law.gear, minimum_rows=self.minimum)
         rate = 1.0 / float(np.median(np.diff(log.t)))
         cutoff = self.settings.cutoff_hz
+        if cutoff == AUTO_CUTOFF:
+            noisy = needs_filter(np.asarray(log.phi10, float), 1.0 / rate)
+            cutoff = DEFAULT_CUTOFF_HZ if noisy and DEFAULT_CUTOFF_HZ < rate / 2 else None
         if cutoff is not None and cutoff >= rate / 2:
             raise ConfigError(
                 "identify.cutoff_hz",
@@ -208,9 +212,10 @@ class _Setup:
                 source=str(path),
             )
         lowpass = None if cutoff is None else LowPass(cutoff, rate)
-        return samples_of(
+        samples = samples_of(
             log, self.model, lowpass, self.regressor, self.law.gear, self.coulomb_speed
         )
+        return replace(samples, cutoff_hz=cutoff)
 
 
 def _setup(config: Config, settings) -> _Setup:

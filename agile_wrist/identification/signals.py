@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-DEFAULT_CUTOFF_HZ = 20.0
 TRANSITION = 0.5  # transition band width / cut-off
 
 
@@ -51,6 +50,34 @@ class LowPass:
         if x.shape[0] < h.size:
             raise ValueError("the signal is shorter than the filter")
         return np.column_stack([np.convolve(x[:, j], h, mode="valid") for j in range(x.shape[1])])
+
+
+NOISE_SHARE = 1e-3  # acceleration noise / acceleration RMS above which a log is filtered
+
+
+def acceleration_noise(x: np.ndarray, dt: float) -> np.ndarray:
+    """Per column, the noise the second difference of x carries, over the acceleration's RMS:
+    the noise's standard deviation estimated from the fourth difference (white noise of
+    sigma gives sigma sqrt(70); a smooth motion almost nothing), robustly (the median of its
+    magnitude / 0.6745), times sqrt(6) / dt^2, the second difference's gain on white noise."""
+    x = np.asarray(x, float)
+    if x.shape[0] < 6:
+        return np.full(x.shape[1], np.inf)
+    sigma = np.median(np.abs(np.diff(x, 4, axis=0)), axis=0) / 0.6745 / np.sqrt(70.0)
+    acc = np.diff(x, 2, axis=0) / dt**2
+    rms = np.sqrt((acc**2).mean(axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(rms > 0, sigma * np.sqrt(6.0) / dt**2 / rms, np.inf)
+
+
+def needs_filter(x: np.ndarray, dt: float) -> bool:
+    """Whether differentiating x twice needs a low-pass first: its acceleration noise above
+    NOISE_SHARE of the acceleration on any column. Measured on simulated 1 kHz logs of the
+    asymmetric test robot: 1.0e-5 to 1.4e-5 without noise (the high-frequency part of the
+    motion itself: the controller's response to the held commands), 1.2 with a 16384-count
+    encoder. Filtering the first costs 0.06-0.2 % of the held-out drive (the filter smears
+    the motion's own steps); not filtering the second leaves the estimate to noise."""
+    return bool((acceleration_noise(x, dt) > NOISE_SHARE).any())
 
 
 def derivatives(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -80,6 +80,8 @@ class IdentifyResult(CommandResult):
             "logs": list(self.logs),
             "samples": r.samples,
             "settings": self.settings,
+            # the low-pass each log went through (cutoff_hz auto: by its own noise)
+            "filter_hz": {d.source: d.cutoff_hz for d, _ in r.fits},
             "base_parameters": base,
             "regressor_condition_number": r.condition_number,
             "residual_rms": {leg: float(r.residual_rms[i]) for i, leg in enumerate(LEG_NAMES)},

@@ -153,7 +153,6 @@ def clean_logs(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("clean")
     data = prior_data(copy.deepcopy(ASYMMETRIC), feedforward_rate=10_000)
-    data["identify"] = {"cutoff_hz": "none"}
     cfg, paths = write_logs(folder, data, 3.0)
     return data, cfg, paths
 
@@ -164,9 +163,11 @@ def test_noise_free_logs_recover_the_plant(clean_logs):
     the physically consistent estimate to 1e-6 (measured 3.4e-7; it was 4.3e-6 while each
     barrier problem stopped at an absolute Newton decrement of 1e-14, loose beside a data
     term of 3e-13 near the boundary where the default planar bodies sit). A log without
-    noise needs no filter: the test sets identify.cutoff_hz: none."""
+    noise needs no filter, and the default (cutoff_hz: auto) finds it has none."""
     data, cfg, (train, held_out) = clean_logs
+    assert cfg.identify is None  # the defaults
     result = identify(cfg, [train], validate=held_out)
+    assert {d.cutoff_hz for d, _ in result.fits} == {None}
     truth = truth_of(data)
     beta = result.beta(truth)
     assert np.abs(result.beta_ls - beta).max() < 3e-6 * np.abs(beta).max()
@@ -191,6 +192,7 @@ def test_noisy_logs_meet_two_percent_on_a_held_out_motion(tmp_path, asymmetric_d
     (tmp_path / "noisy").mkdir()
     cfg, (train,) = write_logs(tmp_path / "noisy", noisy, 6.0, seeds=(0,))
     result = identify(cfg, [train])
+    assert [d.cutoff_hz for d, _ in result.fits] == [20.0]  # auto: the encoder's noise seen
     model = Model(cfg.robot)
     law = MotorLaw.of(cfg.motors, cfg.limits)
     held = samples_of(
@@ -370,7 +372,11 @@ def test_a_mujoco_log_gives_the_base_parameters_of_the_projects_own_log(tmp_path
     ours = identify(cfg, [own])
     theirs = identify(cfg, [log])
     scale = np.abs(ours.beta_ls).max()
-    assert np.abs(theirs.beta_ls - ours.beta_ls).max() < 1e-6 * scale  # measured 3e-9
+    # neither log has noise, so the default (cutoff_hz: auto) filters neither, and the two
+    # engines' integration of the motion's fast part shows: 1.5e-6 (3e-9 through the 20 Hz
+    # filter, which removes that part from both)
+    assert [d.cutoff_hz for d, _ in ours.fits + theirs.fits] == [None, None]
+    assert np.abs(theirs.beta_ls - ours.beta_ls).max() < 5e-6 * scale
     truth = ours.beta(truth_of(data))
     assert np.abs(theirs.beta_ls - truth).max() < 1e-4 * scale
 
