@@ -228,6 +228,64 @@ def test_least_squares_alone_can_be_unphysical_the_estimate_never_is(clean_logs,
     assert load_config(path).robot.platform.mass == pytest.approx(result.masses[-1])
 
 
+def _slow_sine(duration: float, rate: float = 1000.0) -> str:
+    """A poor excitation on purpose: one slow sinusoid, the same on every Euler angle but for
+    its amplitude (accelerations and velocities in fixed ratios: the columns of the
+    regressor nearly dependent)."""
+    t = np.arange(int(duration * rate) + 1) / rate
+    w, amp = 2 * np.pi * 0.5, np.array([0.1, 0.08, 0.12])
+    a, v = amp * np.sin(w * t)[:, None], amp * w * np.cos(w * t)[:, None]
+    cols = ["t"] + [f"{n}{i}" for n in ("alpha", "dalpha", "ddalpha") for i in (1, 2, 3)]
+    return csv_text(cols, np.column_stack([t, a, v, -(w**2) * a]))
+
+
+def _least_squares_bodies(result) -> np.ndarray:
+    """Each body's smallest pseudo-inertia eigenvalue over its largest entry, of the least-
+    squares estimate completed with the prior (negative: not physical)."""
+    from agile_wrist.identification.estimate import pseudo_inertia
+
+    free = np.flatnonzero(result.estimated)
+    ls = result.prior.copy()
+    ls[free[result.base.independent]] = (
+        result.beta_ls - result.base.K @ ls[free[result.base.dependent]]
+    )
+    out = []
+    for i, mass in enumerate(result.prior_masses):
+        p4 = pseudo_inertia(ls[9 * i : 9 * (i + 1)], mass)
+        out.append(np.linalg.eigvalsh(p4).min() / np.abs(p4).max())
+    return np.array(out)
+
+
+def test_a_poor_excitation_makes_least_squares_unphysical_never_the_estimate(
+    tmp_path, asymmetric_data
+):
+    """Drive noise and a 16384-count encoder, every body estimated. From the good excitation
+    (five harmonics), least squares leaves the physical set by 0.03-3.4 % (the default bodies
+    are planar: on its boundary, where noise pushes either way); from one slow sinusoid
+    (condition number 50 times worse) by 3-105 %, 30 times further. The consistent estimate is
+    physical from both, and the config written from the poor one loads."""
+    from agile_wrist.identification import identified_config
+
+    data = prior_data(asymmetric_data)
+    data["simulate"].update(noise={"drive": [0.002] * 3, "seed": 3}, encoder_counts=16384)
+    cfg = parse_config(data, require_motion=True)
+    found = {}
+    for name, motion in (("good", fourier(0, 4.0)), ("poor", _slow_sine(4.0))):
+        (tmp_path / f"{name}.csv").write_text(motion)
+        run = simulate(cfg, tmp_path / f"{name}.csv")
+        assert run.ok
+        (tmp_path / f"{name}_log.csv").write_text(csv_text(*run.table()))
+        found[name] = identify(cfg, [tmp_path / f"{name}_log.csv"])
+    good, poor = (_least_squares_bodies(found[k]) for k in ("good", "poor"))
+    assert found["poor"].condition_number > 20 * found["good"].condition_number
+    assert poor.min() < -0.3 and poor.min() < 10 * good.min()
+    for result in found.values():
+        assert is_physical(result.estimate, result.masses)
+    path = tmp_path / "identified.yaml"
+    path.write_text(yaml.safe_dump(identified_config(data, cfg, found["poor"])))
+    assert load_config(path).robot.platform.mass == pytest.approx(found["poor"].masses[-1])
+
+
 # -- the command line ---------------------------------------------------------------------
 def test_identify_cli_writes_a_config_every_command_loads(clean_logs, tmp_path, capsys):
     data, cfg, (train, held_out) = clean_logs
