@@ -10,11 +10,14 @@ Each entry is the command line a user would type; a change that alters any commi
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import os
 import sys
 from pathlib import Path
 
 from agile_wrist.cli import main
+from agile_wrist.publish import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -36,6 +39,7 @@ def runs(out: Path) -> list[list[str]]:
         ],
         ["report", str(cfg / "staicu_report.yaml"), "--out", str(out / "staicu_report")],
         ["workspace", str(cfg / "reorient_example.yaml"), "--out", str(out / "workspace_example")],
+        ["codegen", str(cfg / "staicu_example.yaml"), "--out", str(out / "codegen_example")],
         [
             "simulate",
             "-q",
@@ -97,6 +101,13 @@ def runs(out: Path) -> list[list[str]]:
     ]
 
 
+# commands whose result is what they print: (argv, the file their output goes to, as a shell's
+# `agile-wrist ... > FILE` would write it)
+def printed(out: Path) -> list[tuple[list[str], Path]]:
+    fk = ["fk", "configs/staicu_example.yaml", "--motors-deg", "10", "-5", "20", "--json"]
+    return [(fk, out / "fk_example" / "fk.json")]
+
+
 def regenerate(out: Path) -> int:
     out = out.absolute()
     os.chdir(ROOT)
@@ -108,6 +119,15 @@ def regenerate(out: Path) -> int:
         code = main(argv)
         if code not in (0, 1):  # the report example is meant to say "not feasible" (exit 1)
             return code
+    for argv, path in printed(out):
+        print("+ agile-wrist " + " ".join(argv) + f" > {path}", file=sys.stderr, flush=True)
+        text = io.StringIO()
+        with contextlib.redirect_stdout(text):
+            code = main(argv)
+        if code:
+            return code
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, text.getvalue())
     return 0
 
 

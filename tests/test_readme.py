@@ -59,6 +59,8 @@ def _words(line: str) -> list[str] | None:
         return None
     line = re.sub(r"\[[^\]]*\]", "", line.replace("\\|", "|"))
     words = shlex.split(line)[1:]
+    if ">" in words:  # a shell's redirection of what it prints
+        words = words[: words.index(">")]
     if len(words) < 2:
         return None
     return [PLACEHOLDERS.get(w, w) for w in words]
