@@ -455,8 +455,15 @@ SECTION_LEAVES = {name: sorted(_leaves(data)) for name, data in SECTIONS.items()
 def mutated_section(draw):
     name = draw(st.sampled_from(sorted(SECTIONS)))
     data = copy.deepcopy(SECTIONS[name])
+    _mutate(draw, data, SECTION_LEAVES[name], ["latncy", "ki", "rate", "threads_"])
+    return name, data
+
+
+def _mutate(draw, data: dict, leaves, misspelt) -> None:
+    """One to three of `leaves` (key paths) replaced by a nasty value, deleted, or joined by
+    one of the `misspelt` keys."""
     for _ in range(draw(st.integers(1, 3))):
-        path = draw(st.sampled_from(SECTION_LEAVES[name]))
+        path = draw(st.sampled_from(leaves))
         node = data
         for key in path[:-1]:
             node = node.get(key) if isinstance(node, dict) else None
@@ -468,8 +475,7 @@ def mutated_section(draw):
         elif action == "delete":
             node.pop(path[-1], None)
         else:
-            node[draw(st.sampled_from(["latncy", "ki", "rate", "threads_"]))] = 1
-    return name, data
+            node[draw(st.sampled_from(misspelt))] = 1
 
 
 @settings(
@@ -513,20 +519,7 @@ def mutated_robot(draw):
     data["motors"]["library"] = str(ROOT / "configs" / library)
     leaves = [p for p in SECTION_LEAVES["simulate"] if p[0] in ("robot", "motors", "limits")]
     leaves += [p for p in SECTION_LEAVES["simulate"] if p[:2] == ("simulate", "plant")]
-    for _ in range(draw(st.integers(1, 3))):
-        path = draw(st.sampled_from(leaves))
-        node = data
-        for key in path[:-1]:
-            node = node.get(key) if isinstance(node, dict) else None
-        if not isinstance(node, dict):
-            continue
-        action = draw(st.sampled_from(["replace", "delete", "extra"]))
-        if action == "replace":
-            node[path[-1]] = draw(NASTY)
-        elif action == "delete":
-            node.pop(path[-1], None)
-        else:
-            node[draw(st.sampled_from(["mas", "gear", "radius_deg"]))] = 1
+    _mutate(draw, data, leaves, ["mas", "gear", "radius_deg"])
     return data, draw(st.booleans())
 
 

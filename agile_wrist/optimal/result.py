@@ -43,6 +43,19 @@ class OptimizationResult:
     target: np.ndarray | None = None  # min_tracking: target directions on the dense grid
     pointing_error: np.ndarray | None = None  # min_tracking: [rad] on the dense grid
 
+    @classmethod
+    def of_task(cls, config, status: SolveStatus, message: str, **fields) -> OptimizationResult:
+        """The result of config.task's objective and path, at config.solver.nodes."""
+        task = config.task
+        return cls(
+            status=status,
+            message=message,
+            objective=task.objective,
+            path=task.path,
+            nodes=config.solver.nodes,
+            **fields,
+        )
+
     @property
     def ok(self) -> bool:
         return self.status is SolveStatus.SOLVED

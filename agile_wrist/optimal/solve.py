@@ -81,7 +81,7 @@ def optimize(
     if task.path is PathKind.GEODESIC and reason is None:
         reason = off_path
     if reason:
-        return _result(config, SolveStatus.INFEASIBLE, reason)
+        return OptimizationResult.of_task(config, SolveStatus.INFEASIBLE, reason)
     if task.path is PathKind.GEODESIC:
         say(
             f"geodesic {task.objective.value}: {solver.nodes} nodes, rotation "
@@ -109,18 +109,6 @@ def optimize(
 def _summed(before: Tally, loop: Tally) -> Tally:
     """The loop's statistics with the work done before it (the guess, a compilation)."""
     return loop.add_time(before.solve_time_s, before.build_time_s)
-
-
-def _result(config: Config, status: SolveStatus, message: str, **fields) -> OptimizationResult:
-    task = config.task
-    return OptimizationResult(
-        status=status,
-        message=message,
-        objective=task.objective,
-        path=task.path,
-        nodes=config.solver.nodes,
-        **fields,
-    )
 
 
 def _geodesic_solve(problem: Problem):
@@ -220,7 +208,7 @@ def _finish(config: Config, refined: Refined, tally: Tally, notes) -> Optimizati
                 f"finds {bad.label} at {100 * bad.max_usage:.2f} % of its limit"
             ),
         )
-    return _result(
+    return OptimizationResult.of_task(
         config,
         status,
         message,
@@ -277,9 +265,9 @@ def diagnose_failure(model, config, tally: Tally, notes, outcome, say) -> Optimi
                 f"{task.path.value}-path motion within the limits takes "
                 f"{fastest.duration:.6g} s"
             )
-            return _result(config, SolveStatus.INFEASIBLE, message, **fields)
+            return OptimizationResult.of_task(config, SolveStatus.INFEASIBLE, message, **fields)
         if not fastest.ok:
-            return _result(config, fastest.status, fastest.message, **fields)
+            return OptimizationResult.of_task(config, fastest.status, fastest.message, **fields)
     infeasible = "Infeasible" in outcome.status or "infeasible" in outcome.status
     message = (
         f"the solver found no motion within the limits (Ipopt: "
@@ -292,4 +280,4 @@ def diagnose_failure(model, config, tally: Tally, notes, outcome, say) -> Optimi
             "region (try a smaller limits.min_conditioning, more nodes or via targets)"
         )
     status = SolveStatus.INFEASIBLE if infeasible else SolveStatus.FAILED
-    return _result(config, status, message, **fields)
+    return OptimizationResult.of_task(config, status, message, **fields)

@@ -10,7 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..config import Config, Objective, PathKind
+from ..config import Config
 from ..model import Model, angle_between, euler_from_matrix
 from .limits import backed_off
 from .recheck import evaluate_plan, violated_points
@@ -33,7 +33,7 @@ def optimize_tracking(
     start_wp = resolve_targets(task)[0]
     reason = holding_problem(model, task, limits, [start_wp])
     if reason:
-        return _tracking_result(config, SolveStatus.INFEASIBLE, reason)
+        return OptimizationResult.of_task(config, SolveStatus.INFEASIBLE, reason)
     start_alpha = euler_from_matrix(start_wp.orientation)
     path = TargetPath(task.target)
     n, h = solver.nodes, task.duration / solver.nodes
@@ -80,7 +80,9 @@ def optimize_tracking(
             f"the solver found no tracking motion within the limits (Ipopt: {outcome.status}, "
             f"{outcome.iterations} iterations)"
         )
-        return _tracking_result(config, SolveStatus.FAILED, message, **refined.tally.fields())
+        return OptimizationResult.of_task(
+            config, SolveStatus.FAILED, message, **refined.tally.fields()
+        )
     return _tracking_finish(model, config, path, refined)
 
 
@@ -92,17 +94,6 @@ def _pointing_start(path, camera_axis, start_alpha, t):
     v = np.gradient(alpha, h, axis=0)
     v[0] = 0.0
     return alpha, v, np.diff(v, axis=0) / h
-
-
-def _tracking_result(config, status, message, **fields) -> OptimizationResult:
-    return OptimizationResult(
-        status=status,
-        message=message,
-        objective=Objective.MIN_TRACKING,
-        path=PathKind.FREE,
-        nodes=config.solver.nodes,
-        **fields,
-    )
 
 
 def _tracking_finish(model, config, path, refined) -> OptimizationResult:
@@ -144,7 +135,7 @@ def _tracking_finish(model, config, path, refined) -> OptimizationResult:
                 f"tolerance (binding: {binding})"
             ),
         )
-    return _tracking_result(
+    return OptimizationResult.of_task(
         config,
         status,
         message,
