@@ -39,15 +39,17 @@ def draw_banded(ax, t, y, colour, bins, **line) -> None:
     ax.plot(tc, mean, color=colour, **line)
 
 
-def history_figure(
-    t, ys, limits, unit: str, symbol: str, title: str, extra=None, also=None, bins=None
-):
+BINS = 600  # a history longer than 4 x this many samples is drawn as mean and band
+
+
+def history_figure(t, ys, limits, unit: str, symbol: str, title: str, extra=None, also=None):
     """One row per motor: the history scaled to its data (left) and its usage, |value| / limit
     in % (right). `ys` (n, 3); `limits` three numbers (None or nan: no limit) or None;
     `extra(ax, i)` draws more on motor i's left panel (command lines, shading) and `also`
-    (n, 3), if given, is what it draws, so that the scale holds it too. With `bins`, a long
-    history is drawn as its mean over that many stretches in its min-max band (draw_banded);
-    the peak and the usage are those of every sample."""
+    (n, 3), if given, is what it draws, so that the scale holds it too. A history of more than
+    4 BINS samples is drawn as its mean over BINS stretches in its min-max band (draw_banded:
+    a simulated command's encoder noise would otherwise paint a solid band); the peak and the
+    usage are those of every sample."""
     # fixed margins: the constrained layout measured 0.2 s of the 0.5 s this figure costs
     # a column each shares its time axis: the narrow usage panels take fewer time ticks
     fig, axes = plt.subplots(3, 2, sharex="col", figsize=(10, 7), width_ratios=(3, 1.3))
@@ -57,7 +59,7 @@ def history_figure(
         y = np.asarray(ys)[:, i]
         if extra is not None:
             extra(ax, i)
-        draw_banded(ax, t, y, COLOURS[leg], bins, lw=1.3)
+        draw_banded(ax, t, y, COLOURS[leg], BINS, lw=1.3)
         ax.axhline(0, color="0.6", lw=0.6)
         peak = float(np.max(np.abs(y))) if y.size else 0.0  # the usage is of y
         reach = peak  # the scale holds y and `also`
@@ -234,7 +236,6 @@ def plot_motion(traj: Trajectory, camera, path: Path, title: str = "", cone=None
 
 
 # -- closed-loop simulation ---------------------------------------------------------------------
-BINS = 600  # stretches of a long simulated history drawn as mean and band
 
 
 def _shade_true(ax, t, flags, color="tab:red", alpha=0.15, label=None):
@@ -293,7 +294,6 @@ def plot_simulation(result, folder: Path, title: str = "", bound: float | None =
         f"{heading} - {title}" if title else heading,
         extra=command,
         also=result.tau_cmd,
-        bins=BINS,
     )
     save(fig, folder / "torques.png")
 
