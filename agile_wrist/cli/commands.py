@@ -14,6 +14,12 @@ from .types import angle_deg, finite, int_at_least, size, tilt
 _CONFIG = "YAML config with a `robot` section"
 _TRAJECTORY = (("--trajectory",), {"metavar": "CSV", "help": "a trajectory file to follow"})
 
+
+def _motor_angles(flag: str, unit: str):
+    help_ = f"motor angles phi10 [{unit}]"
+    return ((flag,), {"nargs": 3, "type": finite, "metavar": ("A", "B", "C"), "help": help_})
+
+
 COMMANDS = (
     Command(
         "torques",
@@ -185,26 +191,7 @@ COMMANDS = (
         ("config", _CONFIG),
         handlers.run_fk,
         options=((("--json",), {"action": "store_true", "help": "a JSON list of solutions"}),),
-        one_of=(
-            (
-                ("--motors",),
-                {
-                    "nargs": 3,
-                    "type": finite,
-                    "metavar": ("A", "B", "C"),
-                    "help": "motor angles phi10 [rad]",
-                },
-            ),
-            (
-                ("--motors-deg",),
-                {
-                    "nargs": 3,
-                    "type": finite,
-                    "metavar": ("A", "B", "C"),
-                    "help": "motor angles phi10 [deg]",
-                },
-            ),
-        ),
+        one_of=(_motor_angles("--motors", "rad"), _motor_angles("--motors-deg", "deg")),
         output=None,
     ),
     Command(
