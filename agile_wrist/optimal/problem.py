@@ -7,7 +7,7 @@ transcriptions (free_path, geodesic) and the guesses (guess.py) read it and neve
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -52,9 +52,3 @@ class Problem:
         if self.functions is not None:
             return self.functions
         return self.model.node_function(self.task.camera_axis)
-
-    def asking(self, objective: Objective, **solver_changes) -> Problem:
-        """The same problem for another objective (and solver settings), e.g. the minimum
-        time that the guess of a fixed-duration solve and the failure diagnosis need."""
-        solver = replace(self.solver, **solver_changes) if solver_changes else self.solver
-        return replace(self, task=replace(self.task, objective=objective), solver=solver)

@@ -33,14 +33,14 @@ def plot_workspace(
     tilt = np.degrees(ws.tilt)
     vmax, clipped = _colour_top(values[ws.reachable], level)
     above = quantity is MapQuantity.STATIC_TORQUE  # which side of the level breaks it
-    mesh = None
+    mesh, kinds = None, ws.kind()
     for i, ax in enumerate(axes[0]):
         grid = np.where(ws.reachable[i], values[i], np.nan)
         grid = np.concatenate([grid, grid[:, :1]], axis=1)
         mesh = ax.pcolormesh(az, tilt, grid, shading="gouraud", cmap="viridis", vmin=0, vmax=vmax)
         if level is not None and np.isfinite(grid).any():
             _mark_level(ax, az, tilt, grid, level[0], above)
-        _mark_points(ax, ws, i, tilt)
+        _mark_points(ax, ws, kinds[i], tilt)
         ax.set_title(f"roll {np.degrees(ws.roll[i]):+.0f} deg", fontsize=10)
         ax.set_rlabel_position(157.5)  # between the 135 and 180 deg labels
         ax.text(
@@ -87,8 +87,8 @@ def _mark_level(ax, az, tilt, grid, value: float, above: bool) -> None:
     ax.contourf(az, tilt, filled, levels=bands, colors="none", hatches=["////"])
 
 
-def _mark_points(ax, ws: WorkspaceMap, i: int, tilt) -> None:
-    kind = ws.kind()[i]
+def _mark_points(ax, ws: WorkspaceMap, kind, tilt) -> None:
+    """Serial (x), parallel (+) singular and unreachable (.) points of one roll's map."""
     for point, marker in (
         (PointKind.SERIAL, "x"),
         (PointKind.PARALLEL, "+"),
