@@ -4,10 +4,11 @@ drawing of the wrist shows. Import `config`, `model`, `motion` and `errors`.
 
 from .drawing import Frame, frames_at, poses
 from .fk import FkSolution, ForwardKinematics, solutions_table
-from .mujoco import mjcf
+from .mujoco import MASSLESS, mjcf
 from .workspace import MapQuantity, PointKind, WorkspaceMap, workspace_csv, workspace_map
 
 __all__ = [
+    "MASSLESS",
     "FkSolution",
     "ForwardKinematics",
     "Frame",

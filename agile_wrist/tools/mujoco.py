@@ -52,15 +52,28 @@ def _on_the_triangle(j: np.ndarray) -> np.ndarray:
     """The tensor, its two smaller principal moments lifted by round-off where a flat body
     (an arc, a plate: I1 + I2 = I3 exactly) falls below MuJoCo's strict I1 + I2 >= I3."""
     eig, vec = np.linalg.eigh(0.5 * (j + j.T))
+    floor = 1e-13 * eig[2]  # a rod's zero moment too: MuJoCo wants every one positive
     short = eig[2] - eig[0] - eig[1]
-    if short <= -1e-13 * eig[2]:
+    if short <= -floor and eig[0] > floor:
         return j
-    lift = (short + 1e-13 * eig[2]) / 2
-    eig = eig + np.array([lift, lift, 0.0])
+    lift = max((short + floor) / 2, 0.0)
+    eig = np.maximum(eig + np.array([lift, lift, 0.0]), floor)
     return vec @ np.diag(eig) @ vec.T
 
 
+# MuJoCo refuses a moving body without mass or with a singular inertia; a body the config
+# makes massless (mass: 0) is exported with this mass [kg] and inertia [kg m^2], a billionth
+# of the wrist's bodies, and the export says so
+MASSLESS = (1e-9, 1e-15)
+
+
 def _inertial(body: Body) -> str:
+    if body.mass <= 0 or not np.any(body.inertia):
+        mass, inertia = MASSLESS
+        return (
+            f'<inertial pos="{_vec(body.com)}" mass="{_num(mass)}" '
+            f'diaginertia="{_vec([inertia] * 3)}"/> <!-- massless in the config -->'
+        )
     j = _on_the_triangle(body.inertia)
     full = (j[0, 0], j[1, 1], j[2, 2], j[0, 1], j[0, 2], j[1, 2])
     return f'<inertial pos="{_vec(body.com)}" mass="{_num(body.mass)}" fullinertia="{_vec(full)}"/>'

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..config import DEFAULT_CAMERA_AXIS, Config
 from ..publish import check_file
-from ..tools import mjcf
+from ..tools import MASSLESS, mjcf
 from .base import CommandResult
 
 
@@ -37,12 +37,17 @@ def run(config: Config, *, out: str | Path, plant: bool = False) -> ExportResult
         camera_axis=camera,
         name=Path(config.source or "agile_wrist").stem,
     )
-    return ExportResult(
-        source=str(config.source),
-        out=path,
-        text=text,
-        plant=plant,
-        message=f"the {'plant' if plant else 'robot'} of {config.source} as MJCF (leg A in the "
+    message = (
+        f"the {'plant' if plant else 'robot'} of {config.source} as MJCF (leg A in the "
         "tree, legs B and C closed by connect equalities; joint angle 0 is the home pose); load "
-        "it with mujoco.MjModel.from_xml_path",
+        "it with mujoco.MjModel.from_xml_path"
+    )
+    massless = text.count("massless in the config")
+    if massless:
+        message += (
+            f"; {massless} massless bod{'y' if massless == 1 else 'ies'} written with "
+            f"{MASSLESS[0]:g} kg, as MuJoCo needs a mass for every moving body"
+        )
+    return ExportResult(
+        source=str(config.source), out=path, text=text, plant=plant, message=message
     )

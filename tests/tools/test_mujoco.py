@@ -183,3 +183,17 @@ def test_export_cli_writes_a_loadable_file_and_refuses_bad_paths(tmp_path, capsy
         assert main(["export", str(cfg), "--mjcf", bad]) == 2
         assert "--mjcf" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml", "plant.xml", "sub"]
+
+
+def test_a_massless_body_exports_a_model_mujoco_loads(tmp_path, capsys):
+    """The config reader takes `distal: {mass: 0}`; MuJoCo refuses a moving body without mass
+    or inertia ("inertia must have positive eigenvalues"). The export writes those bodies with
+    a billionth of a kilogram and says so (found by the hostile export test)."""
+    path = tmp_path / "c.yaml"
+    path.write_text("robot: {distal: {mass: 0.0}}\n")
+    out = tmp_path / "r.xml"
+    assert main(["export", str(path), "--out", str(out)]) == 0
+    assert "3 massless bodies written with 1e-09 kg" in capsys.readouterr().out
+    m = mujoco.MjModel.from_xml_path(str(out))
+    distal = [m.body(f"distal_{x}").id for x in "ABC"]
+    assert np.allclose(m.body_mass[distal], 1e-9) and m.nu == 3
