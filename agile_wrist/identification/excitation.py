@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..config import Config, IdentifySettings, Objective, PathKind
-from ..model import Model, MotorLaw, limit_series
+from ..model import Model, MotorLaw, limit_series, with_compiler
 from ..optimal import OptimizationResult, SolveStatus, backed_off
 from .pipeline import N_PARAMS, structural_base
 
@@ -77,7 +77,17 @@ class _Problem:
         x = ca.MX.sym("coefficients", 3 * 2 * h)
         c = ca.reshape(x, 2 * h, 3)  # column j: the coefficients of alpha_j
         alpha, dalpha, ddalpha = (b @ c for b in (b0, b1, b2))  # (points, 3)
-        node = model.node_function(task.camera_axis).map(points)
+        # compiled with its derivatives where solver.compile allows: the constraint Jacobian
+        # took 1.29 s of a 2.8 s solve on the VM, 0.10 s compiled (paper's robot, 2
+        # harmonics); the test's design at 3 harmonics went from 65 s to 13 s
+        axis = task.camera_axis
+        node, _ = with_compiler(
+            lambda: model.node_function(axis, compiled=True),
+            lambda: model.node_function(axis),
+            solver.compile,
+            "the excitation's model",
+        )
+        node = node.map(points)
         out = node.call({"alpha": alpha.T, "dalpha": dalpha.T})
         m9, hh = out["M9"], out["h"]
         tau = ca.vertcat(
