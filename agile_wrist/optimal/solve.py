@@ -74,12 +74,7 @@ def optimize(
     backoff = solver.backoff_for(exact)
     nlp_limits, nlp_task = backed_off(limits, task, backoff)
     problem = Problem.of(model, nlp_task, nlp_limits, solver, resolve_targets(task))
-    reason = holding_problem(model, task, limits, list(problem.waypoints))
-    if reason is None and problem.path.angles.min() < 1e-9 and task.path is PathKind.GEODESIC:
-        reason = "start and goal are the same orientation: nothing to move along a geodesic"
-    off_path = None if reason else path_problem(model, task, limits, problem.path)
-    if task.path is PathKind.GEODESIC and reason is None:
-        reason = off_path
+    reason, off_path = _pre_check(model, task, limits, problem)
     if reason:
         return OptimizationResult.of_task(config, SolveStatus.INFEASIBLE, reason)
     if task.path is PathKind.GEODESIC:
@@ -100,15 +95,24 @@ def optimize(
         grid=f"{solver.check_factor}x grid",
         rounds=rounds,
     )
-    tally = _summed(tally, refined.tally)
+    tally = refined.tally.add_time(tally.solve_time_s, tally.build_time_s)  # + guess, compile
     if refined.check is None:
         return diagnose_failure(model, config, tally, notes, refined.outcome, say)
     return _finish(config, refined, tally, notes)
 
 
-def _summed(before: Tally, loop: Tally) -> Tally:
-    """The loop's statistics with the work done before it (the guess, a compilation)."""
-    return loop.add_time(before.solve_time_s, before.build_time_s)
+def _pre_check(model, task, limits, problem: Problem) -> tuple[str | None, str | None]:
+    """(why the task cannot be done, or None; why the geodesic itself breaks a pose limit, or
+    None): the holding torque at every target, a geodesic of no length, and for path:
+    geodesic the path's own reach, margin and tilt (for path: free that last one only says
+    the guess leaves the geodesic)."""
+    reason = holding_problem(model, task, limits, list(problem.waypoints))
+    if reason is None and problem.path.angles.min() < 1e-9 and task.path is PathKind.GEODESIC:
+        reason = "start and goal are the same orientation: nothing to move along a geodesic"
+    off_path = None if reason else path_problem(model, task, limits, problem.path)
+    if task.path is PathKind.GEODESIC and reason is None:
+        reason = off_path
+    return reason, off_path
 
 
 def _geodesic_solve(problem: Problem):
