@@ -59,13 +59,12 @@ class Tally:
 @dataclass(frozen=True)
 class Refined:
     """What the loop ends with. `check` is None when the last solve failed; `outcome` is that
-    solve's, `warm` what it returned for a warm start."""
+    solve's."""
 
     plan: object
     outcome: NlpOutcome
     check: Check | None
     tally: Tally
-    warm: object = None
 
 
 Solve = Callable[[Points, object], tuple[object, NlpOutcome, object]]
@@ -98,7 +97,7 @@ def refine(
         plan, outcome, warm = solve(extra, warm)
         tally = tally.add(outcome)
         if not outcome.success:
-            return Refined(plan, outcome, None, tally, warm)
+            return Refined(plan, outcome, None, tally)
         check = recheck(plan)
         if rounds is not None:
             rounds(round_ + 1, refinements + 1)
@@ -114,4 +113,4 @@ def refine(
         extra = merge_points(extra, points)
         tally = replace(tally, refinements=tally.refinements + 1)
         say(f"  refinement {tally.refinements}: {what}")
-    return Refined(plan, outcome, check, tally, warm)
+    return Refined(plan, outcome, check, tally)
