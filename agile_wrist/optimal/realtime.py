@@ -9,7 +9,9 @@ integrator) with residuals r(w), constraint values c(w) and their Jacobians J, G
 
     min_d  1/2 d' (2 J'J + mu I) d + (2 J'r)' d   s.t.   lbq - c <= G d <= ubq - c
 
-(mu = 1e-10 of the mean diagonal of 2 J'J, at least 1e-10)
+(mu = 1e-10 of the mean diagonal of 2 J'J, at least 1e-10), solved by DAQP only where its
+unconstrained minimiser (an LDL' solve) breaks a linearised limit: once the target is acquired
+no limit binds in most re-plans, and the minimiser is then the QP's solution.
 
 then u += t d, t = 1 where the full step stays feasible (l1 violation at most max(1e-6, the
 current one)) and does not raise the objective, else the first of 1/2, 1/4, ... that lowers
@@ -143,6 +145,33 @@ def _line_search(pc: _Pieces, nu: int) -> ca.Function:
     return ca.Function("tracking_line_search", inputs, [t_k])
 
 
+def _qp_step(pc: _Pieces, hess, grad, c, gc):
+    """(step, multipliers) of the QP. Its unconstrained minimiser -hess^-1 grad (an LDL'
+    solve) where that keeps every linearised limit, as it does in most re-plans once the
+    target is acquired: then it is the QP's solution, exactly, with zero multipliers. Else
+    the QP solver, skipped (Switch) when not needed: it forms hess^-1/2 G' for every row of
+    G, 4-10x the cost of the solve."""
+    nu, nq = gc.shape[1], gc.shape[0]
+    lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
+    free = ca.solve(hess, -grad, "ldl")
+    lin_free = ca.mtimes(gc, free) + c
+    # within every finite bound (a NaN step compares false and goes to the QP)
+    lo, hi = np.isfinite(pc.lbq), np.isfinite(pc.ubq)
+    keeps = ca.logic_and(
+        ca.mmin(ca.vertcat(lin_free[list(np.flatnonzero(lo))] - ca.DM(pc.lbq[lo]), 0.0)) >= 0,
+        ca.mmax(ca.vertcat(lin_free[list(np.flatnonzero(hi))] - ca.DM(pc.ubq[hi]), 0.0)) <= 0,
+    )
+    h_, g_, a_ = ca.MX.sym("h", hess.sparsity()), ca.MX.sym("g", nu), ca.MX.sym("a", gc.sparsity())
+    lo_, hi_, x_ = ca.MX.sym("lba", nq), ca.MX.sym("uba", nq), ca.MX.sym("free", nu)
+    inputs = [h_, g_, a_, lo_, hi_, x_]
+    sol = pc.qp(h=h_, g=g_, a=a_, lba=lo_, uba=hi_)
+    solved = ca.Function("tracking_qp_solve", inputs, [sol["x"], sol["lam_a"]])
+    unconstrained = ca.Function("tracking_qp_free", inputs, [x_, ca.DM.zeros(nq)])
+    pick = ca.Function.if_else("tracking_qp_step", unconstrained, solved)
+    d, lam = pick(keeps, hess, grad, gc, lba, uba, free)
+    return d, lam
+
+
 def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     """One real-time iteration, skipped (Switch) unless `running`: (running, u, rho, status,
     count, f, p, limit) -> (u, rho, status, count, f)."""
@@ -154,8 +183,7 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     f, hess, grad, c, gc = pc.linearised(pc.w_of(u), p)
     # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
     hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
-    sol = pc.qp(h=hess, g=grad, a=gc, lba=ca.DM(pc.lbq) - c, uba=ca.DM(pc.ubq) - c)
-    d, lam = sol["x"], sol["lam_a"]
+    d, lam = _qp_step(pc, hess, grad, c, gc)
     viol = pc.violation(c)
     lin_viol = pc.violation(ca.mtimes(gc, d) + c)  # of the linearised constraints
     step_ok = ca.logic_and(

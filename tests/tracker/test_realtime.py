@@ -188,3 +188,43 @@ def test_bad_latency_and_threads_exit_2(tmp_path, capsys, section, needle):
     err = capsys.readouterr().err
     assert needle in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("bound", [1e3, 0.3])
+def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(bound):
+    """The re-plan's step (the unconstrained minimiser where it keeps every linearised limit,
+    else DAQP) equals DAQP's solution on random convex QPs: with loose bounds (no limit
+    active: the LDL' branch, zero multipliers) and with tight ones (DAQP's branch), some
+    bounds infinite."""
+    import casadi as ca
+
+    from agile_wrist.optimal.realtime import _qp_step
+
+    rng = np.random.default_rng(7)
+    nu, nq = 12, 30
+    lbq, ubq = -bound * np.ones(nq), bound * np.ones(nq)
+    lbq[::4], ubq[1::5] = -np.inf, np.inf
+    qp = ca.conic(
+        "q",
+        "daqp",
+        {"h": ca.Sparsity.dense(nu, nu), "a": ca.Sparsity.dense(nq, nu)},
+        {"error_on_fail": False},
+    )
+    pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp})
+    h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
+    c, a = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu)
+    step = ca.Function("step", [h, g, c, a], list(_qp_step(pieces, h, g, c, a)))
+    for _ in range(5):
+        root = rng.normal(size=(nu, nu))
+        hv = root @ root.T + 0.1 * np.eye(nu)
+        gv, cv, av = rng.normal(size=nu), 0.1 * rng.normal(size=nq), rng.normal(size=(nq, nu))
+        d, lam = (np.ravel(x) for x in step(hv, gv, cv, av))
+        ref = qp(h=hv, g=gv, a=av, lba=lbq - cv, uba=ubq - cv)
+        x_ref, lam_ref = np.ravel(ref["x"]), np.ravel(ref["lam_a"])
+        assert np.abs(d - x_ref).max() <= 1e-9 * max(1.0, np.abs(x_ref).max())
+        assert np.abs(lam - lam_ref).max() <= 1e-9 * max(1.0, np.abs(lam_ref).max())
+        free = np.linalg.solve(hv, -gv)
+        if bound > 1.0:  # loose: the unconstrained minimiser, no multiplier
+            assert np.abs(d - free).max() <= 1e-12 * np.abs(free).max() and not lam.any()
+        else:  # tight: some limit binds, the QP's answer is not the free step
+            assert np.abs(d - free).max() > 1e-3 and np.abs(lam).max() > 0
