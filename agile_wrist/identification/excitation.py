@@ -7,7 +7,11 @@ ends at home; the motion also starts and ends at rest (sum_k k a_jk = 0, sum_k k
 The coefficients maximise log det of the information matrix of the base regressor with unit
 columns, sum_i W_i^T W_i normalised to its diagonal: the log of a number in (0, 1] that is 1
 for orthogonal columns, the conditioning the estimate needs. The torque, speed, singularity
-margin and tilt-cone limits hold at the sample points (tightened by the solver's back-off)
+margin and tilt-cone limits hold at the sample points, and so do the ratings of every motor
+with an entry in `motors`, at its shaft: peak torque, speed and torque-speed envelope at
+every point, the rated torque as the RMS over the period, the shaft torque being the drive
+over the gear (link torque, rotor inertia and friction), as `report` checks it. All are
+tightened by the solver's back-off
 and are re-checked on a grid `solver.check_factor` times finer; where the re-check finds a
 limit broken by more than 5 %, the problem is solved again on twice the points, and closer,
 with every bound tightened by the excess, from the last coefficients, up to
@@ -17,12 +21,22 @@ with every bound tightened by the excess, from the last coefficients, up to
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..config import Config, IdentifySettings, Objective, PathKind
-from ..model import Model, MotorLaw, limit_series, with_compiler
+from ..config import Config, IdentifySettings, Objective, PathKind, ratings
+from ..model import (
+    LimitSeries,
+    LimitSet,
+    Model,
+    MotorLaw,
+    limit_series,
+    parameters,
+    rms,
+    with_compiler,
+)
 from ..optimal import OptimizationResult, SolveStatus, backed_off
 from .pipeline import N_PARAMS, structural_base
 
@@ -67,10 +81,131 @@ def base_regressor(regressor, base, columns, alpha, dalpha, ddalpha) -> np.ndarr
     return base.columns(rows[:, columns])
 
 
-class _Problem:
-    """The excitation NLP on `points` samples of one period."""
+@dataclass(frozen=True)
+class _Shaft:
+    """The ratings of the motors with an entry in `motors`, at their shafts (NaN where a motor
+    has no entry or no such rating): the excitation keeps them as `report` checks them. The
+    shaft torque is the drive over the gear, tau_m = Y(alpha, dalpha, ddalpha) pi / N (the
+    regressor times the config's parameters: the link torque plus the motor's rotor inertia
+    and friction, model.motors)."""
 
-    def __init__(self, model, regressor, base, columns, task, limits, solver, points):
+    law: MotorLaw
+    entries: tuple
+    peak: np.ndarray
+    rated: np.ndarray  # RMS over the period
+    max_speed: np.ndarray
+    stall: np.ndarray
+    no_load: np.ndarray
+
+    @classmethod
+    def of(cls, config: Config):
+        """The report's ratings (an entry's own, else the `limits` section's) of the motors
+        with an entry; a motor without one has only the joint-side limits."""
+        entries = config.motors.entries
+        rate = ratings(config.motors, config.limits)
+        has = np.array([e is not None for e in entries])
+
+        def rating(name):
+            return np.where(has, getattr(rate, name), np.nan)
+
+        return cls(
+            MotorLaw.of(config.motors, config.limits),
+            tuple(entries),
+            *(rating(k) for k in ("peak_torque", "rated_torque", "max_speed")),
+            *(rating(k) for k in ("stall_torque", "no_load_speed")),
+        )
+
+    @property
+    def any(self) -> bool:
+        return any(e is not None for e in self.entries)
+
+    def rows(self, drive, w10, backoff: float):
+        """(expression, lower, upper) of every shaft rating at the sample points (drive,
+        w10: 3 x points, uniform over one period), bounds tightened by `backoff`."""
+        keep = 1.0 - backoff
+        n = drive.shape[1]
+        for i in range(3):
+            gear = float(self.law.gear[i])
+            tau, speed = drive[i, :] / gear, gear * w10[i, :]
+            ones = np.ones(n)
+            if np.isfinite(self.peak[i]):
+                yield ca.vec(tau / (keep * self.peak[i])), -ones, ones
+            if np.isfinite(self.max_speed[i]):
+                yield ca.vec(speed / (keep * self.max_speed[i])), -ones, ones
+            if np.isfinite(self.stall[i]) and np.isfinite(self.no_load[i]):
+                for sign in (1.0, -1.0):  # |tau| / stall + |speed| / no_load <= 1
+                    for turn in (1.0, -1.0):
+                        e = sign * tau / self.stall[i] + turn * speed / self.no_load[i]
+                        yield ca.vec(e / keep), -np.inf * ones, ones
+            if np.isfinite(self.rated[i]):  # the mean of the periodic samples: the RMS
+                mean_square = ca.sumsqr(tau / self.rated[i]) / n
+                yield mean_square, np.array([-np.inf]), np.array([keep**2])
+
+    def series(self, traj) -> list[LimitSeries]:
+        """Usage of every shaft rating along a dense trajectory of one period, as the report
+        computes it (Coulomb friction exact)."""
+        if not self.any:
+            return []
+        dw10 = traj.ddphi[:, 0::3]
+        torque, speed = np.zeros_like(traj.tau), np.zeros_like(traj.tau)
+        for i, entry in enumerate(self.entries):
+            if entry is not None:
+                torque[:, i], speed[:, i] = MotorLaw.of_motor(entry).shaft(
+                    traj.tau[:, i], traj.motor_speed[:, i], dw10[:, i]
+                )
+        limits = LimitSet.of(
+            torque=self.peak,
+            speed=self.max_speed,
+            stall_torque=self.stall,
+            no_load_speed=self.no_load,
+        )
+        out = [
+            LimitSeries(
+                f"shaft_{x.key}", f"{x.label} at the shaft", x.unit, x.value, x.limit, x.usage
+            )
+            for x in limits.series(torque, speed, traj.singularity_margin)
+        ]
+        for i, leg in enumerate("ABC"):
+            if np.isfinite(self.rated[i]):
+                value = np.full(traj.t.size, float(rms(traj.t, torque[:, i])))
+                out.append(
+                    LimitSeries(
+                        f"shaft_rms_{leg}",
+                        f"motor {leg} RMS torque at the shaft",
+                        "N m",
+                        value,
+                        float(self.rated[i]),
+                        value / self.rated[i],
+                    )
+                )
+        return out
+
+
+@dataclass(frozen=True)
+class _Setting:
+    """What every round of the design shares: the model, its regressor (3 x 72) and the base
+    parameters of the requested columns, the config's parameters pi and its motors' shaft
+    ratings."""
+
+    model: Model
+    regressor: ca.Function
+    base: object
+    columns: np.ndarray
+    pi: np.ndarray
+    shaft: _Shaft
+
+
+class _Problem:
+    """The excitation NLP on `points` samples of one period, bounds tightened by `backoff`
+    (`limits` and `task` come tightened already)."""
+
+    def __init__(self, setting: _Setting, task, limits, solver, points: int, backoff: float):
+        model, regressor, base, columns = (
+            setting.model,
+            setting.regressor,
+            setting.base,
+            setting.columns,
+        )
         h = task.harmonics
         t = np.arange(points) * task.period / points
         b0, b1, b2 = (ca.DM(m) for m in fourier_basis(t, task.period, h))
@@ -106,7 +241,13 @@ class _Problem:
         corr = info * (d @ d.T)
         objective = -ca.log(ca.det(corr))
         g, lbg, ubg = [], [], []
-        for row, lo, hi in _rows(limits, tau, out, task):
+        rows = list(_rows(limits, tau, out, task))
+        if setting.shaft.any:
+            # the drive N tau_m at every point: Y pi, point by point (Y: 3 x 72 per point)
+            blocks = ca.reshape(y.T, N_PARAMS, 3 * points).T  # row i points + k: motor i, point k
+            drive = ca.reshape(ca.mtimes(blocks, ca.DM(setting.pi)), points, 3).T
+            rows += setting.shaft.rows(drive, out["w10"], backoff)
+        for row, lo, hi in rows:
             g.append(row)
             lbg.append(lo)
             ubg.append(hi)
@@ -177,6 +318,9 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
     settings = config.identify or IdentifySettings()
     columns = np.flatnonzero(settings.mask())
     base = structural_base(model, regressor, columns)
+    setting = _Setting(
+        model, regressor, base, columns, parameters(model.bodies, law), _Shaft.of(config)
+    )
     backoff = solver.backoff_for(False)
     points = max(solver.nodes, 16 * task.harmonics)
     rng = np.random.default_rng(0)
@@ -186,7 +330,7 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
     tally = {"solve_time_s": 0.0, "iterations": 0, "refinements": 0, "ipopt_status": ""}
     for round_ in range(solver.refinements + 1):
         nlp_limits, nlp_task = backed_off(limits, task, backoff)
-        problem = _Problem(model, regressor, base, columns, nlp_task, nlp_limits, solver, points)
+        problem = _Problem(setting, nlp_task, nlp_limits, solver, points, backoff)
         x, stats, elapsed = problem.solve(x)
         tally["solve_time_s"] += elapsed
         tally["iterations"] += stats["iter_count"]
@@ -200,6 +344,7 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
         motion, traj, usage, camera = _dense_check(
             model, task, limits, x, points * solver.check_factor
         )
+        usage = usage + setting.shaft.series(traj)
         worst = max((s.max_usage for s in usage), default=0.0)
         if worst <= 1.0 or round_ == solver.refinements:
             break

@@ -144,6 +144,8 @@ def _usage_groups(usage) -> dict[str, list]:
     """The limit series by kind: the motors' torques, speeds and envelopes, and the pose
     limits (singularity margin, tilt cone)."""
     names = {"torque": "torque", "speed": "speed", "envelope": "torque-speed envelope"}
+    names |= {f"shaft_{k}": f"shaft {v}" for k, v in names.items()}
+    names["shaft_rms"] = "shaft RMS torque"
     groups: dict[str, list] = {}
     for series in usage:
         kind, _, leg = series.key.rpartition("_")

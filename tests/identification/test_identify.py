@@ -480,3 +480,34 @@ def test_an_optimised_excitation_conditions_the_regressor_ten_times_better(tmp_p
     w = base_regressor(y_fun, base, np.arange(72), motion.alpha, motion.dalpha, motion.ddalpha)
     cosine = condition_number(w)
     assert 10 * result.objective_value <= cosine
+
+
+def test_an_excitation_keeps_the_motors_shaft_ratings_as_the_report_checks_them(tmp_path):
+    """Motors whose shaft ratings bind before the joint-side limits (peak 0.02 N m and rated
+    0.01 N m RMS at a gear of 10, against 0.3 N m on the links; max_speed falls back to
+    limits.speed, at the shaft as the report reads it): `optimize` designs the excitation
+    within them, friction and rotor inertia included, and `report` on its trajectory.csv
+    finds every motor feasible (exit 0), with a shaft rating at its bound."""
+    data = {
+        "robot": {},
+        "limits": {"torque": [0.3, 0.3, 0.3], "speed": [20, 20, 20], "min_conditioning": 0.1},
+        "motors": {"default": dict(MOTORS, peak_torque=0.02, rated_torque=0.01)},
+        "task": {"objective": "excitation", "period": 4.0, "harmonics": 3},
+        "solver": {"nodes": 24, "refinements": 6},
+    }
+    cfg = tmp_path / "excitation.yaml"
+    cfg.write_text(yaml.safe_dump(data))
+    assert main(["optimize", "-q", str(cfg), "--out", str(tmp_path / "design")]) == 0
+    solution = json.loads((tmp_path / "design" / "solution.json").read_text())
+    shaft = {k: v for k, v in solution["limits"].items() if k.startswith("shaft_")}
+    assert {"shaft_torque_A", "shaft_rms_B", "shaft_speed_C"} <= set(shaft)
+    assert max(v["max_usage"] for v in shaft.values()) > 0.95  # the ratings bind
+    assert max(v["max_usage"] for v in shaft.values()) <= 1.01  # and hold
+    trajectory = tmp_path / "design" / "trajectory.csv"
+    out = tmp_path / "report"
+    assert main(["report", str(cfg), "--trajectory", str(trajectory), "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["feasible"]
+    for motor in report["motors"].values():
+        assert motor["feasible"] and motor["gear_ratio"] == 10
+        assert motor["peak_torque"] <= 0.02 * 1.01 and motor["rms_torque"] <= 0.01 * 1.01
