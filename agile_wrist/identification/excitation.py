@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ..config import Config, IdentifySettings, Objective, PathKind, ratings
+from ..errors import MotionError
 from ..model import (
     LimitSeries,
     LimitSet,
@@ -264,6 +265,9 @@ class _Problem:
             self.nlp,
             {
                 "print_time": False,
+                # a trial step into a pose the legs cannot reach evaluates to NaN; Ipopt
+                # shortens it, and CasADi's warning of each one would only alarm the user
+                "show_eval_warnings": False,
                 "ipopt": {
                     "print_level": 5 if solver.verbose else 0,
                     "max_iter": min(solver.max_iter, 300),
@@ -341,10 +345,17 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
         if not usable or not np.all(np.isfinite(x)):
             message = f"Ipopt: {stats['return_status']} ({points} points)"
             return _result(SolveStatus.FAILED, message, **tally)
-        motion, traj, usage, camera = _dense_check(
-            model, task, limits, x, points * solver.check_factor
-        )
-        usage = usage + setting.shaft.series(traj)
+        try:
+            motion, traj, usage, camera = _dense_check(
+                setting, task, limits, x, points * solver.check_factor
+            )
+        except MotionError as exc:  # between the points the motion left the reachable poses
+            if round_ == solver.refinements:
+                return _result(SolveStatus.FAILED, f"the dense re-check: {exc}", **tally)
+            points *= 2
+            x = _pulled_home(setting, task, limits, x, points * solver.check_factor)
+            tally["refinements"] += 1
+            continue
         worst = max((s.max_usage for s in usage), default=0.0)
         if worst <= 1.0 or round_ == solver.refinements:
             break
@@ -376,15 +387,31 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
     )
 
 
-def _dense_check(model, task, limits, x, samples: int):
+def _pulled_home(setting: _Setting, task, limits, x, samples: int):
+    """The coefficients scaled towards home (x = 0: at rest there, reachable) until their
+    motion is reachable on the dense grid, so that the next solve starts where the model is
+    defined."""
+    for _ in range(30):
+        x = 0.8 * x
+        try:
+            _dense_check(setting, task, limits, x, samples)
+        except MotionError:
+            continue
+        return x
+    return np.zeros_like(x)
+
+
+def _dense_check(setting: _Setting, task, limits, x, samples: int):
     """The motion of coefficients `x` on `samples` intervals of the period: ((alpha, dalpha,
-    ddalpha), trajectory, limit usage, camera axis where a tilt cone asks)."""
+    ddalpha), trajectory, limit usage (the shaft ratings' too), camera axis where a tilt cone
+    asks). Raises MotionError where the motion leaves the reachable poses."""
+    model = setting.model
     dense = np.arange(samples + 1) * task.period / samples
     coefficients = x.reshape(3, 2 * task.harmonics)  # CasADi: column j, alpha_j
     alpha, dalpha, ddalpha = motion_of(coefficients, dense, task.period, task.harmonics)
     traj = model.evaluate(dense, alpha, dalpha, ddalpha, min_conditioning=0.0)
     camera = model.camera_path(alpha, task.camera_axis) if task.tilt_cone else None
-    usage = limit_series(traj, limits, camera=camera, task=task)
+    usage = limit_series(traj, limits, camera=camera, task=task) + setting.shaft.series(traj)
     return (alpha, dalpha, ddalpha), traj, usage, camera
 
 

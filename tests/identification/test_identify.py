@@ -511,3 +511,26 @@ def test_an_excitation_keeps_the_motors_shaft_ratings_as_the_report_checks_them(
     for motor in report["motors"].values():
         assert motor["feasible"] and motor["gear_ratio"] == 10
         assert motor["peak_torque"] <= 0.02 * 1.01 and motor["rms_torque"] <= 0.01 * 1.01
+
+
+def test_a_design_whose_motion_leaves_the_reachable_poses_is_pulled_towards_home():
+    """Between its sample points a designed motion can leave the poses the legs reach (the
+    dense re-check raises, naming the time and the leg); the next solve then starts from the
+    coefficients scaled towards home until the whole motion is reachable again, never from
+    a point where the model is undefined."""
+    from agile_wrist.errors import MotionError
+    from agile_wrist.identification import excitation as ex
+
+    cfg = load_config("configs/identify_example.yaml")  # an asymmetric robot, 80/100 deg arcs
+    setting = ex._Setting(Model(cfg.robot), None, None, None, None, ex._Shaft.of(cfg))
+    x = np.random.default_rng(0).normal(size=18)  # radians: beyond the workspace at 0.76 s
+    with pytest.raises(MotionError) as raised:
+        ex._dense_check(setting, cfg.task, cfg.limits, x, 400)
+    assert raised.value.leg in ("A", "B", "C") and raised.value.t is not None
+    pulled = ex._pulled_home(setting, cfg.task, cfg.limits, x, 400)
+    ex._dense_check(setting, cfg.task, cfg.limits, pulled, 400)  # reachable: does not raise
+    ratio = pulled / x
+    assert np.allclose(ratio, ratio[0]) and 0 < ratio[0] < 1  # the same motion, smaller
+    if ratio[0] < 0.8 - 1e-12:  # no further than needed: one step less was not reachable
+        with pytest.raises(MotionError):
+            ex._dense_check(setting, cfg.task, cfg.limits, pulled / 0.8, 400)
