@@ -39,6 +39,11 @@ class RollMode(Enum):
     MIN_RATE = "min_rate"  # penalise the roll rate about the camera axis (weights.roll_rate)
 
 
+# an excitation is played before the robot's model is known: this share of every limit and
+# motor rating stays free for a robot as built that needs more torque than the config says
+EXCITATION_MARGIN = 0.1
+
+
 @dataclass(frozen=True)
 class TargetMotion:
     """Where the camera must look against time (base frame, unit directions).
@@ -123,6 +128,7 @@ class TaskConfig:
     weights: TrackingWeights = TrackingWeights()
     period: float | None = None  # excitation: the base period [s]
     harmonics: int = 5  # excitation: Fourier harmonics per Euler angle
+    margin: float = 0.0  # excitation: the share of every limit and rating left free
 
     @property
     def targets(self) -> tuple[Target, ...]:
@@ -220,6 +226,9 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
         target = read_target_motion(sec.section("target", required=True), base_dir)
         roll = RollMode(sec.string("roll", roll.value, choices=[r.value for r in RollMode]))
         weights = read_weights(sec.section("weights"))
+    margin = (
+        sec.number("margin", EXCITATION_MARGIN, minimum=0.0, maximum=0.5) if excitation else 0.0
+    )
     rest = sec.raw("rest", True)
     if not isinstance(rest, bool):
         raise sec.error("rest", "true or false", rest)
@@ -243,6 +252,7 @@ def read_task(sec: Section, base_dir: Path | None = None) -> TaskConfig:
         weights,
         period,
         harmonics,
+        margin,
     )
 
 

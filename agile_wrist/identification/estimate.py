@@ -130,12 +130,12 @@ class _Barrier:
                 continue
             sl = list(range(N_BODY_PARAMS * i, N_BODY_PARAMS * (i + 1))) + [n + i]
             j4 = pseudo_inertia(pi[N_BODY_PARAMS * i : N_BODY_PARAMS * (i + 1)], mass[i])
-            try:
-                chol = np.linalg.cholesky(j4)
-            except np.linalg.LinAlgError:
+            factor = _cholesky_inverse(j4)
+            if factor is None:
                 return None
+            chol, j4_inv = factor
             f -= eps * 2 * np.log(np.diag(chol)).sum()
-            m = np.einsum("ab,kbc->kac", np.linalg.inv(j4), _A)  # J^-1 A_k
+            m = np.einsum("ab,kbc->kac", j4_inv, _A)  # J^-1 A_k
             g[sl] -= eps * np.einsum("kaa->k", m)
             h[np.ix_(sl, sl)] += eps * np.einsum("kab,lba->kl", m, m)
         mv = pi[self.motor_free]
@@ -145,6 +145,26 @@ class _Barrier:
         g[self.motor_free] -= eps / mv
         h[self.motor_free, self.motor_free] += eps / mv**2
         return f, g, h
+
+
+def _cholesky_inverse(j4: np.ndarray):
+    """(L, J^-1) with L L^T = J, J^-1 = L^-T L^-1; None outside the positive definite set.
+    From the factor, not by inverting J: near the end of the barrier path a planar body's
+    pseudo-inertia has an eigenvalue of 1e-19 of its largest, where Cholesky still succeeds
+    and LU calls J singular."""
+    try:
+        chol = np.linalg.cholesky(j4)
+    except np.linalg.LinAlgError:
+        return None
+    # L^-1 by forward substitution (a general solve pivots, and loses the triangle)
+    n = j4.shape[0]
+    l_inv = np.zeros((n, n))
+    for i in range(n):
+        row = -chol[i, :i] @ l_inv[:i, :]
+        row[i] = 1.0
+        l_inv[i, :] = row / chol[i, i]
+    inv = l_inv.T @ l_inv
+    return (chol, inv) if np.isfinite(inv).all() else None
 
 
 def _damped_newton(problem: _Barrier, x: np.ndarray, eps: float, steps: int = 50):

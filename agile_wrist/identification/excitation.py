@@ -325,7 +325,10 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
     setting = _Setting(
         model, regressor, base, columns, parameters(model.bodies, law), _Shaft.of(config)
     )
-    backoff = solver.backoff_for(False)
+    # the margin for the robot as built on top of the usual back-off; the refinement aims at
+    # 1 - margin of every limit on the dense grid
+    target = 1.0 - task.margin
+    backoff = task.margin + solver.backoff_for(False)
     points = max(solver.nodes, 16 * task.harmonics)
     rng = np.random.default_rng(0)
     x = rng.normal(scale=0.02, size=6 * task.harmonics) / np.tile(
@@ -346,9 +349,7 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
             message = f"Ipopt: {stats['return_status']} ({points} points)"
             return _result(SolveStatus.FAILED, message, **tally)
         try:
-            motion, traj, usage, camera = _dense_check(
-                setting, task, limits, x, points * solver.check_factor
-            )
+            checked = _dense_check(setting, task, limits, x, points * solver.check_factor)
         except MotionError as exc:  # between the points the motion left the reachable poses
             if round_ == solver.refinements:
                 return _result(SolveStatus.FAILED, f"the dense re-check: {exc}", **tally)
@@ -356,35 +357,69 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
             x = _pulled_home(setting, task, limits, x, points * solver.check_factor)
             tally["refinements"] += 1
             continue
-        worst = max((s.max_usage for s in usage), default=0.0)
-        if worst <= 1.0 or round_ == solver.refinements:
+        worst = checked.worst
+        if worst <= target or round_ == solver.refinements:
             break
-        # between the points the motion broke a limit: far off, twice the points; close, every
-        # bound tightened by the excess
-        if worst > 1.05:
+        # between the points the motion came nearer a limit than the margin: far off, twice
+        # the points; close, every bound tightened by the excess
+        if worst > 1.05 * target:
             points *= 2
         else:
-            backoff = min(backoff + (worst - 1.0) + 0.005, 0.5)
+            backoff = min(backoff + (worst - target) + 0.005, 0.9)
         tally["refinements"] += 1
-    w = base_regressor(regressor, base, columns, *(m[:-1] for m in motion))
+    return _finish(setting, task, checked, x, points, tally)
+
+
+def _finish(setting: _Setting, task, checked: _Checked, x, points: int, tally):
+    """The result of the design's last round: solved where every limit holds on the dense
+    grid (the message gives the margin left to the nearest), failed where one breaks."""
+    motion = checked.motion
+    w = base_regressor(setting.regressor, setting.base, setting.columns, *(m[:-1] for m in motion))
     cond = condition_number(w)
+    nearest = max(checked.usage, key=lambda s: s.max_usage, default=None)
+    margin = (
+        ""
+        if nearest is None
+        else (
+            f"; nearest limit: {nearest.label} at {100 * nearest.max_usage:.1f} %"
+            f" (margin asked: {100 * task.margin:g} %)"
+        )
+    )
     status, message = (
         SolveStatus.SOLVED,
-        (
-            f"excitation over {task.period:g} s, {task.harmonics} harmonics: condition number "
-            f"{cond:.4g} of the base regressor ({base.count} base parameters)"
-        ),
+        f"excitation over {task.period:g} s, {task.harmonics} harmonics: condition number "
+        f"{cond:.4g} of the base regressor ({setting.base.count} base parameters){margin}",
     )
-    if worst > 1 + ACCEPT:
-        bad = max(usage, key=lambda s: s.max_usage)
+    if checked.worst > 1 + ACCEPT:
         status, message = (
             SolveStatus.FAILED,
-            (f"the dense re-check finds {bad.label} at {100 * bad.max_usage:.2f} % of its limit"),
+            f"the dense re-check finds {nearest.label} at {100 * nearest.max_usage:.2f} % of "
+            "its limit",
         )
-    fields = {"trajectory": traj, "usage": tuple(usage), "camera": camera, "plan": x}
+    fields = {
+        "trajectory": checked.trajectory,
+        "usage": tuple(checked.usage),
+        "camera": checked.camera,
+        "plan": x,
+    }
     return _result(
         status, message, duration=task.period, objective_value=cond, nodes=points, **fields, **tally
     )
+
+
+@dataclass(frozen=True)
+class _Checked:
+    """A motion on the dense grid: (alpha, dalpha, ddalpha), its trajectory, the usage of
+    every limit (the shaft ratings' too), the camera axis where a tilt cone asks."""
+
+    motion: tuple
+    trajectory: object
+    usage: list
+    camera: object
+
+    @property
+    def worst(self) -> float:
+        return max((s.max_usage for s in self.usage), default=0.0)
 
 
 def _pulled_home(setting: _Setting, task, limits, x, samples: int):
@@ -402,9 +437,8 @@ def _pulled_home(setting: _Setting, task, limits, x, samples: int):
 
 
 def _dense_check(setting: _Setting, task, limits, x, samples: int):
-    """The motion of coefficients `x` on `samples` intervals of the period: ((alpha, dalpha,
-    ddalpha), trajectory, limit usage (the shaft ratings' too), camera axis where a tilt cone
-    asks). Raises MotionError where the motion leaves the reachable poses."""
+    """The motion of coefficients `x` on `samples` intervals of the period, checked. Raises
+    MotionError where the motion leaves the reachable poses."""
     model = setting.model
     dense = np.arange(samples + 1) * task.period / samples
     coefficients = x.reshape(3, 2 * task.harmonics)  # CasADi: column j, alpha_j
@@ -412,7 +446,7 @@ def _dense_check(setting: _Setting, task, limits, x, samples: int):
     traj = model.evaluate(dense, alpha, dalpha, ddalpha, min_conditioning=0.0)
     camera = model.camera_path(alpha, task.camera_axis) if task.tilt_cone else None
     usage = limit_series(traj, limits, camera=camera, task=task) + setting.shaft.series(traj)
-    return (alpha, dalpha, ddalpha), traj, usage, camera
+    return _Checked((alpha, dalpha, ddalpha), traj, usage, camera)
 
 
 def _result(status, message, **fields) -> OptimizationResult:

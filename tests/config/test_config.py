@@ -156,6 +156,14 @@ TASK_OK = "robot: {}\ntask:\n  objective: min_time\n  goal: {euler_deg: [1, 2, 3
             ["task.rest", "geodesic"],
         ),
         (
+            "robot: {}\ntask: {objective: excitation, period: 5, margin: 0.7}\n",
+            ["task.margin", "<= 0.5", "0.7"],
+        ),
+        (
+            T + "goal: {euler: [0, 0, 1]}, margin: 0.1}\n",  # an excitation's key only
+            ["task.margin", "unknown key"],
+        ),
+        (
             T + "goal: {euler: [0, 0, 1]}, objectve: x}\n",
             ["task.objectve", "unknown key"],
         ),

@@ -487,7 +487,9 @@ def test_an_excitation_keeps_the_motors_shaft_ratings_as_the_report_checks_them(
     0.01 N m RMS at a gear of 10, against 0.3 N m on the links; max_speed falls back to
     limits.speed, at the shaft as the report reads it): `optimize` designs the excitation
     within them, friction and rotor inertia included, and `report` on its trajectory.csv
-    finds every motor feasible (exit 0), with a shaft rating at its bound."""
+    finds every motor feasible (exit 0). The default margin (task.margin, 10 %) leaves a tenth
+    of every rating free for a robot as built that needs more: the nearest rating is at 85-90 %
+    of its bound."""
     data = {
         "robot": {},
         "limits": {"torque": [0.3, 0.3, 0.3], "speed": [20, 20, 20], "min_conditioning": 0.1},
@@ -501,8 +503,9 @@ def test_an_excitation_keeps_the_motors_shaft_ratings_as_the_report_checks_them(
     solution = json.loads((tmp_path / "design" / "solution.json").read_text())
     shaft = {k: v for k, v in solution["limits"].items() if k.startswith("shaft_")}
     assert {"shaft_torque_A", "shaft_rms_B", "shaft_speed_C"} <= set(shaft)
-    assert max(v["max_usage"] for v in shaft.values()) > 0.95  # the ratings bind
-    assert max(v["max_usage"] for v in shaft.values()) <= 1.01  # and hold
+    nearest = max(v["max_usage"] for v in shaft.values())
+    assert 0.85 < nearest <= 0.9 * 1.01  # the ratings bind, a tenth short of their bounds
+    assert "margin asked: 10 %" in solution["message"]
     trajectory = tmp_path / "design" / "trajectory.csv"
     out = tmp_path / "report"
     assert main(["report", str(cfg), "--trajectory", str(trajectory), "--out", str(out)]) == 0
@@ -510,7 +513,7 @@ def test_an_excitation_keeps_the_motors_shaft_ratings_as_the_report_checks_them(
     assert report["feasible"]
     for motor in report["motors"].values():
         assert motor["feasible"] and motor["gear_ratio"] == 10
-        assert motor["peak_torque"] <= 0.02 * 1.01 and motor["rms_torque"] <= 0.01 * 1.01
+        assert motor["peak_torque"] <= 0.02 * 0.91 and motor["rms_torque"] <= 0.01 * 0.91
 
 
 def test_a_design_whose_motion_leaves_the_reachable_poses_is_pulled_towards_home():
@@ -534,3 +537,51 @@ def test_a_design_whose_motion_leaves_the_reachable_poses_is_pulled_towards_home
     if ratio[0] < 0.8 - 1e-12:  # no further than needed: one step less was not reachable
         with pytest.raises(MotionError):
             ex._dense_check(setting, cfg.task, cfg.limits, pulled / 0.8, 400)
+
+
+def test_the_barrier_inverts_a_pseudo_inertia_on_the_edge_of_the_physical_set():
+    """A planar link's pseudo-inertia near the end of the barrier path (one eigenvalue 1e-19
+    of the largest: met in the identify example's loop): LU calls it singular, the barrier
+    takes its inverse from the Cholesky factor."""
+    from agile_wrist.identification.estimate import _cholesky_inverse
+
+    j4 = np.array(
+        [
+            [
+                0.00011026674660951177,
+                -1.3257738808471817e-05,
+                4.788670500586302e-05,
+                0.025067280017387717,
+            ],
+            [
+                -1.3257738808471817e-05,
+                1.2984753457565392e-05,
+                9.904278444920704e-05,
+                -0.0019330828720207395,
+            ],
+            [
+                4.788670500586302e-05,
+                9.904278444920704e-05,
+                0.000985011494667671,
+                0.02083049447496471,
+            ],
+            [
+                0.025067280017387717,
+                -0.0019330828720207395,
+                0.02083049447496471,
+                5.801180551308609,
+            ],
+        ]
+    )
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.inv(j4)
+    chol, inv = _cholesky_inverse(j4)
+    assert np.isfinite(inv).all() and np.allclose(inv, inv.T, rtol=1e-9)
+    assert np.abs(chol @ chol.T - j4).max() <= 1e-15 * np.abs(j4).max()
+    # on a well-conditioned body it is the inverse, to round-off
+    body = np.array([[2.0, 0.3, 0.1, 0.2], [0.3, 1.5, 0.2, 0.1], [0.1, 0.2, 1.2, 0.3]])
+    body = np.vstack([body, [0.2, 0.1, 0.3, 3.0]])
+    _, inv_ok = _cholesky_inverse(body)
+    assert np.abs(inv_ok - np.linalg.inv(body)).max() < 1e-14 * np.abs(inv_ok).max()
+    assert _cholesky_inverse(np.diag([1.0, 1.0, 1.0, -1e-3])) is None  # outside the set
+
