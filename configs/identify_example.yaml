@@ -2,11 +2,19 @@
 # prior); simulate.plant is the robot as built (a payload 50 % heavier with its centre of
 # mass 7 mm off, another distal link A, twice the motor friction; configs/identify_truth.yaml
 # is that plant as a config), logged with drive noise of 1 mN m and a 16384-count encoder.
-#   agile-wrist simulate configs/identify_example.yaml --trajectory configs/excitation_motion.csv --out results/identify_example/log
+#   agile-wrist optimize configs/identify_example.yaml --out results/identify_example/excitation
+#   agile-wrist simulate configs/identify_example.yaml --trajectory results/identify_example/excitation/trajectory.csv --out results/identify_example/log
 #   agile-wrist identify configs/identify_example.yaml --log results/identify_example/log/simulation.csv --validate results/identify_example/held_out/simulation.csv --out results/identify_example/identified
-# (scripts/regenerate_results.py runs every step: both logs follow hand-made Fourier motions,
-# configs/excitation_motion.csv and configs/excitation_held_out.csv, written by
-# scripts/excitation_motion.py; the report runs on identified.yaml and on the plant's truth)
+# (scripts/regenerate_results.py runs every step: the log follows the excitation optimize
+# designs from the task below, within the motors' shaft ratings; the held-out log follows a
+# hand-made Fourier motion, configs/excitation_held_out.csv from scripts/excitation_motion.py;
+# the report runs on identified.yaml and on the plant's truth)
+task:  # what optimize designs: the motion the log is taken along (identify ignores it)
+  objective: excitation
+  period: 5.0
+  harmonics: 3
+  margin: 0.2  # the plant needs about 12 % more torque than the config: a fifth left free
+solver: {nodes: 24, refinements: 6}
 robot:
   radius: 0.09
   theta_deg: 25.0

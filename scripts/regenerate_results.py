@@ -55,8 +55,16 @@ def runs(out: Path) -> list[list[str]]:
             "--mjcf",
             str(out / "simulate_example" / "wrist.xml"),
         ],
-        # the identification loop: a log and a held-out log of the robot as built, the
-        # estimate, the report on it and on the plant's truth
+        # the identification loop: the excitation designed for the config's robot and motors,
+        # a log along it and a held-out log of the robot as built, the estimate, the report on
+        # it and on the plant's truth
+        [
+            "optimize",
+            "-q",
+            str(cfg / "identify_example.yaml"),
+            "--out",
+            str(ident / "excitation"),
+        ],
         *[
             [
                 "simulate",
@@ -69,7 +77,7 @@ def runs(out: Path) -> list[list[str]]:
                 str(ident / folder),
             ]
             for motion, folder in (
-                (cfg / "excitation_motion.csv", "log"),
+                (ident / "excitation" / "trajectory.csv", "log"),
                 (cfg / "excitation_held_out.csv", "held_out"),
             )
         ],
@@ -89,7 +97,7 @@ def runs(out: Path) -> list[list[str]]:
                 "report",
                 str(config),
                 "--trajectory",
-                str(cfg / "excitation_motion.csv"),
+                str(ident / "excitation" / "trajectory.csv"),
                 "--out",
                 str(ident / folder),
             ]

@@ -3,7 +3,9 @@
 torques `drive_A..C` [N m: the gear ratio times the motor's torque, before its own friction
 and inertia], or the motor currents `current_A..C` [A] with `motors.X.torque_constant`
 [N m/A]. A `phi10_meas_A..C` column (as `agile-wrist simulate` writes it: the angles as the
-encoders read them) is taken before `phi10_A..C`. Other columns are ignored.
+encoders read them) is taken before `phi10_A..C`. Other columns are ignored. Angles given
+as principal values (an absolute encoder's, jumping by 2 pi where a motor passes +-pi) are
+unwrapped.
 
 Each row's drive is the torque held from that row to the next, as a controller logs the
 command it is about to hold.
@@ -150,4 +152,6 @@ def read_log(path: str | Path, torque_constant=None, gear=None, minimum_rows: in
                 "the log gives currents: motors.A..C need torque_constant [N m/A]",
             )
         torques = torques * np.asarray(torque_constant, float) * np.asarray(gear, float)
-    return MotorLog(str(path), t, data[:, 1:4], torques)
+    # an absolute encoder gives principal values: a motor passing +-pi jumps by 2 pi, which
+    # no motion sampled this fast does (the step between rows is far below pi)
+    return MotorLog(str(path), t, np.unwrap(data[:, 1:4], axis=0), torques)

@@ -302,17 +302,16 @@ def plot_simulation(result, folder: Path, title: str = "", bound: float | None =
     fig, axes = plt.subplots(
         3, 2, sharex=True, figsize=(10, 7), constrained_layout=True, width_ratios=(1.4, 1)
     )
+    # the angles are principal values: unwrapped for the picture, the error wrapped
+    phi, phi_ref = np.unwrap(result.phi10, axis=0), np.unwrap(result.phi10_ref, axis=0)
+    error = np.angle(np.exp(1j * (result.phi10 - result.phi10_ref)))
     for i, leg in enumerate(LEG_NAMES):
         ax, err = axes[i]
-        ax.plot(
-            t, np.degrees(result.phi10_ref[:, i]), color="0.5", ls="--", lw=1.2, label="reference"
-        )
-        ax.plot(t, np.degrees(result.phi10[:, i]), color=COLOURS[leg], lw=1.2, label="plant")
+        ax.plot(t, np.degrees(phi_ref[:, i]), color="0.5", ls="--", lw=1.2, label="reference")
+        ax.plot(t, np.degrees(phi[:, i]), color=COLOURS[leg], lw=1.2, label="plant")
         ax.set_ylabel(f"$\\varphi_{{10}}^{leg}$ [deg]")
         ax.grid(alpha=0.3)
-        err.plot(
-            t, 1e3 * np.degrees(result.phi10[:, i] - result.phi10_ref[:, i]), color=COLOURS[leg]
-        )
+        err.plot(t, 1e3 * np.degrees(error[:, i]), color=COLOURS[leg])
         err.axhline(0, color="0.6", lw=0.6)
         err.set_ylabel("plant - reference [mdeg]", fontsize=9)
         err.grid(alpha=0.3)

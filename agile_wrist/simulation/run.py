@@ -61,6 +61,12 @@ def encoder_quantum(sim: SimulateConfig, params: MotorLaw) -> np.ndarray | None:
     return 2 * np.pi / (sim.encoder_counts * params.gear)
 
 
+def _angle_difference(a, b):
+    """a - b wrapped to (-pi, pi] (exact to round-off where |a - b| < pi)."""
+    d = a - b
+    return ca.atan2(ca.sin(d), ca.cos(d))
+
+
 def _quantise(phi, quantum):
     if quantum is None:
         return phi
@@ -145,7 +151,9 @@ def period_function(
     phi = plant.motor_angles(x0[0:3])
     r0 = refs[:, 0]
     phi_ref = ff(r0[0:3], r0[3:6], r0[6:9])[1]
-    e = phi_ref - _quantise(phi, quantum)
+    # the angle between them: the motor angles are principal values, and a motor passing
+    # +-pi would otherwise see an error of 2 pi and saturate
+    e = _angle_difference(phi_ref, _quantise(phi, quantum))
     cutoff = sim.controller.derivative_cutoff_hz
     a = 0.0 if cutoff is None else float(np.exp(-2 * np.pi * cutoff * period))
     d = a * d_prev + (1 - a) * (e - e_prev) / period
@@ -258,7 +266,8 @@ class ClosedLoop:
         phi_ref = np.asarray(self.ff(*reference)[1], float).ravel()
         q = self.quantum
         meas = phi if q is None else q * np.floor(phi / q + 0.5)
-        return np.concatenate([alpha, dalpha, phi_ref - meas, np.zeros(3)])
+        e = np.angle(np.exp(1j * (phi_ref - meas)))  # wrapped, as the loop's own error
+        return np.concatenate([alpha, dalpha, e, np.zeros(3)])
 
     def references(self, plan, t0: float, n_periods: int) -> np.ndarray:
         """The plan (anything with `at_times`) at every RK4 stage of n_periods periods from t0:

@@ -585,3 +585,26 @@ def test_the_barrier_inverts_a_pseudo_inertia_on_the_edge_of_the_physical_set():
     assert np.abs(inv_ok - np.linalg.inv(body)).max() < 1e-14 * np.abs(inv_ok).max()
     assert _cholesky_inverse(np.diag([1.0, 1.0, 1.0, -1e-3])) is None  # outside the set
 
+
+def test_the_example_loop_crosses_a_motors_seam_and_still_identifies(tmp_path):
+    """The committed excitation of configs/identify_example.yaml turns motors A, B and C past
+    +-pi, where their angles (principal values, as an absolute encoder gives them) jump by
+    2 pi. The simulator's PD loop sees the angle between reference and plant, not a 2 pi
+    error (which saturated all three motors for 4 ms and threw the plant 2.5 deg off), and
+    identify unwraps the log: it fits it to the noise (1 mN m), not to 45 mN m."""
+    trajectory = "results/identify_example/excitation/trajectory.csv"
+    log = tmp_path / "log"
+    argv = ["simulate", "-q", "--no-plots", "configs/identify_example.yaml"]
+    assert main([*argv, "--trajectory", trajectory, "--out", str(log)]) == 0
+    run = json.loads((log / "simulation.json").read_text())
+    assert not any(run["saturated_time_s"].values())
+    table = np.genfromtxt(log / "simulation.csv", delimiter=",", names=True)
+    for leg in "ABC":
+        phi, ref = table[f"phi10_{leg}"], table[f"phi10_ref_{leg}"]
+        assert np.abs(np.diff(phi)).max() > 6.0  # the seam is crossed
+        assert np.abs(np.angle(np.exp(1j * (phi - ref)))).max() < np.radians(1.0)
+    out = tmp_path / "identified"
+    argv = ["identify", "-q", "configs/identify_example.yaml", "--log", str(log / "simulation.csv")]
+    assert main([*argv, "--out", str(out)]) == 0
+    found = json.loads((out / "identification.json").read_text())
+    assert max(found["residual_rms"].values()) < 3e-3
