@@ -67,6 +67,7 @@ class CondensedProblem:
     b_matrix: np.ndarray
     lbq: np.ndarray
     ubq: np.ndarray
+    first_rows: np.ndarray | None = None  # (rows,) bool: the limits the QP tries alone first
 
     @property
     def nu(self) -> int:
@@ -106,15 +107,12 @@ class _Pieces:
             ],
             {"cse": True},
         )
-        self.qp = ca.conic(
-            "tracking_qp",
-            qpsol,
-            {
-                "h": ca.Sparsity.dense(pr.nu, pr.nu),
-                "a": ca.Sparsity.dense(pr.constraints.shape[0], pr.nu),
-            },
-            {"error_on_fail": False},
-        )
+        self.qp = _dense_qp("tracking_qp", qpsol, pr.nu, pr.constraints.shape[0])
+        first = pr.first_rows
+        self.first = None  # the rows the reduced QP holds, where some but not all are
+        if first is not None and first.any() and not first.all():
+            self.first = np.flatnonzero(first)
+            self.qp_first = _dense_qp("tracking_qp_first", qpsol, pr.nu, self.first.size)
 
     def w_of(self, u):
         return ca.mtimes(self.s, u) + ca.mtimes(self.b, self.p[:6])
@@ -145,6 +143,58 @@ def _line_search(pc: _Pieces, nu: int) -> ca.Function:
     return ca.Function("tracking_line_search", inputs, [t_k])
 
 
+def _dense_qp(name: str, qpsol: str, nu: int, rows: int) -> ca.Function:
+    return ca.conic(
+        name,
+        qpsol,
+        {"h": ca.Sparsity.dense(nu, nu), "a": ca.Sparsity.dense(rows, nu)},
+        {"error_on_fail": False},
+    )
+
+
+def _inside(pc: _Pieces, value, lo, hi, rows=None):
+    """Whether value[rows] lies within [lo, hi][rows] where the limits' bounds are finite (a
+    NaN compares false)."""
+    keep = np.ones(pc.lbq.size, bool) if rows is None else np.isin(np.arange(pc.lbq.size), rows)
+    checks = [ca.DM(1.0)]
+    for bound, finite, sign in ((lo, np.isfinite(pc.lbq), 1.0), (hi, np.isfinite(pc.ubq), -1.0)):
+        idx = list(np.flatnonzero(keep & finite))
+        if idx:
+            checks.append(ca.mmin(sign * (value[idx] - bound[idx])) >= 0)
+    out = checks[0]
+    for check in checks[1:]:
+        out = ca.logic_and(out, check)
+    return out
+
+
+def _qp_solve(pc: _Pieces, nu: int, nq: int) -> ca.Function:
+    """(h, g, a, lba, uba, free) -> (x, lam_a): DAQP on every row; where the problem marks
+    its likely rows (first_rows), DAQP on those alone first, kept where its solution keeps
+    the other rows too (the QP on fewer rows has a larger feasible set: a minimiser of it
+    that is feasible for all is the minimiser of all), else DAQP on every row."""
+    h_, g_, a_ = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu), ca.MX.sym("a", nq, nu)
+    lo_, hi_, x_ = ca.MX.sym("lba", nq), ca.MX.sym("uba", nq), ca.MX.sym("free", nu)
+    inputs = [h_, g_, a_, lo_, hi_, x_]
+    sol = pc.qp(h=h_, g=g_, a=a_, lba=lo_, uba=hi_)
+    full = ca.Function("tracking_qp_all", inputs, [sol["x"], sol["lam_a"]])
+    if pc.first is None:
+        return full
+    rows = list(pc.first)
+    part = pc.qp_first(h=h_, g=g_, a=a_[rows, :], lba=lo_[rows], uba=hi_[rows])
+    x_r = part["x"]
+    lam_r = ca.MX.zeros(nq)
+    lam_r[rows] = part["lam_a"]
+    others = np.setdiff1d(np.arange(nq), pc.first)
+    keeps = ca.logic_and(
+        _inside(pc, ca.mtimes(a_, x_r), lo_, hi_, others), ca.sum1(ca.fabs(x_r)) < np.inf
+    )
+    extra = [ca.MX.sym("x_r", nu), ca.MX.sym("lam_r", nq)]
+    reduced = ca.Function("tracking_qp_reduced", inputs + extra, extra)
+    every = ca.Function("tracking_qp_every", inputs + extra, full.call(inputs))
+    pick = ca.Function.if_else("tracking_qp_which", reduced, every)
+    return ca.Function("tracking_qp_solve", inputs, pick(keeps, *inputs, x_r, lam_r))
+
+
 def _qp_step(pc: _Pieces, hess, grad, c, gc):
     """(step, multipliers) of the QP. Its unconstrained minimiser -hess^-1 grad (an LDL'
     solve) where that keeps every linearised limit, as it does in most re-plans once the
@@ -154,21 +204,14 @@ def _qp_step(pc: _Pieces, hess, grad, c, gc):
     nu, nq = gc.shape[1], gc.shape[0]
     lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
     free = ca.solve(hess, -grad, "ldl")
-    lin_free = ca.mtimes(gc, free) + c
-    # within every finite bound (a NaN step compares false and goes to the QP)
-    lo, hi = np.isfinite(pc.lbq), np.isfinite(pc.ubq)
-    keeps = ca.logic_and(
-        ca.mmin(ca.vertcat(lin_free[list(np.flatnonzero(lo))] - ca.DM(pc.lbq[lo]), 0.0)) >= 0,
-        ca.mmax(ca.vertcat(lin_free[list(np.flatnonzero(hi))] - ca.DM(pc.ubq[hi]), 0.0)) <= 0,
-    )
-    h_, g_, a_ = ca.MX.sym("h", hess.sparsity()), ca.MX.sym("g", nu), ca.MX.sym("a", gc.sparsity())
+    keeps = _inside(pc, ca.mtimes(gc, free), lba, uba)  # a NaN step goes to the QP
+    solved = _qp_solve(pc, nu, nq)
+    h_, g_, a_ = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu), ca.MX.sym("a", nq, nu)
     lo_, hi_, x_ = ca.MX.sym("lba", nq), ca.MX.sym("uba", nq), ca.MX.sym("free", nu)
     inputs = [h_, g_, a_, lo_, hi_, x_]
-    sol = pc.qp(h=h_, g=g_, a=a_, lba=lo_, uba=hi_)
-    solved = ca.Function("tracking_qp_solve", inputs, [sol["x"], sol["lam_a"]])
     unconstrained = ca.Function("tracking_qp_free", inputs, [x_, ca.DM.zeros(nq)])
     pick = ca.Function.if_else("tracking_qp_step", unconstrained, solved)
-    d, lam = pick(keeps, hess, grad, gc, lba, uba, free)
+    d, lam = pick(keeps, ca.densify(hess), grad, ca.densify(gc), lba, uba, free)
     return d, lam
 
 

@@ -67,19 +67,22 @@ class Transcription:
     lbg: np.ndarray
     ubg: np.ndarray
     n_dynamics: int
+    torque_rows: np.ndarray  # (rows,) bool: the motor torque limits (boxes, envelopes)
 
 
 class _Rows:
-    """Constraint rows and their bounds, added block by block."""
+    """Constraint rows and their bounds, added block by block (the motor torque limits
+    marked: the rows that bind while the motors accelerate at their limits)."""
 
     def __init__(self):
-        self.g, self.lo, self.hi = [], [], []
+        self.g, self.lo, self.hi, self.torque = [], [], [], []
 
-    def add(self, expr, lo, hi) -> None:
+    def add(self, expr, lo, hi, *, torque: bool = False) -> None:
         expr = ca.vec(expr)
         self.g.append(expr)
         self.lo.append(np.full(expr.shape[0], lo))
         self.hi.append(np.full(expr.shape[0], hi))
+        self.torque.append(np.full(expr.shape[0], torque))
 
 
 def _limit_rows(rows: _Rows, limit_set: LimitSet, tau, state, pk, pth) -> None:
@@ -89,13 +92,13 @@ def _limit_rows(rows: _Rows, limit_set: LimitSet, tau, state, pk, pth) -> None:
     ends = np.flatnonzero((pth == 0) | (pth == 1))
     for i, motor in enumerate(limit_set.motors):
         if motor.torque is not None:
-            rows.add(motor.torque.scaled(tau[i, :]), -1, 1)
+            rows.add(motor.torque.scaled(tau[i, :]), -1, 1, torque=True)
         if motor.speed is not None:  # node 0 is the given start state
             rows.add(motor.speed.scaled(state["w10"][i, 1:]), -1, 1)
         if motor.envelope is not None:
             w_at = state["w10"][i, list(node_of[ends])]
             for expr in motor.envelope.scaled(tau[i, list(ends)], w_at):
-                rows.add(expr, -np.inf, 1)
+                rows.add(expr, -np.inf, 1, torque=True)
     if limit_set.margin is not None:
         rows.add(state["margin"][:, 1:] - limit_set.margin.bound, 0, np.inf)
         rows.add(state["serial"][:, 1:] - limit_set.margin.bound, 0, np.inf)
@@ -182,6 +185,7 @@ def transcribe(node_fun, point_fun, task, limits, n: int, h: float, extra=None) 
         lbg=np.concatenate(rows.lo),
         ubg=np.concatenate(rows.hi),
         n_dynamics=n_dynamics,
+        torque_rows=np.concatenate(rows.torque),
     )
 
 

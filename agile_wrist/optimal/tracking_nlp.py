@@ -126,15 +126,7 @@ class TrackingNlp:
         self._lam_x = None
         max_iter, tol, verbose = method.max_iter, method.tol, method.verbose
         if self.condensed:
-            self._build_rti(
-                tr.w,
-                tr.p,
-                tr.residual,
-                tr.constraints,
-                max_iter,
-                dict(method.options or {}),
-                method.compiled,
-            )
+            self._build_rti(tr, max_iter, dict(method.options or {}), method.compiled)
         else:
             opts = {
                 "print_time": False,
@@ -153,7 +145,7 @@ class TrackingNlp:
             self.solver = ca.nlpsol("tracking", "ipopt", nlp, opts)
         self.build_time_s = time.perf_counter() - start
 
-    def _build_rti(self, w, p, residual, constraints, max_iter, options, compiled):
+    def _build_rti(self, tr, max_iter, options, compiled):
         """The re-plan as one graph (optimal.realtime): on the condensed problem, posed in the
         scaled accelerations u alone (3 n variables, no dynamics rows: the double integrator
         is linear, so w = S u + B x0 exactly), at most `max_iter` Gauss-Newton iterations per
@@ -163,14 +155,15 @@ class TrackingNlp:
         self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
         self._max_iter = max_iter
         problem = CondensedProblem(
-            residual,
-            constraints[self._n_dynamics :],  # the dynamics hold by construction
-            w,
-            p,
+            tr.residual,
+            tr.constraints[self._n_dynamics :],  # the dynamics hold by construction
+            tr.w,
+            tr.p,
             self._s_matrix,
             self._b_matrix,
             self._lbq,
             self._ubq,
+            tr.torque_rows[self._n_dynamics :],
         )
         f = replan_function(
             problem,

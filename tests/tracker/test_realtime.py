@@ -190,41 +190,55 @@ def test_bad_latency_and_threads_exit_2(tmp_path, capsys, section, needle):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("bound", [1e3, 0.3])
-def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(bound):
-    """The re-plan's step (the unconstrained minimiser where it keeps every linearised limit,
-    else DAQP) equals DAQP's solution on random convex QPs: with loose bounds (no limit
-    active: the LDL' branch, zero multipliers) and with tight ones (DAQP's branch), some
-    bounds infinite."""
+@pytest.mark.parametrize(
+    "first_bound, other_bound, split",
+    [
+        (1e3, 1e3, False),  # no limit binds: the LDL' step
+        (0.3, 0.3, False),  # limits bind: DAQP on every row
+        (0.3, 1e3, True),  # only the first rows bind: DAQP on those alone is the answer
+        (0.3, 0.3, True),  # the others bind too: the reduced answer breaks them, DAQP on all
+    ],
+)
+def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
+    first_bound, other_bound, split
+):
+    """The re-plan's step (the unconstrained minimiser where it keeps every linearised limit;
+    else DAQP on the rows marked first, where its answer keeps the others; else DAQP on every
+    row) equals DAQP's solution on all rows, on random convex QPs, some bounds infinite."""
     import casadi as ca
 
-    from agile_wrist.optimal.realtime import _qp_step
+    from agile_wrist.optimal.realtime import _dense_qp, _qp_step
 
     rng = np.random.default_rng(7)
     nu, nq = 12, 30
-    lbq, ubq = -bound * np.ones(nq), bound * np.ones(nq)
+    first = np.arange(nq) < 12
+    bound = np.where(first, first_bound, other_bound)
+    lbq, ubq = -bound.copy(), bound.copy()
     lbq[::4], ubq[1::5] = -np.inf, np.inf
-    qp = ca.conic(
-        "q",
-        "daqp",
-        {"h": ca.Sparsity.dense(nu, nu), "a": ca.Sparsity.dense(nq, nu)},
-        {"error_on_fail": False},
-    )
-    pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp})
+    qp = _dense_qp("q", "daqp", nu, nq)
+    pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None})
+    if split:
+        pieces.first, pieces.qp_first = np.flatnonzero(first), _dense_qp("q1", "daqp", nu, 12)
     h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
     c, a = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu)
     step = ca.Function("step", [h, g, c, a], list(_qp_step(pieces, h, g, c, a)))
+    others_bound = False
     for _ in range(5):
         root = rng.normal(size=(nu, nu))
         hv = root @ root.T + 0.1 * np.eye(nu)
         gv, cv, av = rng.normal(size=nu), 0.1 * rng.normal(size=nq), rng.normal(size=(nq, nu))
-        d, lam = (np.ravel(x) for x in step(hv, gv, cv, av))
+        d, lam = (np.asarray(x, float).ravel() for x in step(hv, gv, cv, av))
         ref = qp(h=hv, g=gv, a=av, lba=lbq - cv, uba=ubq - cv)
-        x_ref, lam_ref = np.ravel(ref["x"]), np.ravel(ref["lam_a"])
+        x_ref, lam_ref = (np.asarray(ref[k], float).ravel() for k in ("x", "lam_a"))
         assert np.abs(d - x_ref).max() <= 1e-9 * max(1.0, np.abs(x_ref).max())
         assert np.abs(lam - lam_ref).max() <= 1e-9 * max(1.0, np.abs(lam_ref).max())
         free = np.linalg.solve(hv, -gv)
-        if bound > 1.0:  # loose: the unconstrained minimiser, no multiplier
+        if first_bound > 1.0:  # loose: the unconstrained minimiser, no multiplier
             assert np.abs(d - free).max() <= 1e-12 * np.abs(free).max() and not lam.any()
         else:  # tight: some limit binds, the QP's answer is not the free step
-            assert np.abs(d - free).max() > 1e-3 and np.abs(lam).max() > 0
+            assert np.abs(d - free).max() > 1e-3 and np.abs(lam[first]).max() > 0
+        if other_bound > 1.0:
+            assert not lam[~first].any()
+        others_bound |= bool(np.abs(lam_ref[~first]).max() > 0)
+    # where the other rows bind, DAQP on all rows answered (the reduced QP's answer has none)
+    assert others_bound == (other_bound < 1.0)
