@@ -9,9 +9,12 @@ integrator) with residuals r(w), constraint values c(w) and their Jacobians J, G
 
     min_d  1/2 d' (2 J'J + mu I) d + (2 J'r)' d   s.t.   lbq - c <= G d <= ubq - c
 
-(mu = 1e-10 of the mean diagonal of 2 J'J, at least 1e-10), solved by DAQP only where its
-unconstrained minimiser (an LDL' solve) breaks a linearised limit: once the target is acquired
-no limit binds in most re-plans, and the minimiser is then the QP's solution.
+(mu = 1e-10 of the mean diagonal of 2 J'J, at least 1e-10). Its unconstrained minimiser (an
+LDL' solve) is its solution where it keeps every linearised limit, as in most re-plans once
+the target is acquired; else DAQP on the motor torque rows alone (the rows that bind while the
+motors accelerate at their limits), whose solution is the QP's where it keeps the other rows;
+else DAQP on every row. Each is exact: a minimiser over a larger set that lies in the smaller
+one is the minimiser over the smaller.
 
 then u += t d, t = 1 where the full step stays feasible (l1 violation at most max(1e-6, the
 current one)) and does not raise the objective, else the first of 1/2, 1/4, ... that lowers
@@ -199,8 +202,8 @@ def _qp_step(pc: _Pieces, hess, grad, c, gc):
     """(step, multipliers) of the QP. Its unconstrained minimiser -hess^-1 grad (an LDL'
     solve) where that keeps every linearised limit, as it does in most re-plans once the
     target is acquired: then it is the QP's solution, exactly, with zero multipliers. Else
-    the QP solver, skipped (Switch) when not needed: it forms hess^-1/2 G' for every row of
-    G, 4-10x the cost of the solve."""
+    the QP solver (_qp_solve), skipped (Switch) when not needed: DAQP forms hess^-1/2 G' for
+    every row it is given, 0.59 ms of a 1.0 ms iteration on the bench's problem."""
     nu, nq = gc.shape[1], gc.shape[0]
     lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
     free = ca.solve(hess, -grad, "ldl")
