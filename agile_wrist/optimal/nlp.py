@@ -116,6 +116,14 @@ def model_at_check_points(node_fun: ca.Function, alpha, v, u, tau_h, pk, pth):
     Returns (tau (3 x points), the node Function's outputs (columns: the N+1 nodes, then the
     points inside intervals), at_state (each point's column), inner (the indices of the
     points inside intervals))."""
+    (s_alpha, s_vel), at_state, inner = check_states(alpha, v, u, tau_h, pk, pth)
+    state = node_fun.map(s_alpha.shape[1]).call({"alpha": s_alpha, "dalpha": s_vel})
+    return torques_at(state, u, pk, at_state), state, at_state, inner
+
+
+def check_states(alpha, v, u, tau_h, pk, pth):
+    """((alpha, dalpha) of the states the model is evaluated at: the N+1 nodes, then the
+    points inside intervals), at_state, inner: see model_at_check_points."""
     n = u.shape[1]
     inner = np.flatnonzero((pth > 0) & (pth < 1))
     at_state = np.where(np.isin(pth, (0.0, 1.0)), pk + pth.astype(int), 0)
@@ -125,13 +133,17 @@ def model_at_check_points(node_fun: ca.Function, alpha, v, u, tau_h, pk, pth):
         k, th = list(pk[inner]), tau_h[:, list(inner)]
         s_alpha = ca.horzcat(alpha, alpha[:, k] + v[:, k] * th + 0.5 * u[:, k] * th**2)
         s_vel = ca.horzcat(v, v[:, k] + u[:, k] * th)
-    state = node_fun.map(n + 1 + inner.size).call({"alpha": s_alpha, "dalpha": s_vel})
+    return (s_alpha, s_vel), at_state, inner
+
+
+def torques_at(state, u, pk, at_state):
+    """tau = M ddalpha + h (3 x points) from the node outputs at the states (`state`, columns
+    as check_states orders them)."""
     m9, h = state["M9"][:, list(at_state)], state["h"][:, list(at_state)]
     u_pts = u[:, list(pk)]
-    tau = ca.vertcat(
+    return ca.vertcat(
         *[sum(m9[i + 3 * j, :] * u_pts[j, :] for j in range(3)) + h[i, :] for i in range(3)]
     )
-    return tau, state, at_state, inner
 
 
 def energy_regularisation(limits, duration: float) -> float:

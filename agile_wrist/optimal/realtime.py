@@ -71,10 +71,64 @@ class CondensedProblem:
     lbq: np.ndarray
     ubq: np.ndarray
     first_rows: np.ndarray | None = None  # (rows,) bool: the limits the QP tries alone first
+    lifted: object | None = None  # tracking.LiftedNodes: residual, constraints in its symbols
 
     @property
     def nu(self) -> int:
         return self.s_matrix.shape[1]
+
+
+def _jacobians(pr: CondensedProblem):
+    """(residual, constraints, d residual / dw, d constraints / dw), expressions in (w, p).
+    Where the problem lifts the node outputs (pr.lifted), the model's Jacobian is chained in
+    from the node Function's own SX Jacobian, node by node: the same numbers (to 1e-19 on
+    the bench's problem) in 254 us against 294 us a linearisation."""
+    lifted = pr.lifted
+    if lifted is None:
+        return (
+            pr.residual,
+            pr.constraints,
+            ca.jacobian(pr.residual, pr.w),
+            ca.jacobian(pr.constraints, pr.w),
+        )
+    f = lifted.function
+    a, v = ca.SX.sym("alpha", 3), ca.SX.sym("dalpha", 3)
+    out = f(a, v)
+    stacked = ca.vertcat(*[ca.vec(o) for o in out])
+    node_jac = ca.Function(
+        "tracking_node_jacobian",
+        [a, v],
+        [ca.jacobian(stacked, ca.vertcat(a, v))],
+        {"cse": True},
+    )
+    states = lifted.states
+    m, rows = states.shape[1], stacked.shape[0]
+    dx_dw = ca.jacobian(ca.vec(states), pr.w)
+    if ca.depends_on(dx_dw, pr.w) or ca.depends_on(dx_dw, pr.p):
+        raise ValueError("the lifted node states must be affine in w")
+    blocks = node_jac.map(m)(states[:3, :], states[3:, :])  # rows x 6 m: node k's at 6 k
+    by_node = ca.diagcat(*[blocks[:, 6 * k : 6 * k + 6] for k in range(m)])
+    # by_node's rows run node by node; the symbols' output by output (vec of each output)
+    sizes = [f.size1_out(i) for i in range(f.n_out())]
+    starts = m * np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    order = [  # the output-major index of each node-major row
+        int(starts[i] + size * k + j)
+        for k in range(m)
+        for i, size in enumerate(sizes)
+        for j in range(size)
+    ]
+    to_outputs = ca.DM(ca.Sparsity.triplet(rows * m, rows * m, order, list(range(rows * m))), 1.0)
+    dn_dw = ca.mtimes(to_outputs, ca.mtimes(by_node, ca.DM(ca.evalf(dx_dw))))
+    symbols, values = lifted.symbols, lifted.evaluated()
+
+    def chained(expr):
+        total = ca.jacobian(expr, pr.w) + ca.mtimes(ca.jacobian(expr, symbols), dn_dw)
+        return ca.substitute(total, symbols, values)
+
+    residual, constraints = (
+        ca.substitute(e, symbols, values) for e in (pr.residual, pr.constraints)
+    )
+    return residual, constraints, chained(pr.residual), chained(pr.constraints)
 
 
 class _Pieces:
@@ -86,27 +140,27 @@ class _Pieces:
         # S structurally sparse: node k's states depend on the accelerations before it only
         self.s, self.b = ca.sparsify(ca.DM(pr.s_matrix)), ca.sparsify(ca.DM(pr.b_matrix))
         self.lbq, self.ubq, self.p = pr.lbq, pr.ubq, pr.p
+        residual, constraints, jac_w, jac_c = _jacobians(pr)
         self.values = ca.Function(
             "tracking_values",
             [pr.w, pr.p],
-            [ca.sumsqr(pr.residual), pr.constraints],
+            [ca.sumsqr(residual), constraints],
             {"cse": True},
         )
         # Gauss-Newton on the full vector, then condensed: H = S' (2 Jw' Jw) S,
         # g = S' (2 Jw' r), G = Gw S, with Jw, Gw the sparse Jacobians in w (a residual or a
         # limit depends on one node's state and one interval's acceleration): measured 4x
         # cheaper than forming J = Jw S first and then J'J (60 columns at horizon 20)
-        jac_w = ca.jacobian(pr.residual, pr.w)
         hess_w = 2 * ca.mtimes(jac_w.T, jac_w)
         self.linearised = ca.Function(
             "tracking_linearised",
             [pr.w, pr.p],
             [
-                ca.sumsqr(pr.residual),
+                ca.sumsqr(residual),
                 ca.mtimes(self.s.T, ca.mtimes(hess_w, self.s)),
-                ca.mtimes(self.s.T, 2 * ca.mtimes(jac_w.T, pr.residual)),
-                pr.constraints,
-                ca.mtimes(ca.jacobian(pr.constraints, pr.w), self.s),
+                ca.mtimes(self.s.T, 2 * ca.mtimes(jac_w.T, residual)),
+                constraints,
+                ca.mtimes(jac_c, self.s),
             ],
             {"cse": True},
         )

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..config import CompileMode, RollMode
 from ..model import LimitSet, Model, euler_from_matrix, pointing_matrix, with_compiler
-from .nlp import check_points, model_at_check_points
+from .nlp import check_points, check_states, model_at_check_points, torques_at
 from .targets import TargetPath
 
 V_SCALE, U_SCALE = 1.0, 100.0  # [rad/s], [rad/s^2]: variable scaling of the transcription
@@ -68,6 +68,30 @@ class Transcription:
     ubg: np.ndarray
     n_dynamics: int
     torque_rows: np.ndarray  # (rows,) bool: the motor torque limits (boxes, envelopes)
+    lifted: LiftedNodes | None = None
+
+
+@dataclass(frozen=True)
+class LiftedNodes:
+    """The node Function's outputs at the transcription's states as symbols (`outputs`, one
+    per output of `function`, columns the states), with the states they stand for (`states`:
+    6 x states, alpha over dalpha, affine in w). The residuals and constraints are then
+    expressions in (w, p, outputs), and whoever differentiates them chains the model's own
+    Jacobian in: optimal.realtime takes it from the SX Function, 3.9 us a node against
+    6.9 us by forward mode through the calls."""
+
+    function: ca.Function
+    states: ca.MX
+    outputs: tuple[ca.MX, ...]
+
+    def evaluated(self) -> ca.MX:
+        """vec of the outputs, output by output, as the Function gives them at the states."""
+        values = self.function.map(self.states.shape[1])(self.states[:3, :], self.states[3:, :])
+        return ca.vertcat(*[ca.vec(v) for v in values])
+
+    @property
+    def symbols(self) -> ca.MX:
+        return ca.vertcat(*[ca.vec(o) for o in self.outputs])
 
 
 class _Rows:
@@ -147,8 +171,11 @@ def _residuals(point, mid, tau, targets, t_mid, task, limits, h: float) -> list:
     return residuals
 
 
-def transcribe(node_fun, point_fun, task, limits, n: int, h: float, extra=None) -> Transcription:
-    """The tracking transcription over n intervals of h (see the module docstring)."""
+def transcribe(
+    node_fun, point_fun, task, limits, n: int, h: float, extra=None, *, lift: bool = False
+) -> Transcription:
+    """The tracking transcription over n intervals of h (see the module docstring); with
+    `lift`, the node Function's outputs as symbols (LiftedNodes)."""
     acc = ca.MX.sym("acc", 3, n)
     x0 = ca.MX.sym("x0", 6)
     targets = ca.MX.sym("targets", 3, n + 1)
@@ -166,7 +193,18 @@ def transcribe(node_fun, point_fun, task, limits, n: int, h: float, extra=None) 
 
     pk, pth = check_points(n, extra)
     tau_h = ca.repmat(ca.DM(pth).T * h, 3, 1)
-    tau, model_out, _, _ = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
+    lifted = None
+    if lift:
+        (s_alpha, s_vel), at_state, _ = check_states(alpha, v, u, tau_h, pk, pth)
+        m = s_alpha.shape[1]
+        outputs = tuple(
+            ca.MX.sym(name, node_fun.size1_out(i), m) for i, name in enumerate(node_fun.name_out())
+        )
+        lifted = LiftedNodes(node_fun, ca.vertcat(s_alpha, s_vel), outputs)
+        model_out = dict(zip(node_fun.name_out(), outputs, strict=True))
+        tau = torques_at(model_out, u, pk, at_state)
+    else:
+        tau, model_out, _, _ = model_at_check_points(node_fun, alpha, v, u, tau_h, pk, pth)
     node_keys = ("w10", "margin", "serial", "reach", "camera")  # limits held at the nodes
     state = {key: model_out[key][:, : n + 1] for key in node_keys}
     point = point_fun.map(n + 1).call({"alpha": alpha, "dalpha": v})
@@ -186,6 +224,7 @@ def transcribe(node_fun, point_fun, task, limits, n: int, h: float, extra=None) 
         ubg=np.concatenate(rows.hi),
         n_dynamics=n_dynamics,
         torque_rows=np.concatenate(rows.torque),
+        lifted=lifted,
     )
 
 

@@ -116,7 +116,7 @@ class TrackingNlp:
         node_fun, point_fun = model_functions(
             model, task.camera_axis, self.condensed, method.compiled
         )
-        tr = transcribe(node_fun, point_fun, task, limits, n, h, extra)
+        tr = transcribe(node_fun, point_fun, task, limits, n, h, extra, lift=self.condensed)
         self._sizes = (3 * (n + 1), 3 * (n + 1), 3 * n)
         self._x0 = np.zeros(6)
         self._n_dynamics = tr.n_dynamics
@@ -164,6 +164,7 @@ class TrackingNlp:
             self._lbq,
             self._ubq,
             tr.torque_rows[self._n_dynamics :],
+            tr.lifted,
         )
         f = replan_function(
             problem,

@@ -242,3 +242,49 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
         others_bound |= bool(np.abs(lam_ref[~first]).max() > 0)
     # where the other rows bind, DAQP on all rows answered (the reduced QP's answer has none)
     assert others_bound == (other_bound < 1.0)
+
+
+def test_the_lifted_linearisation_is_the_plain_one(example):
+    """The re-plan's linearisation with the model's Jacobian chained in from the node
+    Function's own SX Jacobian (the node outputs lifted to symbols) equals CasADi's forward
+    mode through the calls: values, condensed Hessian and gradient, limits and their
+    Jacobian, to 1e-12 of their size, at seeded states and targets."""
+    from agile_wrist.optimal import realtime
+    from agile_wrist.optimal.tracking import transcribe
+
+    cfg = example
+    tr_cfg = cfg.tracking
+    limits, task = backed_off(cfg.limits, cfg.task, cfg.solver.backoff_for(exact=False))
+    model = Model(cfg.robot)
+    node, point = model.node_function(task.camera_axis), model.pointing_function(task.camera_axis)
+    nlp = _rti(cfg, False)
+    pieces = []
+    for lift in (False, True):
+        tr = transcribe(node, point, task, limits, tr_cfg.horizon, tr_cfg.interval, lift=lift)
+        assert (tr.lifted is not None) == lift
+        k = tr.n_dynamics
+        problem = realtime.CondensedProblem(
+            tr.residual,
+            tr.constraints[k:],
+            tr.w,
+            tr.p,
+            nlp._s_matrix,
+            nlp._b_matrix,
+            tr.lbg[k:],
+            tr.ubg[k:],
+            lifted=tr.lifted,
+        )
+        pieces.append(realtime._Pieces(problem, "daqp"))
+    rng = np.random.default_rng(3)
+    n = tr_cfg.horizon
+    for _ in range(3):
+        x0 = np.r_[rng.normal(scale=0.1, size=3), rng.normal(scale=0.5, size=3)]
+        w = nlp._s_matrix @ rng.normal(scale=0.05, size=3 * n) + nlp._b_matrix @ x0
+        targets = rng.normal(size=(2 * n + 1, 3)) + [0, 0, 4.0]
+        targets /= np.linalg.norm(targets, axis=1)[:, None]
+        p = TrackingNlp.parameters(x0, targets[: n + 1], targets[n + 1 :])
+        for name in ("values", "linearised"):
+            plain, lifted = (getattr(pc, name)(w, p) for pc in pieces)
+            for a, b in zip(plain, lifted, strict=True):
+                a, b = np.asarray(a, float), np.asarray(b, float)
+                assert np.abs(a - b).max() <= 1e-12 * max(np.abs(a).max(), 1e-300), name
