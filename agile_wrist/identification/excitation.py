@@ -71,7 +71,7 @@ def condition_number(w: np.ndarray) -> float:
     scale = np.sqrt((w**2).sum(axis=0))
     ws = w / np.where(scale > 0, scale, 1.0)
     s = np.linalg.svd(ws, compute_uv=False)
-    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+    return float(s[0] / s[-1]) if s.size and s[-1] > 0 else float("inf")
 
 
 def base_regressor(regressor, base, columns, alpha, dalpha, ddalpha) -> np.ndarray:
@@ -338,6 +338,7 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
     for round_ in range(solver.refinements + 1):
         nlp_limits, nlp_task = backed_off(limits, task, backoff)
         problem = _Problem(setting, nlp_task, nlp_limits, solver, points, backoff)
+        start = x
         x, stats, elapsed = problem.solve(x)
         tally["solve_time_s"] += elapsed
         tally["iterations"] += stats["iter_count"]
@@ -346,6 +347,12 @@ def design_excitation(config: Config, progress=None) -> OptimizationResult:
             progress(f"  excitation solve {round_}: {stats['return_status']}, {points} points")
         usable = stats["success"] or stats["return_status"] == "Maximum_Iterations_Exceeded"
         if not usable or not np.all(np.isfinite(x)):
+            if stats["return_status"] == "Invalid_Number_Detected" and round_ < solver.refinements:
+                # an iterate reached the edge of the workspace, where the model's derivatives
+                # are infinite: again, from the round's start nearer home
+                x = _pulled_home(setting, task, limits, 0.8 * start, points * solver.check_factor)
+                tally["refinements"] += 1
+                continue
             message = f"Ipopt: {stats['return_status']} ({points} points)"
             return _result(SolveStatus.FAILED, message, **tally)
         try:

@@ -127,13 +127,29 @@ def away_from_reversals(model, alpha, dalpha, gear, coulomb_speed: float, guard:
 
 
 def structural_base(model: Model, regressor, columns: np.ndarray, seed: int = 7):
-    """The base parameters of the estimated columns, from the regressor at random states of
-    the robot's workspace (what the closed chain can identify at all)."""
+    """The base parameters of the estimated columns, from the regressor at 400 random states
+    of the robot's workspace (what the closed chain can identify at all): orientations
+    within 20 deg of home, or nearer where a robot does not reach that far. States it cannot
+    reach in the config's working modes (no real inverse kinematics, or a leg or the platform
+    through a singularity: a margin <= 0) are drawn again: the regressor there is NaN or
+    meaningless, and it hid the rank (a robot with 70 / 95 deg arcs, which reaches 55 % of
+    those draws, showed no gap in the singular values and 12 base parameters instead of
+    39)."""
     rng = np.random.default_rng(seed)
-    n = 400
-    alpha = rng.uniform(-0.35, 0.35, size=(n, 3))
-    y = call_mapped(regressor, alpha, rng.normal(size=(n, 3)), rng.normal(size=(n, 3)))["Y"]
-    rows = y.reshape(3, n, N_PARAMS).transpose(1, 0, 2).reshape(3 * n, N_PARAMS)
+    node = model.node_function()
+    n, spread, kept = 400, 0.35, []
+    while sum(len(k) for k in kept) < n and spread > 1e-3:
+        alpha = rng.uniform(-spread, spread, size=(n, 3))
+        y = call_mapped(regressor, alpha, rng.normal(size=(n, 3)), rng.normal(size=(n, 3)))["Y"]
+        states = y.reshape(3, n, N_PARAMS).transpose(1, 0, 2)  # (state, motor, parameter)
+        at = call_mapped(node, alpha, np.zeros((n, 3)))
+        margin = np.minimum(at["margin"].ravel(), at["serial"].min(axis=0))
+        reach = at["reach"].min(axis=0)  # < 0: no real inverse kinematics (the model clamps)
+        reached = np.isfinite(states).all(axis=(1, 2)) & (margin > 0) & (reach >= 0)
+        kept.append(states[reached])
+        if reached.mean() < 0.5:
+            spread /= 2
+    rows = np.concatenate(kept)[:n].reshape(-1, N_PARAMS)
     names = tuple(PARAMETER_NAMES[i] for i in columns)
     return base_parameters(rows[:, columns], names)
 

@@ -608,3 +608,70 @@ def test_the_example_loop_crosses_a_motors_seam_and_still_identifies(tmp_path):
     assert main([*argv, "--out", str(out)]) == 0
     found = json.loads((out / "identification.json").read_text())
     assert max(found["residual_rms"].values()) < 3e-3
+
+
+# a robot that reaches only part of the orientations within 20 deg of home (70 / 95 deg arcs)
+PARTIAL_REACH = {
+    "radius": 0.08,
+    "theta_deg": 30.0,
+    "delta_deg": 15.0,
+    "beta_deg": 70.0,
+    "gamma_deg": 95.0,
+    "leg_azimuths_deg": [0.0, 125.0, -115.0],
+}
+
+
+def test_the_base_parameters_come_from_states_the_robot_reaches():
+    """A robot that reaches about half of the random orientations the base parameters are
+    drawn from (elsewhere its inverse kinematics has no real solution, and the model clamps
+    it): the unreachable draws are drawn again, and its closed chain has the 39 base
+    parameters of every Agile Wrist (12 before, their rank hidden by the clamped rows)."""
+    from agile_wrist.model import call_mapped
+
+    cfg = parse_config({"robot": PARTIAL_REACH, "motors": {"default": dict(MOTORS)}})
+    model, law = Model(cfg.robot), MotorLaw.of(cfg.motors, cfg.limits)
+    alpha = np.random.default_rng(7).uniform(-0.35, 0.35, size=(400, 3))
+    reach = call_mapped(model.node_function(), alpha, np.zeros((400, 3)))["reach"].min(axis=0)
+    assert 0.2 < (reach >= 0).mean() < 0.9  # the premise: part of the draws out of reach
+    regressor = model.regressor_function(law.gear, 1e-2)
+    assert structural_base(model, regressor, np.arange(72)).count == 39
+
+
+def test_an_excitation_round_that_meets_the_workspace_edge_starts_again_nearer_home(
+    monkeypatch,
+):
+    """Ipopt ends a refinement round with Invalid_Number_Detected where an iterate reaches
+    the edge of the workspace (infinite derivatives there; met at 768 points on the robot
+    above, after three rounds had solved): the design solves that round again from its start
+    scaled towards home instead of failing. Reproduced on a real design: the first dense
+    re-check made to ask for a refinement, the refinement's solve made to fail so."""
+    from agile_wrist.identification import design_excitation
+    from agile_wrist.identification import excitation as ex
+
+    real_solve, real_worst, calls, checks = ex._Problem.solve, ex._Checked.worst, [], []
+
+    def solve(self, x0):
+        calls.append(np.array(x0))
+        x, stats, elapsed = real_solve(self, x0)
+        if len(calls) == 2:
+            stats = dict(stats, success=False, return_status="Invalid_Number_Detected")
+            x = np.full_like(x, np.nan)
+        return x, stats, elapsed
+
+    def worst(self):
+        checks.append(1)
+        return 1.5 if len(checks) == 1 else real_worst.fget(self)
+
+    monkeypatch.setattr(ex._Problem, "solve", solve)
+    monkeypatch.setattr(ex._Checked, "worst", property(worst))
+    data = {
+        "robot": {},
+        "limits": {"torque": [0.3, 0.3, 0.3], "speed": [20, 20, 20], "min_conditioning": 0.1},
+        "task": {"objective": "excitation", "period": 3.0, "harmonics": 2},
+        "solver": {"nodes": 24, "refinements": 6},
+    }
+    result = design_excitation(parse_config(data))
+    assert len(calls) >= 3, "the design stopped at the injected failure"
+    scale = calls[2] / calls[1]
+    assert np.allclose(scale, scale[0]) and 0 < scale[0] <= 0.8  # the same start, nearer home
+    assert result.ok, result.message
