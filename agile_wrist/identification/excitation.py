@@ -36,6 +36,7 @@ from ..model import (
     limit_series,
     parameters,
     rms,
+    shaft_side,
     with_compiler,
 )
 from ..optimal import OptimizationResult, SolveStatus, backed_off
@@ -120,26 +121,33 @@ class _Shaft:
     def any(self) -> bool:
         return any(e is not None for e in self.entries)
 
+    def limits(self, keep: float = 1.0) -> LimitSet:
+        """The peak, speed and envelope ratings as limits on (shaft torque, shaft speed),
+        each scaled by `keep`."""
+        return LimitSet.of(
+            torque=keep * self.peak,
+            speed=keep * self.max_speed,
+            stall_torque=keep * self.stall,
+            no_load_speed=keep * self.no_load,
+        )
+
     def rows(self, drive, w10, backoff: float):
         """(expression, lower, upper) of every shaft rating at the sample points (drive,
         w10: 3 x points, uniform over one period), bounds tightened by `backoff`."""
         keep = 1.0 - backoff
-        n = drive.shape[1]
-        for i in range(3):
+        ones = np.ones(drive.shape[1])
+        for i, motor in enumerate(self.limits(keep).motors):
             gear = float(self.law.gear[i])
             tau, speed = drive[i, :] / gear, gear * w10[i, :]
-            ones = np.ones(n)
-            if np.isfinite(self.peak[i]):
-                yield ca.vec(tau / (keep * self.peak[i])), -ones, ones
-            if np.isfinite(self.max_speed[i]):
-                yield ca.vec(speed / (keep * self.max_speed[i])), -ones, ones
-            if np.isfinite(self.stall[i]) and np.isfinite(self.no_load[i]):
-                for sign in (1.0, -1.0):  # |tau| / stall + |speed| / no_load <= 1
-                    for turn in (1.0, -1.0):
-                        e = sign * tau / self.stall[i] + turn * speed / self.no_load[i]
-                        yield ca.vec(e / keep), -np.inf * ones, ones
+            if motor.torque is not None:
+                yield ca.vec(motor.torque.scaled(tau)), -ones, ones
+            if motor.speed is not None:
+                yield ca.vec(motor.speed.scaled(speed)), -ones, ones
+            if motor.envelope is not None:
+                for e in motor.envelope.scaled(tau, speed):
+                    yield ca.vec(e), -np.inf * ones, ones
             if np.isfinite(self.rated[i]):  # the mean of the periodic samples: the RMS
-                mean_square = ca.sumsqr(tau / self.rated[i]) / n
+                mean_square = ca.sumsqr(tau / self.rated[i]) / ones.size
                 yield mean_square, np.array([-np.inf]), np.array([keep**2])
 
     def series(self, traj) -> list[LimitSeries]:
@@ -147,24 +155,12 @@ class _Shaft:
         computes it (Coulomb friction exact)."""
         if not self.any:
             return []
-        dw10 = traj.ddphi[:, 0::3]
-        torque, speed = np.zeros_like(traj.tau), np.zeros_like(traj.tau)
-        for i, entry in enumerate(self.entries):
-            if entry is not None:
-                torque[:, i], speed[:, i] = MotorLaw.of_motor(entry).shaft(
-                    traj.tau[:, i], traj.motor_speed[:, i], dw10[:, i]
-                )
-        limits = LimitSet.of(
-            torque=self.peak,
-            speed=self.max_speed,
-            stall_torque=self.stall,
-            no_load_speed=self.no_load,
-        )
+        torque, speed = shaft_side(self.entries, traj.tau, traj.motor_speed, traj.ddphi[:, 0::3])
         out = [
             LimitSeries(
                 f"shaft_{x.key}", f"{x.label} at the shaft", x.unit, x.value, x.limit, x.usage
             )
-            for x in limits.series(torque, speed, traj.singularity_margin)
+            for x in self.limits().series(torque, speed, traj.singularity_margin)
         ]
         for i, leg in enumerate("ABC"):
             if np.isfinite(self.rated[i]):

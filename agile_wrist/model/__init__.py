@@ -10,7 +10,7 @@ from .frames import leg_constants, platform_rotation
 from .inertia import Body, RobotBodies, combine, robot_bodies
 from .kinematics import euler_rate_matrix, inverse_3x3_rows, leg_inverse_kinematics
 from .limits import LimitSeries, LimitSet, SingularityMargin, TiltCone, limit_series
-from .motors import MotorLaw
+from .motors import MotorLaw, shaft_side
 from .orientation import (
     angle_between,
     axis_angle_matrix,
@@ -73,6 +73,7 @@ __all__ = [
     "near_singular_warning",
     "parameters",
     "rms",
+    "shaft_side",
     "robot_bodies",
     "split_mapped",
     "with_compiler",

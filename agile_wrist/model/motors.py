@@ -148,3 +148,15 @@ class MotorLaw:
     def joint_limit(self) -> np.ndarray:
         """The largest joint-side torque at rest, N min(peak, stall) [N m] (inf: unrated)."""
         return self.gear * np.minimum(self.peak, self.stall)
+
+
+def shaft_side(entries, m10, w10, dw10) -> tuple[np.ndarray, np.ndarray]:
+    """(torque, speed) (N, 3) each motor delivers at its shaft for the joint motion (m10, w10,
+    dw10: (N, 3)), Coulomb friction exact; the joint side for a leg without a motor entry."""
+    shaft = [
+        MotorLaw.of_motor(entry).shaft(m10[:, i], w10[:, i], dw10[:, i])
+        if entry is not None
+        else (m10[:, i].copy(), w10[:, i].copy())
+        for i, entry in enumerate(entries)
+    ]
+    return np.column_stack([s[0] for s in shaft]), np.column_stack([s[1] for s in shaft])

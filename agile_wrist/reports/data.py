@@ -11,7 +11,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import LimitsConfig, MotorSet, ratings
-from ..model import LEG_NAMES, LimitSeries, LimitSet, MotorLaw, SingularityMargin, Trajectory, rms
+from ..model import (
+    LEG_NAMES,
+    LimitSeries,
+    LimitSet,
+    SingularityMargin,
+    Trajectory,
+    rms,
+    shaft_side,
+)
 from .findings import Finding, closure_findings, motor_findings, singularity_findings
 
 SCHEMA_ID = "agile-wrist-report/2"
@@ -217,7 +225,7 @@ def build_report(
     t = traj.t
     rate = ratings(motors, limits)
     dw = traj.ddphi[:, 0::3]
-    torque, speed = _shaft_side(traj, motors, dw)
+    torque, speed = shaft_side(motors.entries, traj.tau, traj.motor_speed, dw)
     usage = LimitSet.of(
         torque=rate.peak_torque,
         speed=rate.max_speed,
@@ -261,18 +269,6 @@ def build_report(
         usage,
         findings=findings,
     )
-
-
-def _shaft_side(traj: Trajectory, motors: MotorSet, dw):
-    """(torque, speed) (N, 3) each motor delivers at its shaft (model.motors.MotorLaw), the
-    joint side where a leg has no motor data."""
-    shaft = [
-        MotorLaw.of_motor(entry).shaft(traj.tau[:, i], traj.motor_speed[:, i], dw[:, i])
-        if entry is not None
-        else (traj.tau[:, i].copy(), traj.motor_speed[:, i].copy())
-        for i, entry in enumerate(motors.entries)
-    ]
-    return np.column_stack([s[0] for s in shaft]), np.column_stack([s[1] for s in shaft])
 
 
 def _motor_report(i: int, t, torque, speed, entry, rate, by_key) -> MotorReport:
