@@ -224,14 +224,25 @@ def _inside(pc: _Pieces, value, lo, hi, rows=None):
     return out
 
 
+def _qp_inputs(nu: int, nq: int) -> list:
+    """The symbols (h, g, a, lba, uba, free) of the QP step's branches."""
+    return [
+        ca.MX.sym("h", nu, nu),
+        ca.MX.sym("g", nu),
+        ca.MX.sym("a", nq, nu),
+        ca.MX.sym("lba", nq),
+        ca.MX.sym("uba", nq),
+        ca.MX.sym("free", nu),
+    ]
+
+
 def _qp_solve(pc: _Pieces, nu: int, nq: int) -> ca.Function:
     """(h, g, a, lba, uba, free) -> (x, lam_a): DAQP on every row; where the problem marks
     its likely rows (first_rows), DAQP on those alone first, kept where its solution keeps
     the other rows too (the QP on fewer rows has a larger feasible set: a minimiser of it
     that is feasible for all is the minimiser of all), else DAQP on every row."""
-    h_, g_, a_ = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu), ca.MX.sym("a", nq, nu)
-    lo_, hi_, x_ = ca.MX.sym("lba", nq), ca.MX.sym("uba", nq), ca.MX.sym("free", nu)
-    inputs = [h_, g_, a_, lo_, hi_, x_]
+    inputs = _qp_inputs(nu, nq)
+    h_, g_, a_, lo_, hi_, x_ = inputs
     sol = pc.qp(h=h_, g=g_, a=a_, lba=lo_, uba=hi_)
     full = ca.Function("tracking_qp_all", inputs, [sol["x"], sol["lam_a"]])
     if pc.first is None:
@@ -263,10 +274,8 @@ def _qp_step(pc: _Pieces, hess, grad, c, gc):
     free = ca.solve(hess, -grad, "ldl")
     keeps = _inside(pc, ca.mtimes(gc, free), lba, uba)  # a NaN step goes to the QP
     solved = _qp_solve(pc, nu, nq)
-    h_, g_, a_ = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu), ca.MX.sym("a", nq, nu)
-    lo_, hi_, x_ = ca.MX.sym("lba", nq), ca.MX.sym("uba", nq), ca.MX.sym("free", nu)
-    inputs = [h_, g_, a_, lo_, hi_, x_]
-    unconstrained = ca.Function("tracking_qp_free", inputs, [x_, ca.DM.zeros(nq)])
+    inputs = _qp_inputs(nu, nq)
+    unconstrained = ca.Function("tracking_qp_free", inputs, [inputs[-1], ca.DM.zeros(nq)])
     pick = ca.Function.if_else("tracking_qp_step", unconstrained, solved)
     d, lam = pick(keeps, ca.densify(hess), grad, ca.densify(gc), lba, uba, free)
     return d, lam
