@@ -11,11 +11,13 @@ margin and tilt-cone limits hold at the sample points, and so do the ratings of 
 with an entry in `motors`, at its shaft: peak torque, speed and torque-speed envelope at
 every point, the rated torque as the RMS over the period, the shaft torque being the drive
 over the gear (link torque, rotor inertia and friction), as `report` checks it. All are
-tightened by the solver's back-off
-and are re-checked on a grid `solver.check_factor` times finer; where the re-check finds a
-limit broken by more than 5 %, the problem is solved again on twice the points, and closer,
-with every bound tightened by the excess, from the last coefficients, up to
-`solver.refinements` times.
+tightened by `task.margin` (room for a robot as built that needs more torque than its
+config) plus the solver's back-off, and re-checked on a grid `solver.check_factor` times
+finer. Where the re-check finds a limit used beyond 1 - margin by more than 5 %, the problem
+is solved again on twice the points, and closer, with every bound tightened by the excess,
+from the last coefficients, up to `solver.refinements` times; where the motion leaves the
+reachable poses between its points, or Ipopt meets the workspace's edge (infinite
+derivatives), again from the coefficients scaled towards home.
 """
 
 from __future__ import annotations
