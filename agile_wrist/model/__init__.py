@@ -13,6 +13,7 @@ from .limits import LimitSeries, LimitSet, SingularityMargin, TiltCone, limit_se
 from .motors import MotorLaw, shaft_side
 from .orientation import (
     angle_between,
+    angle_difference,
     axis_angle_matrix,
     euler_from_matrix,
     euler_to_matrices,
@@ -38,6 +39,7 @@ __all__ = [
     "inverse_3x3_rows",
     "leg_inverse_kinematics",
     "angle_between",
+    "angle_difference",
     "axis_angle_matrix",
     "euler_from_matrix",
     "euler_to_matrices",

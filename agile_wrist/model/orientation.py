@@ -130,6 +130,16 @@ def euler_to_matrices(alpha: np.ndarray) -> np.ndarray:
     return rz @ ry @ rx
 
 
+def angle_difference(a, b):
+    """a - b wrapped to (-pi, pi], atan2(sin, cos) of the difference (exact to round-off
+    where |a - b| < pi): the angle from b to a, for angles given as principal values. Numpy
+    arrays or CasADi expressions."""
+    d = a - b
+    if isinstance(d, (ca.SX, ca.MX, ca.DM)):
+        return ca.atan2(ca.sin(d), ca.cos(d))
+    return np.arctan2(np.sin(d), np.cos(d))
+
+
 def angle_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Angle [rad] between unit vectors (rows), 2 atan2(|u - v|, |u + v|): exact near 0."""
     return 2 * np.arctan2(np.linalg.norm(u - v, axis=1), np.linalg.norm(u + v, axis=1))

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from ..model import LEG_NAMES, Trajectory
+from ..model import LEG_NAMES, Trajectory, angle_difference
 from .common import COLOURS, DRAW_REACH, limit_note, plt, save
 
 
@@ -304,7 +304,7 @@ def plot_simulation(result, folder: Path, title: str = "", bound: float | None =
     )
     # the angles are principal values: unwrapped for the picture, the error wrapped
     phi, phi_ref = np.unwrap(result.phi10, axis=0), np.unwrap(result.phi10_ref, axis=0)
-    error = np.angle(np.exp(1j * (result.phi10 - result.phi10_ref)))
+    error = angle_difference(result.phi10, result.phi10_ref)
     for i, leg in enumerate(LEG_NAMES):
         ax, err = axes[i]
         ax.plot(t, np.degrees(phi_ref[:, i]), color="0.5", ls="--", lw=1.2, label="reference")

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..config import Config, ControllerConfig, SimulateConfig
 from ..errors import ConfigError
-from ..model import Model, MotorLaw, build, generate_c, with_compiler
+from ..model import Model, MotorLaw, angle_difference, build, generate_c, with_compiler
 from .plant import Plant, feedforward_function, motor_side_inertia
 
 log = logging.getLogger(__name__)
@@ -59,12 +59,6 @@ def encoder_quantum(sim: SimulateConfig, params: MotorLaw) -> np.ndarray | None:
     if sim.encoder_counts is None:
         return None
     return 2 * np.pi / (sim.encoder_counts * params.gear)
-
-
-def _angle_difference(a, b):
-    """a - b wrapped to (-pi, pi] (exact to round-off where |a - b| < pi)."""
-    d = a - b
-    return ca.atan2(ca.sin(d), ca.cos(d))
 
 
 def _quantise(phi, quantum):
@@ -153,7 +147,7 @@ def period_function(
     phi_ref = ff(r0[0:3], r0[3:6], r0[6:9])[1]
     # the angle between them: the motor angles are principal values, and a motor passing
     # +-pi would otherwise see an error of 2 pi and saturate
-    e = _angle_difference(phi_ref, _quantise(phi, quantum))
+    e = angle_difference(phi_ref, _quantise(phi, quantum))
     cutoff = sim.controller.derivative_cutoff_hz
     a = 0.0 if cutoff is None else float(np.exp(-2 * np.pi * cutoff * period))
     d = a * d_prev + (1 - a) * (e - e_prev) / period
@@ -266,7 +260,7 @@ class ClosedLoop:
         phi_ref = np.asarray(self.ff(*reference)[1], float).ravel()
         q = self.quantum
         meas = phi if q is None else q * np.floor(phi / q + 0.5)
-        e = np.angle(np.exp(1j * (phi_ref - meas)))  # wrapped, as the loop's own error
+        e = angle_difference(phi_ref, meas)  # wrapped, as the loop's own error
         return np.concatenate([alpha, dalpha, e, np.zeros(3)])
 
     def references(self, plan, t0: float, n_periods: int) -> np.ndarray:

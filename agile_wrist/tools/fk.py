@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import MotionError
 from ..model import (
     CompiledFunction,
+    angle_difference,
     euler_from_matrix,
     euler_to_matrix,
     frames,
@@ -228,7 +229,7 @@ class ForwardKinematics:
                     for x in leg_inverse_kinematics(c1, c2, c3, self.r.beta, self.r.gamma, elbow, a)
                 )
                 p10, p21, p32 = (float(x.ravel()[0]) for x in (p10, p21, p32))
-                err = abs(np.angle(np.exp(1j * (p10 - motor))))
+                err = abs(angle_difference(p10, motor))
                 if best is None or err < best[0]:
                     closure = np.abs(
                         a32 @ a21 @ a10 - np.asarray(c3 @ c2 @ c1, float) @ np.asarray(a, float)
@@ -249,7 +250,7 @@ class ForwardKinematics:
         motors = np.asarray(motors, float)
         for _ in range(iterations):
             phi10, jac = self._newton(alpha)
-            f = np.angle(np.exp(1j * (phi10 - motors)))
+            f = angle_difference(phi10, motors)
             if np.abs(f).max() < tol:
                 return alpha
             try:
@@ -279,7 +280,7 @@ class ForwardKinematics:
         mapped = self._track.map(n)
         for _ in range(iterations):
             phi10, jac = mapped(alpha.T)
-            f = np.angle(np.exp(1j * (np.asarray(phi10, float).T - motors)))
+            f = angle_difference(np.asarray(phi10, float).T, motors)
             if np.abs(f).max() < 1e-13:
                 return alpha
             jac = np.asarray(jac, float).reshape(3, n, 3).transpose(1, 0, 2)

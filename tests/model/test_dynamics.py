@@ -289,3 +289,25 @@ def test_the_motor_law_is_one_law_in_numpy_casadi_and_the_shaft_form():
     limit = law.torque_limit(np.array([0.0, 0.0, 10.0]))
     assert limit[2] == pytest.approx(min(0.1, 0.2 * (1 - 40 / 50)))
     assert np.isinf(limit[1])
+
+
+def test_angle_difference_is_the_wrapped_difference_in_numpy_and_casadi():
+    """a - b where |a - b| < pi, else that minus the whole turns that bring it into
+    (-pi, pi]; antisymmetric; numpy and CasADi give the same numbers."""
+    import casadi as ca
+
+    from agile_wrist.model import angle_difference
+
+    rng = np.random.default_rng(5)
+    a, b = rng.uniform(-3.1, 3.1, 200), rng.uniform(-3.1, 3.1, 200)
+    d = angle_difference(a, b)
+    assert np.all(np.abs(d) <= np.pi)
+    turns = (a - b - d) / (2 * np.pi)
+    assert np.allclose(turns, np.round(turns), atol=1e-12)
+    near = np.abs(a - b) < np.pi
+    assert np.allclose(d[near], (a - b)[near], rtol=0, atol=1e-15)  # to round-off
+    assert np.allclose(angle_difference(b, a), -d, atol=1e-15)
+    assert angle_difference(np.pi - 0.01, -np.pi + 0.01) == pytest.approx(-0.02, abs=1e-12)
+    x, y = ca.MX.sym("x", 200), ca.MX.sym("y", 200)
+    f = ca.Function("f", [x, y], [angle_difference(x, y)])
+    assert np.allclose(np.asarray(f(a, b), float).ravel(), d, atol=1e-15)
