@@ -21,7 +21,7 @@ limits:
 tracking:
   tolerance_deg: 0.01                # on target below this
   horizon: 20                        # intervals of the receding horizon
-  interval: 0.01                     # [s] re-planning period and node spacing
+  interval: 0.01                     # [s] re-planning period (and node spacing: node_spacing)
   max_iterations: 3                  # real-time iterations per re-plan
   preview: full                      # the tracker knows the target's path ahead
   latency: interval                  # the plan takes over one interval after its measurement

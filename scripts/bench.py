@@ -401,6 +401,21 @@ def bench_tracking(args) -> None:
         ("agile-wrist, 10 ms, 2 iter, latency interval", {"iterations": 2}, False),
         ("agile-wrist, 10 ms, 1 iter, latency interval", {"iterations": 1}, False),
         ("agile-wrist, 1 ms, 1 iter, latency interval", {"interval": 1e-3, "iterations": 1}, False),
+        (
+            "agile-wrist, 1 ms, 1 iter, nodes 10 ms",
+            {"interval": 1e-3, "iterations": 1, "node_spacing": 0.01},
+            False,
+        ),
+        (
+            "agile-wrist, same, latency none",
+            {"interval": 1e-3, "iterations": 1, "node_spacing": 0.01, "latency": "none"},
+            False,
+        ),
+        (
+            "agile-wrist, 2 ms, 1 iter, nodes 10 ms",
+            {"interval": 2e-3, "iterations": 1, "node_spacing": 0.01},
+            False,
+        ),
         ("agile-wrist, 10 ms, 3 iter, one busy process", {}, True),
         ("agile-wrist, same, busy, threads 2", {"threads": 2}, True),
     ]

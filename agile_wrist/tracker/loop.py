@@ -81,12 +81,11 @@ class _Replan:
 
 
 def _shift(nlp: TrackingNlp, plan, t_start: float) -> np.ndarray:
-    """The plan moved on to start at t_start (its intervals from there, the last acceleration
-    repeated to fill the horizon), as a starting point of `nlp`."""
-    m = max(int(round((t_start - plan.t[0]) / nlp.h)), 0)
-    u = np.asarray(plan.u, float)
-    tail = u[m : m + nlp.n] if m < u.shape[0] else u[-1:]
-    return nlp.pack(None, None, np.vstack([tail, np.repeat(tail[-1:], nlp.n - len(tail), 0)]))
+    """The plan moved on to start at t_start, as a starting point of `nlp`: its acceleration
+    at the middle of each interval of the new horizon, the last one held past its end. Where
+    the re-plans are one node spacing apart, these are its intervals from t_start on."""
+    _, _, _, u = plan.at_times(t_start + nlp.h * (np.arange(nlp.n) + 0.5))
+    return nlp.pack(None, None, u)
 
 
 class _Predictor:
@@ -152,12 +151,13 @@ class Planner:
         task, tr = config.task, config.tracking
         self.camera_axis = task.camera_axis
         limits, nlp_task = backed_off(config.limits, task, config.solver.backoff_for(exact=False))
-        n, h = tr.horizon, tr.interval
+        n, h = tr.horizon, tr.spacing
         compiled = config.solver.compile.value != "false"
         self.path = TargetPath(task.target)
         self.preview = tr.preview
         self.nodes = h * np.arange(n + 1)
-        self.h = h
+        self.h = h  # the node spacing
+        self.interval = tr.interval  # the re-planning period
         first = Method(compiled=compiled, tol=config.solver.tol)
         self.first = TrackingNlp(model, nlp_task, limits, n, h, method=first)
         rti = Method(
@@ -313,8 +313,9 @@ def _track(config: Config, progress) -> TrackResult:
 def _replan_at(planner, predict, latency, s, t_j, per, plans) -> _Replan:
     """The re-plan measured at t_j, warm-started from the newest plan: with latency interval
     for t_j + h from the state the plan in force leads to there (the prediction's time counts
-    as the re-plan's), else for t_j from the state now. `plans`: (in force, newest)."""
-    h = planner.h
+    as the re-plan's), else for t_j from the state now. `plans`: (in force, newest). h: the
+    re-planning interval."""
+    h = planner.interval
     in_force, latest = plans
     # Ipopt only where the plan in force would run out before the next re-plan could help (a
     # controller cannot wait for it); always with latency none
@@ -369,6 +370,7 @@ def _result(config, loop, planner, records, late, samples, stopped, timing) -> T
         **timing,
         "horizon": tr.horizon,
         "interval": h,
+        "node_spacing": tr.spacing,
         "preview": tr.preview.value,
         "latency": tr.latency.value,
         "idealised": tr.latency is Latency.NONE,

@@ -101,9 +101,10 @@ def _tracker(config: Config, model: Model) -> CodegenResult:
         source=str(config.source),
         files=files,
         instructions=f.n_instructions(),
-        message=f"the tracker's re-plan of {config.source} as C (horizon {tr.horizon}, interval "
-        f"{tr.interval:g} s, at most {tr.max_iterations} iterations, {nlp.n_qp_constraints} "
-        "limits per QP, DAQP linked statically); `make` builds tracker_driver, "
+        message=f"the tracker's re-plan of {config.source} as C (horizon {tr.horizon}, nodes "
+        f"{tr.spacing:g} s apart, re-planned every {tr.interval:g} s, at most "
+        f"{tr.max_iterations} iterations, {nlp.n_qp_constraints} limits per QP, DAQP linked "
+        "statically); `make` builds tracker_driver, "
         "`./tracker_driver` times the recorded re-plan, `./tracker_driver --plan` prints its "
         "plan (expected_plan.txt is the Python tracker's)",
     )

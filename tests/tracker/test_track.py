@@ -234,6 +234,50 @@ def test_on_a_controller_a_catch_up_takes_only_the_iterations_that_fit_its_inter
     assert j["max_pointing_error_deg"] < 1e-3
 
 
+def test_a_horizon_coarser_than_the_replanning_interval():
+    """Re-planning every 2 ms over nodes 10 ms apart (node_spacing): every plan spans 0.2 s
+    on its own grid from its start, warm-started from the last plan sampled at the new
+    nodes. It acquires the target and holds it within 1e-3 deg, as the 2 ms grid does, with
+    fewer Ipopt rescues while it acquires (measured: 5 against 14, all before t = 0.15 s).
+    With latency none, so that no assertion depends on how fast this machine computes."""
+    runs = {}
+    for spacing in (0.01, None):
+        tracking = {"preview": "full", "interval": 0.002, "latency": "none"}
+        if spacing is not None:
+            tracking["node_spacing"] = spacing
+        runs[spacing] = track(config(duration=0.4, tracking=tracking))
+    coarse, fine = (runs[k].to_json() for k in (0.01, None))
+    assert coarse["node_spacing"] == 0.01 and fine["node_spacing"] == 0.002
+    assert coarse["interval"] == 0.002 and coarse["replans"] == 199
+    assert np.allclose(np.diff(runs[0.01].replan_t[1:]), 0.002)
+    for j in (coarse, fine):
+        assert j["status"] == "tracked" and j["max_pointing_error_deg"] < 1e-3
+    assert runs[0.01].replan_success.all()
+    assert coarse["rescued_replans"] < fine["rescued_replans"]
+
+
+def test_a_shifted_plan_is_sampled_at_its_new_nodes():
+    """The warm start of a re-plan: a whole node on, the plan's own intervals from there
+    (bit for bit), the last held; a fraction of a node on, the acceleration at the middle of
+    each new interval."""
+    from agile_wrist.motion.plans import PiecewiseQuadratic
+    from agile_wrist.tracker.loop import _shift
+
+    class Grid:  # what _shift needs of a TrackingNlp: its grid and its packing
+        n, h = 4, 0.01
+
+        @staticmethod
+        def pack(alpha, dalpha, ddalpha):
+            return np.asarray(ddalpha)
+
+    u = np.arange(12.0).reshape(4, 3)
+    plan = PiecewiseQuadratic(0.5 + 0.01 * np.arange(5), np.zeros((5, 3)), np.zeros((5, 3)), u)
+    assert np.array_equal(_shift(Grid, plan, 0.5), u)
+    assert np.array_equal(_shift(Grid, plan, 0.51), np.vstack([u[1:], u[-1:]]))
+    assert np.array_equal(_shift(Grid, plan, 0.513), np.vstack([u[1:], u[-1:]]))
+    assert np.array_equal(_shift(Grid, plan, 0.516), np.vstack([u[2:], u[-1:], u[-1:]]))
+
+
 def test_a_tracker_slower_than_its_interval_is_late_exit_3(tmp_path, capsys):
     """Re-planning every 0.2 ms (a 5 kHz loop) is beyond any re-plan here (about 1 ms): every
     plan misses its deadline, is dropped and the plan in force runs on; the run ends `late`,
@@ -383,6 +427,9 @@ def test_non_increasing_target_table_exits_2_with_the_line(tmp_path, capsys):
     ("section", "needle"),
     [
         ({"interval": 0.0105}, "tracking.interval"),
+        ({"interval": 0.01, "horizon": 4, "node_spacing": 0.004}, "tracking.node_spacing"),
+        ({"node_spacing": "fast"}, "tracking.node_spacing"),
+        ({"node_spacing": 0.0}, "tracking.node_spacing"),
         ({"horizon": 1}, "tracking.horizon"),
         ({"preview": "psychic"}, "tracking.preview"),
         ({"max_iterations": 0}, "tracking.max_iterations"),
