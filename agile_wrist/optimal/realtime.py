@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from ..model import C_FLAGS, CompilerUnavailable, build, generate_c
+from .condensing import CondensingKernel, DoubleIntegrator, sources_for
 
 STEP_TOL = 1e-6  # converged below this step (scaled accelerations)
 QP_TOL = 1e-6  # a QP step breaking its own linear constraints by more than this failed
@@ -72,6 +73,7 @@ class CondensedProblem:
     ubq: np.ndarray
     first_rows: np.ndarray | None = None  # (rows,) bool: the limits the QP tries alone first
     lifted: object | None = None  # tracking.LiftedNodes: residual, constraints in its symbols
+    layout: DoubleIntegrator | None = None  # S's structure, for the condensing kernel
 
     @property
     def nu(self) -> int:
@@ -131,11 +133,23 @@ def _jacobians(pr: CondensedProblem):
     return residual, constraints, chained(pr.residual), chained(pr.constraints)
 
 
+def _condensed_by_kernel(pr: CondensedProblem, residual, jac_w, jac_c):
+    """(H, g, G) by the condensing kernel, where S is the layout's double integrator (to
+    round-off: the kernel's loops are written from the formula, not from S)."""
+    s_formula, s_given = pr.layout.matrix(), pr.s_matrix
+    scale = max(1.0, float(np.abs(s_given).max()))
+    if s_formula.shape != s_given.shape or np.abs(s_formula - s_given).max() > 1e-12 * scale:
+        raise ValueError("the problem's S is not its layout's double integrator")
+    kernel = CondensingKernel(pr.layout, jac_w.sparsity(), jac_c.sparsity())
+    return tuple(kernel.function(jac_w, residual, jac_c))
+
+
 class _Pieces:
     """The Functions one iteration calls: the values (|r|^2, c) and the linearisation at a
-    full vector, the QP, and w(u) for the current parameters."""
+    full vector, the QP, and w(u) for the current parameters. With `kernels`, the condensing
+    runs in C loops on S's structure (optimal.condensing), else as CasADi's sparse products."""
 
-    def __init__(self, problem: CondensedProblem, qpsol: str):
+    def __init__(self, problem: CondensedProblem, qpsol: str, kernels: bool = False):
         pr = problem
         # S structurally sparse: node k's states depend on the accelerations before it only
         self.s, self.b = ca.sparsify(ca.DM(pr.s_matrix)), ca.sparsify(ca.DM(pr.b_matrix))
@@ -147,21 +161,24 @@ class _Pieces:
             [ca.sumsqr(residual), constraints],
             {"cse": True},
         )
-        # Gauss-Newton on the full vector, then condensed: H = S' (2 Jw' Jw) S,
-        # g = S' (2 Jw' r), G = Gw S, with Jw, Gw the sparse Jacobians in w (a residual or a
-        # limit depends on one node's state and one interval's acceleration): measured 4x
-        # cheaper than forming J = Jw S first and then J'J (60 columns at horizon 20)
-        hess_w = 2 * ca.mtimes(jac_w.T, jac_w)
+        if kernels and pr.layout is not None:
+            condensed = _condensed_by_kernel(pr, residual, jac_w, jac_c)
+        else:
+            # Gauss-Newton on the full vector, then condensed: H = S' (2 Jw' Jw) S,
+            # g = S' (2 Jw' r), G = Gw S, with Jw, Gw the sparse Jacobians in w (a residual or
+            # a limit depends on one node's state and one interval's acceleration): measured
+            # 4x cheaper than forming J = Jw S first and then J'J (60 columns at horizon 20)
+            hess_w = 2 * ca.mtimes(jac_w.T, jac_w)
+            condensed = (
+                ca.mtimes(self.s.T, ca.mtimes(hess_w, self.s)),
+                ca.mtimes(self.s.T, 2 * ca.mtimes(jac_w.T, residual)),
+                ca.mtimes(jac_c, self.s),
+            )
+        hess, grad, gc = condensed
         self.linearised = ca.Function(
             "tracking_linearised",
             [pr.w, pr.p],
-            [
-                ca.sumsqr(residual),
-                ca.mtimes(self.s.T, ca.mtimes(hess_w, self.s)),
-                ca.mtimes(self.s.T, 2 * ca.mtimes(jac_w.T, residual)),
-                constraints,
-                ca.mtimes(jac_c, self.s),
-            ],
+            [ca.sumsqr(residual), hess, grad, constraints, gc],
             {"cse": True},
         )
         self.qp = _dense_qp("tracking_qp", qpsol, pr.nu, pr.constraints.shape[0])
@@ -339,6 +356,7 @@ def replan_function(
     qpsol: str = "daqp",
     regularisation: float = 1e-10,
     name: str = "tracking_replan",
+    kernels: bool = False,
 ) -> ca.Function:
     """`name`(guess, p, limit) -> (u, status, iterations, f, violation): at most min(limit,
     `iterations`) real-time iterations from the guess (see the module docstring), unrolled,
@@ -346,7 +364,7 @@ def replan_function(
     iteration limit reached; f = |r|^2 and the l1 violation of the limits at the returned
     iterate."""
     nu = problem.nu
-    pc = _Pieces(problem, qpsol)
+    pc = _Pieces(problem, qpsol, kernels)
     step = _iteration(pc, nu, regularisation)
     guess, limit = ca.MX.sym("guess", nu), ca.MX.sym("limit")
     state = [guess, ca.MX(0.0), ca.MX(RUNNING), ca.MX(0.0), ca.MX(np.nan)]
@@ -395,13 +413,14 @@ _QP_PATCHES = (
 
 
 def replan_c(f: ca.Function) -> tuple[str, str]:
-    """(C source, header) of the re-plan `f`, the QP's failures made non-fatal."""
+    """(C source, header) of the re-plan `f`, the QP's failures made non-fatal, with the C of
+    the kernels it calls."""
     code, header = generate_c([f], f.name(), batch=False)
     for old, new in _QP_PATCHES:
         if old not in code:
             raise RuntimeError(f"generated QP code changed: cannot find {old.strip()!r}")
         code = code.replace(old, new)
-    return code, header
+    return code + sources_for(code), header
 
 
 def compile_replan(f: ca.Function, qpsol: str = "daqp") -> ca.Function:

@@ -14,6 +14,7 @@ import numpy as np
 from ..config import CompileMode
 from ..model import Model, with_compiler
 from ..motion import PiecewiseQuadratic
+from .condensing import DoubleIntegrator
 from .nlp import NlpOutcome
 from .realtime import FAILED, RTI_STATUS, CondensedProblem, compile_replan, replan_function
 from .tracking import U_SCALE, V_SCALE, model_functions, transcribe
@@ -149,7 +150,8 @@ class TrackingNlp:
         """The re-plan as one graph (optimal.realtime): on the condensed problem, posed in the
         scaled accelerations u alone (3 n variables, no dynamics rows: the double integrator
         is linear, so w = S u + B x0 exactly), at most `max_iter` Gauss-Newton iterations per
-        call (up to CATCH_UP more when asked). As C (DAQP linked in) where `compiled`."""
+        call (up to CATCH_UP more when asked). As C (DAQP and the condensing kernel linked in)
+        where `compiled`."""
         self._s_matrix = self._condensing_matrix()
         self._b_matrix = self._start_matrix()
         self._lbq, self._ubq = self.lbg[self._n_dynamics :], self.ubg[self._n_dynamics :]
@@ -165,37 +167,41 @@ class TrackingNlp:
             self._ubq,
             tr.torque_rows[self._n_dynamics :],
             tr.lifted,
+            self._layout,
         )
-        f = replan_function(
-            problem,
-            iterations=max(max_iter, options.get("max_catch_up", max_iter)),
-            qpsol=options.get("qpsol", "daqp"),
-            regularisation=options.get("regularisation", 1e-10),
-        )
-        self.replan_graph = f  # what `codegen --tracker` writes as C
-        self.replan, self.compile_error = with_compiler(
-            lambda: compile_replan(f),
-            lambda: f,
+
+        def graph(kernels: bool) -> ca.Function:
+            return replan_function(
+                problem,
+                iterations=max(max_iter, options.get("max_catch_up", max_iter)),
+                qpsol=options.get("qpsol", "daqp"),
+                regularisation=options.get("regularisation", 1e-10),
+                kernels=kernels,
+            )
+
+        def build_c():
+            f = graph(kernels=True)
+            return f, compile_replan(f)
+
+        # what `codegen --tracker` writes as C; as C (DAQP and the condensing kernel linked
+        # in) where compiled, else the plain graph on CasADi's virtual machine
+        (self.replan_graph, self.replan), self.compile_error = with_compiler(
+            build_c,
+            lambda: (graph(kernels=False),) * 2,
             CompileMode.AUTO if compiled else CompileMode.OFF,
             "the tracker's re-plan",
         )
-        self.replan_compiled = self.replan is not f
+        self.replan_compiled = self.replan is not self.replan_graph
         self._replan = _Evaluator(self.replan)
+
+    @property
+    def _layout(self) -> DoubleIntegrator:
+        return DoubleIntegrator(self.n, self.h, U_SCALE, V_SCALE)
 
     def _condensing_matrix(self) -> np.ndarray:
         """S with w = S u_scaled + B x0: alpha_k, vel_k of the exact integration per unit
         scaled acceleration."""
-        n, h = self.n, self.h
-        na, nv, nu = self._sizes
-        s = np.zeros((na + nv + nu, nu))
-        for j in range(n):
-            for i in range(3):
-                col = 3 * j + i
-                for k in range(j + 1, n + 1):
-                    s[3 * k + i, col] = U_SCALE * ((k - j - 1) * h**2 + 0.5 * h**2)
-                    s[na + 3 * k + i, col] = U_SCALE * h / V_SCALE
-                s[na + nv + col, col] = 1.0
-        return s
+        return self._layout.matrix()
 
     def _start_matrix(self) -> np.ndarray:
         """B with w = S u_scaled + B x0: the states of zero accelerations from x0,

@@ -48,22 +48,30 @@ def example():
 
 def test_the_compiled_replan_is_the_graph_on_the_virtual_machine(example):
     """The same inputs (the example's first re-plan) through the C library and through
-    CasADi's virtual machine: the same plan to 1e-9 of its size, and a usable one (every limit
-    held, three iterations)."""
+    CasADi's virtual machine running the same graph (its condensing kernel called as an
+    external): the same plan to 1e-9 of its size, and a usable one (every limit held, three
+    iterations). Without a C compiler the tracker runs the plain graph (CasADi's sparse
+    products for the condensing): the same plan to 1e-7 of its size (measured 1.6e-8: the
+    round-off of two condensings, through three Gauss-Newton steps on a Hessian whose
+    weights span nine decades; the iteration stops at steps of 1e-6)."""
     compiled, vm = _rti(example, True), _rti(example, False)
     assert compiled.replan_compiled and not vm.replan_compiled
     inputs = codegen.first_replan_inputs(example, Planner(example, Model(example.robot)))
     u_c, status_c, its_c, f_c, viol_c = (
         np.ravel(x) for x in compiled._replan(inputs.guess, inputs.p, 3.0)
     )
+    u_g, status_g, its_g, f_g, viol_g = (
+        np.asarray(x, float).ravel() for x in compiled.replan_graph(inputs.guess, inputs.p, 3.0)
+    )
     u_v, status_v, its_v, f_v, viol_v = (
         np.asarray(x, float).ravel() for x in vm.replan(inputs.guess, inputs.p, 3.0)
     )
-    scale = np.abs(u_v).max()
-    assert np.abs(u_c - u_v).max() <= 1e-9 * scale
-    assert status_c == status_v and its_c == its_v == 3
-    assert f_c == pytest.approx(f_v, rel=1e-9)
-    assert viol_c < 1e-6 and viol_v < 1e-6
+    scale = np.abs(u_g).max()
+    assert np.abs(u_c - u_g).max() <= 1e-9 * scale
+    assert status_c == status_g == status_v and its_c == its_g == its_v == 3
+    assert f_c == pytest.approx(f_g, rel=1e-9)
+    assert np.abs(u_v - u_g).max() <= 1e-7 * scale and f_v == pytest.approx(f_g, rel=1e-7)
+    assert viol_c < 1e-6 and viol_g < 1e-6 and viol_v < 1e-6
     assert np.array_equal(inputs.plan, u_c)  # what codegen records is what the tracker runs
 
 
@@ -246,9 +254,10 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
 
 def test_the_lifted_linearisation_is_the_plain_one(example):
     """The re-plan's linearisation with the model's Jacobian chained in from the node
-    Function's own SX Jacobian (the node outputs lifted to symbols) equals CasADi's forward
-    mode through the calls: values, condensed Hessian and gradient, limits and their
-    Jacobian, to 1e-12 of their size, at seeded states and targets."""
+    Function's own SX Jacobian (the node outputs lifted to symbols), and with its condensing
+    by the C kernel, equals CasADi's forward mode through the calls and its sparse products:
+    values, condensed Hessian and gradient, limits and their Jacobian, to 1e-12 of their
+    size, at seeded states and targets."""
     from agile_wrist.optimal import realtime
     from agile_wrist.optimal.tracking import transcribe
 
@@ -273,8 +282,10 @@ def test_the_lifted_linearisation_is_the_plain_one(example):
             tr.lbg[k:],
             tr.ubg[k:],
             lifted=tr.lifted,
+            layout=nlp._layout,
         )
         pieces.append(realtime._Pieces(problem, "daqp"))
+    pieces.append(realtime._Pieces(problem, "daqp", kernels=True))  # condensing in C
     rng = np.random.default_rng(3)
     n = tr_cfg.horizon
     for _ in range(3):
@@ -284,7 +295,8 @@ def test_the_lifted_linearisation_is_the_plain_one(example):
         targets /= np.linalg.norm(targets, axis=1)[:, None]
         p = TrackingNlp.parameters(x0, targets[: n + 1], targets[n + 1 :])
         for name in ("values", "linearised"):
-            plain, lifted = (getattr(pc, name)(w, p) for pc in pieces)
-            for a, b in zip(plain, lifted, strict=True):
-                a, b = np.asarray(a, float), np.asarray(b, float)
-                assert np.abs(a - b).max() <= 1e-12 * max(np.abs(a).max(), 1e-300), name
+            plain, *others = (getattr(pc, name)(w, p) for pc in pieces)
+            for other in others:
+                for a, b in zip(plain, other, strict=True):
+                    a, b = np.asarray(a, float), np.asarray(b, float)
+                    assert np.abs(a - b).max() <= 1e-12 * max(np.abs(a).max(), 1e-300), name

@@ -1,0 +1,292 @@
+"""Condensing on the double integrator, as C loops: the Gauss-Newton QP of the tracker's
+re-plan (optimal.realtime) in the accelerations u, from the sparse Jacobians in the full vector
+w = (alpha, vel, acc) = S u + B x0,
+
+    H = S' (2 Jw' Jw) S,   g = S' (2 Jw' r),   G = Gw S,
+
+with S the exact integration of piecewise-constant accelerations (per axis i, interval j,
+node k > j: d alpha_k / d u_j = c_a (k - j - 1/2), d vel_k / d u_j = c_v, with
+c_a = U h^2 and c_v = U h / V, U and V the transcription's scales). CasADi's generic sparse
+products spent 46 % of a re-plan here (1.7 million instructions an iteration at horizon 20,
+measured with callgrind); the loops below use S's structure: a row of Jw, Gw or of
+2 Jw' Jw times S touches only the intervals before its node, and S' Y is two suffix sums per
+axis. The kernel is a CasADi external (`function`) whose C (`source`) goes into the re-plan's
+generated code, so the compiled tracker and `codegen --tracker` run the same loops.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from ..model import C_FLAGS, build
+
+
+@dataclass(frozen=True)
+class DoubleIntegrator:
+    """The layout of w: alpha (3 (n+1)), vel (3 (n+1)), acc (3 n), node by node, with
+    vel = dalpha / V and acc = ddalpha / U; `n` intervals of `h`."""
+
+    n: int
+    h: float
+    u_scale: float
+    v_scale: float
+
+    @property
+    def sizes(self) -> tuple[int, int, int]:
+        return 3 * (self.n + 1), 3 * (self.n + 1), 3 * self.n
+
+    @property
+    def c_alpha(self) -> float:
+        return self.u_scale * self.h**2
+
+    @property
+    def c_vel(self) -> float:
+        return self.u_scale * self.h / self.v_scale
+
+    def matrix(self) -> np.ndarray:
+        """S (w per scaled acceleration): the formula the kernel's loops use."""
+        na, nv, nu = self.sizes
+        s = np.zeros((na + nv + nu, nu))
+        for j in range(self.n):
+            for i in range(3):
+                col = 3 * j + i
+                for k in range(j + 1, self.n + 1):
+                    s[3 * k + i, col] = self.c_alpha * (k - j - 0.5)
+                    s[na + 3 * k + i, col] = self.c_vel
+                s[na + nv + col, col] = 1.0
+        return s
+
+
+def _ints(values) -> str:
+    return "{" + ", ".join(str(int(v)) for v in values) + "}" if len(values) else "{0}"
+
+
+def _sparsity_array(sp: ca.Sparsity) -> list[int]:
+    """CasADi's compressed column form of `sp`: nrow, ncol, colind, row."""
+    return [sp.size1(), sp.size2(), *sp.colind(), *sp.row()]
+
+
+def _rows_of(sp: ca.Sparsity):
+    """(row, column, nonzero index) of every nonzero of `sp`, row by row."""
+    rows, cols = sp.get_triplet()
+    order = np.lexsort((np.asarray(cols), np.asarray(rows)))
+    return np.asarray(rows)[order], np.asarray(cols)[order], order
+
+
+# the C of every kernel built in this process, by its symbol: what generated code that calls
+# one must be compiled with (sources_for)
+_SOURCES: dict[str, str] = {}
+
+
+def sources_for(code: str) -> str:
+    """The C of the kernels that generated `code` declares (CasADi declares an external's
+    symbol as `int name(const casadi_real** arg, ...`), to be compiled with it."""
+    return "".join(src for name, src in _SOURCES.items() if f"int {name}(const" in code)
+
+
+class CondensingKernel:
+    """(jw, r, gw) -> (H, g, G) for Jacobians of the sparsities `jw_sp` (residuals x w) and
+    `gw_sp` (limits x w): H (nu x nu), g (nu), G (limits x nu) dense. Its C symbol is named by
+    a hash of the layout and the patterns."""
+
+    def __init__(self, layout: DoubleIntegrator, jw_sp, gw_sp):
+        self.layout = layout
+        self.jw_sp, self.gw_sp = jw_sp, gw_sp
+        na, nv, nu = layout.sizes
+        if jw_sp.size2() != na + nv + nu or gw_sp.size2() != na + nv + nu:
+            raise ValueError("the Jacobians' columns must be the layout's w")
+        self.hw_sp = ca.mtimes(ca.DM(jw_sp, 1.0).T, ca.DM(jw_sp, 1.0)).sparsity()  # Jw' Jw
+        key = repr((layout, _sparsity_array(jw_sp), _sparsity_array(gw_sp)))
+        self.name = "tracking_condense_" + hashlib.sha256(key.encode()).hexdigest()[:12]
+
+    # --- the tables the loops read (all from the sparsity patterns, fixed at build) ---
+
+    def _tables(self) -> dict[str, list[int]]:
+        jw, hw, gw = self.jw_sp, self.hw_sp, self.gw_sp
+        # 2 Jw' Jw: for each residual row, every pair of its nonzeros adds to one of Hw's
+        jr, jc, jnz = _rows_of(jw)
+        hw_index = {}
+        hr, hc = hw.get_triplet()
+        for k, (a, b) in enumerate(zip(hr, hc, strict=True)):
+            hw_index[(a, b)] = k
+        pair_x, pair_y, pair_dst = [], [], []
+        starts = np.flatnonzero(np.r_[True, jr[1:] != jr[:-1]])
+        for s, e in zip(starts, np.r_[starts[1:], jr.size], strict=True):
+            for p in range(s, e):
+                for q in range(s, e):
+                    pair_x.append(jnz[p])
+                    pair_y.append(jnz[q])
+                    pair_dst.append(hw_index[(jc[p], jc[q])])
+        hr_s, hc_s, hnz = _rows_of(hw)
+        gr, gc, gnz = _rows_of(gw)
+        return {
+            "pair_x": pair_x,
+            "pair_y": pair_y,
+            "pair_dst": pair_dst,
+            "jw_col": list(np.asarray(jw.get_triplet()[1])),
+            "jw_row": list(np.asarray(jw.get_triplet()[0])),
+            "hw_row": list(hr_s),
+            "hw_col": list(hc_s),
+            "hw_nz": list(hnz),
+            "gw_row": list(gr),
+            "gw_col": list(gc),
+            "gw_nz": list(gnz),
+        }
+
+    @cached_property
+    def source(self) -> str:
+        """C of the kernel in CasADi's external calling convention (self-contained)."""
+        lay = self.layout
+        na, nv, nu = lay.sizes
+        nres, nlim = self.jw_sp.size1(), self.gw_sp.size1()
+        t = self._tables()
+        name = self.name
+        tables = "\n".join(
+            f"static const int {name}_{key}[{max(len(v), 1)}] = {_ints(v)};" for key, v in t.items()
+        )
+        sp_arrays = {
+            "jw": _sparsity_array(self.jw_sp),
+            "r": [nres, 1, 1],
+            "gw": _sparsity_array(self.gw_sp),
+            "h": [nu, nu, 1],
+            "g": [nu, 1, 1],
+            "gu": [nlim, nu, 1],
+        }
+        sp_text = "\n".join(
+            f"static const casadi_int {name}_sp_{key}[{len(v)}] = {_ints(v)};"
+            for key, v in sp_arrays.items()
+        )
+        return f"""
+/* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
+#ifndef casadi_real
+#define casadi_real double
+#endif
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+#ifndef CASADI_SYMBOL_EXPORT
+#define CASADI_SYMBOL_EXPORT
+#endif
+#include <string.h>
+
+{tables}
+{sp_text}
+
+/* out (nrow x {nu}, column-major, leading dimension ld) row `row` += v * (row b of S) */
+static void {name}_add_s_row(casadi_real* out, casadi_int ld, casadi_int row, casadi_int b,
+                             casadi_real v) {{
+  casadi_int j, k, i;
+  if (b < {na}) {{ /* alpha of node k, axis i: c_a (k - j - 1/2) for j < k */
+    k = b / 3; i = b % 3;
+    for (j = 0; j < k; ++j) out[row + ld * (3 * j + i)] += v * {lay.c_alpha!r} * (k - j - 0.5);
+  }} else if (b < {na + nv}) {{ /* vel of node k: c_v for j < k */
+    k = (b - {na}) / 3; i = (b - {na}) % 3;
+    for (j = 0; j < k; ++j) out[row + ld * (3 * j + i)] += v * {lay.c_vel!r};
+  }} else {{ /* acc: the identity */
+    out[row + ld * (b - {na + nv})] += v;
+  }}
+}}
+
+/* row q of out (ld x {nu}) = (S' y)' for y of {na + nv + nu} entries with stride sy: per axis
+   the suffix sums of y_alpha, k y_alpha and y_vel over the nodes after each interval */
+static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* out,
+                            casadi_int ld) {{
+  casadi_int i, j, k;
+  casadi_real a, b, v, ya;
+  for (i = 0; i < 3; ++i) {{
+    a = b = v = 0;
+    for (j = {lay.n - 1}; j >= 0; --j) {{
+      k = j + 1;
+      ya = y[sy * (3 * k + i)];
+      a += ya;
+      b += k * ya;
+      v += y[sy * ({na} + 3 * k + i)];
+      out[ld * (3 * j + i)] = {lay.c_alpha!r} * (b - (j + 0.5) * a) + {lay.c_vel!r} * v
+                              + y[sy * ({na + nv} + 3 * j + i)];
+    }}
+  }}
+}}
+
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  const casadi_real *jw = arg[0], *r = arg[1], *gw = arg[2];
+  casadi_real *h = res[0], *g = res[1], *gu = res[2];
+  casadi_real *hw = w, *y = w + {self.hw_sp.nnz()}, *gw2 = y + {(na + nv + nu) * nu};
+  casadi_int p, q;
+  (void) iw; (void) mem;
+  /* Hw = 2 Jw' Jw on its pattern */
+  memset(hw, 0, sizeof(casadi_real) * {self.hw_sp.nnz()});
+  for (p = 0; p < {len(t["pair_x"])}; ++p)
+    hw[{name}_pair_dst[p]] += 2 * jw[{name}_pair_x[p]] * jw[{name}_pair_y[p]];
+  /* Y = Hw S ({na + nv + nu} x {nu}, column-major), row by row of Hw */
+  memset(y, 0, sizeof(casadi_real) * {(na + nv + nu) * nu});
+  for (p = 0; p < {self.hw_sp.nnz()}; ++p)
+    {name}_add_s_row(y, {na + nv + nu}, {name}_hw_row[p], {name}_hw_col[p],
+                     hw[{name}_hw_nz[p]]);
+  /* H = S' Y, column by column of Y (H is symmetric: its rows are S' Y's columns) */
+  if (h) for (q = 0; q < {nu}; ++q) {name}_st_times(y + {na + nv + nu} * q, 1, h + q, {nu});
+  /* g = S' (2 Jw' r) */
+  if (g) {{
+    memset(gw2, 0, sizeof(casadi_real) * {na + nv + nu});
+    for (p = 0; p < {self.jw_sp.nnz()}; ++p)
+      gw2[{name}_jw_col[p]] += 2 * jw[p] * r[{name}_jw_row[p]];
+    {name}_st_times(gw2, 1, g, 1);
+  }}
+  /* G = Gw S ({nlim} x {nu}, column-major), nonzero by nonzero of Gw */
+  if (gu) {{
+    memset(gu, 0, sizeof(casadi_real) * {nlim * nu});
+    for (p = 0; p < {self.gw_sp.nnz()}; ++p)
+      {name}_add_s_row(gu, {nlim}, {name}_gw_row[p], {name}_gw_col[p], gw[{name}_gw_nz[p]]);
+  }}
+  return 0;
+}}
+
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return 3; }}
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return 3; }}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
+  switch (i) {{
+    case 0: return {name}_sp_jw;
+    case 1: return {name}_sp_r;
+    case 2: return {name}_sp_gw;
+    default: return 0;
+  }}
+}}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
+  switch (i) {{
+    case 0: return {name}_sp_h;
+    case 1: return {name}_sp_g;
+    case 2: return {name}_sp_gu;
+    default: return 0;
+  }}
+}}
+CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
+                                     casadi_int* sz_w) {{
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = {self.hw_sp.nnz() + (na + nv + nu) * (nu + 1)};
+  return 0;
+}}
+CASADI_SYMBOL_EXPORT int {name}_checkout(void) {{ return 0; }}
+CASADI_SYMBOL_EXPORT void {name}_release(int mem) {{ (void) mem; }}
+CASADI_SYMBOL_EXPORT void {name}_incref(void) {{}}
+CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
+"""
+
+    @cached_property
+    def function(self) -> ca.Function:
+        """The kernel as a casadi Function (a shared library from the cache; raises
+        CompilerUnavailable without a C compiler)."""
+        library = build(self.source, self.name, C_FLAGS)
+        _SOURCES[self.name] = self.source
+        return ca.external(self.name, str(library))
+
+    def reference(self, jw: np.ndarray, r: np.ndarray, gw: np.ndarray):
+        """(H, g, G) by dense products with S: what the kernel must give."""
+        s = self.layout.matrix()
+        return s.T @ (2 * jw.T @ jw) @ s, s.T @ (2 * jw.T @ r), gw @ s
