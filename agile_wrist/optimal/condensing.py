@@ -290,3 +290,126 @@ CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
         """(H, g, G) by dense products with S: what the kernel must give."""
         s = self.layout.matrix()
         return s.T @ (2 * jw.T @ jw) @ s, s.T @ (2 * jw.T @ r), gw @ s
+
+
+class StepKernel:
+    """(H, g, G, reg) -> (H + mu I, d, G d) for the dense QP of `nu` variables and `nq`
+    limits: mu = reg max(1, trace(H) / nu) (DAQP's Cholesky factor then exists at any scale),
+    d = -(H + mu I)^-1 g the unconstrained minimiser by a dense Cholesky factorisation (row
+    major, so that its inner products run over contiguous memory), all NaN where a pivot is
+    not positive. In place of CasADi's sparse LDL' on the dense pattern: 0.38 million
+    instructions an iteration at 60 variables (callgrind)."""
+
+    def __init__(self, nu: int, nq: int):
+        self.nu, self.nq = nu, nq
+        self.name = f"tracking_qp_free_{nu}_{nq}"
+
+    @cached_property
+    def source(self) -> str:
+        name, nu, nq = self.name, self.nu, self.nq
+        return f"""
+/* agile-wrist: the QP's unconstrained minimiser (optimal/condensing.py) */
+#ifndef casadi_real
+#define casadi_real double
+#endif
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+#ifndef CASADI_SYMBOL_EXPORT
+#define CASADI_SYMBOL_EXPORT
+#endif
+#include <math.h>
+
+static const casadi_int {name}_sp_h[3] = {{{nu}, {nu}, 1}};
+static const casadi_int {name}_sp_g[3] = {{{nu}, 1, 1}};
+static const casadi_int {name}_sp_a[3] = {{{nq}, {nu}, 1}};
+static const casadi_int {name}_sp_s[3] = {{1, 1, 1}};
+static const casadi_int {name}_sp_q[3] = {{{nq}, 1, 1}};
+
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  const casadi_real *h = arg[0], *g = arg[1], *a = arg[2];
+  casadi_real *hr = res[0], *d = res[1], *ad = res[2];
+  casadi_real *l = w, *y = w + {nu * nu};
+  casadi_real mu = 0, s, piv;
+  casadi_int i, j, k, ok = 1;
+  (void) iw; (void) mem;
+  for (i = 0; i < {nu}; ++i) mu += h[i + {nu} * i];
+  mu = arg[3][0] * fmax(1.0, mu / {nu});
+  for (i = 0; i < {nu * nu}; ++i) hr[i] = h[i];
+  for (i = 0; i < {nu}; ++i) hr[i + {nu} * i] += mu;
+  /* H + mu I = L L', L row by row (l[i * nu + k], k <= i) */
+  for (i = 0; i < {nu} && ok; ++i) {{
+    for (j = 0; j <= i; ++j) {{
+      s = hr[i + {nu} * j];
+      for (k = 0; k < j; ++k) s -= l[i * {nu} + k] * l[j * {nu} + k];
+      if (j < i) {{
+        l[i * {nu} + j] = s / l[j * {nu} + j];
+      }} else {{
+        if (!(s > 0)) {{ ok = 0; break; }}
+        l[i * {nu} + i] = sqrt(s);
+      }}
+    }}
+  }}
+  if (ok) {{
+    for (i = 0; i < {nu}; ++i) {{ /* L y = -g */
+      s = -g[i];
+      for (k = 0; k < i; ++k) s -= l[i * {nu} + k] * y[k];
+      y[i] = s / l[i * {nu} + i];
+    }}
+    for (i = {nu - 1}; i >= 0; --i) {{ /* L' d = y, column by column of L' */
+      piv = y[i] / l[i * {nu} + i];
+      d[i] = piv;
+      for (k = 0; k < i; ++k) y[k] -= l[i * {nu} + k] * piv;
+    }}
+    if (ad) {{
+      for (i = 0; i < {nq}; ++i) ad[i] = 0;
+      for (j = 0; j < {nu}; ++j)
+        for (i = 0; i < {nq}; ++i) ad[i] += a[i + {nq} * j] * d[j];
+    }}
+  }} else {{
+    for (i = 0; i < {nu}; ++i) d[i] = NAN;
+    if (ad) for (i = 0; i < {nq}; ++i) ad[i] = NAN;
+  }}
+  return 0;
+}}
+
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return 4; }}
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return 3; }}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
+  switch (i) {{
+    case 0: return {name}_sp_h;
+    case 1: return {name}_sp_g;
+    case 2: return {name}_sp_a;
+    case 3: return {name}_sp_s;
+    default: return 0;
+  }}
+}}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
+  switch (i) {{
+    case 0: return {name}_sp_h;
+    case 1: return {name}_sp_g;
+    case 2: return {name}_sp_q;
+    default: return 0;
+  }}
+}}
+CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
+                                     casadi_int* sz_w) {{
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = {nu * nu + nu};
+  return 0;
+}}
+CASADI_SYMBOL_EXPORT int {name}_checkout(void) {{ return 0; }}
+CASADI_SYMBOL_EXPORT void {name}_release(int mem) {{ (void) mem; }}
+CASADI_SYMBOL_EXPORT void {name}_incref(void) {{}}
+CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
+"""
+
+    @cached_property
+    def function(self) -> ca.Function:
+        """The kernel as a casadi Function (raises CompilerUnavailable without a compiler)."""
+        library = build(self.source, self.name, C_FLAGS)
+        _SOURCES[self.name] = self.source
+        return ca.external(self.name, str(library))

@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 
 from ..model import C_FLAGS, CompilerUnavailable, build, generate_c
-from .condensing import CondensingKernel, DoubleIntegrator, sources_for
+from .condensing import CondensingKernel, DoubleIntegrator, StepKernel, sources_for
 
 STEP_TOL = 1e-6  # converged below this step (scaled accelerations)
 QP_TOL = 1e-6  # a QP step breaking its own linear constraints by more than this failed
@@ -182,6 +182,8 @@ class _Pieces:
             {"cse": True},
         )
         self.qp = _dense_qp("tracking_qp", qpsol, pr.nu, pr.constraints.shape[0])
+        # with kernels, the regularisation and the unconstrained step in C (StepKernel)
+        self.step = StepKernel(pr.nu, pr.constraints.shape[0]).function if kernels else None
         first = pr.first_rows
         self.first = None  # the rows the reduced QP holds, where some but not all are
         if first is not None and first.any() and not first.all():
@@ -280,16 +282,19 @@ def _qp_solve(pc: _Pieces, nu: int, nq: int) -> ca.Function:
     return ca.Function("tracking_qp_solve", inputs, pick(keeps, *inputs, x_r, lam_r))
 
 
-def _qp_step(pc: _Pieces, hess, grad, c, gc):
-    """(step, multipliers) of the QP. Its unconstrained minimiser -hess^-1 grad (an LDL'
-    solve) where that keeps every linearised limit, as it does in most re-plans once the
-    target is acquired: then it is the QP's solution, exactly, with zero multipliers. Else
-    the QP solver (_qp_solve), skipped (Switch) when not needed: DAQP forms hess^-1/2 G' for
-    every row it is given, 0.59 ms of a 1.0 ms iteration on the bench's problem."""
+def _qp_step(pc: _Pieces, hess, grad, c, gc, free=None, g_free=None):
+    """(step, multipliers) of the QP. Its unconstrained minimiser `free` = -hess^-1 grad (an
+    LDL' solve where not given, with g_free = gc free) where that keeps every linearised
+    limit, as it does in most re-plans once the target is acquired: then it is the QP's
+    solution, exactly, with zero multipliers. Else the QP solver (_qp_solve), skipped
+    (Switch) when not needed: DAQP forms hess^-1/2 G' for every row it is given, 0.59 ms of
+    a 1.0 ms iteration on the bench's problem."""
     nu, nq = gc.shape[1], gc.shape[0]
     lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
-    free = ca.solve(hess, -grad, "ldl")
-    keeps = _inside(pc, ca.mtimes(gc, free), lba, uba)  # a NaN step goes to the QP
+    if free is None:
+        free = ca.solve(hess, -grad, "ldl")
+        g_free = ca.mtimes(gc, free)
+    keeps = _inside(pc, g_free, lba, uba)  # a NaN step goes to the QP
     solved = _qp_solve(pc, nu, nq)
     inputs = _qp_inputs(nu, nq)
     unconstrained = ca.Function("tracking_qp_free", inputs, [inputs[-1], ca.DM.zeros(nq)])
@@ -307,9 +312,12 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     )
     p = pc.p
     f, hess, grad, c, gc = pc.linearised(pc.w_of(u), p)
-    # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
-    hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
-    d, lam = _qp_step(pc, hess, grad, c, gc)
+    free = g_free = None
+    if pc.step is not None:  # the same in C, with the step and its limits' values
+        hess, free, g_free = pc.step(hess, grad, gc, regularisation)
+    else:  # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
+        hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
+    d, lam = _qp_step(pc, hess, grad, c, gc, free, g_free)
     viol = pc.violation(c)
     lin_viol = pc.violation(ca.mtimes(gc, d) + c)  # of the linearised constraints
     step_ok = ca.logic_and(
