@@ -244,7 +244,8 @@ def _inside(pc: _Pieces, value, lo, hi, rows=None):
 
 
 def _qp_inputs(nu: int, nq: int) -> list:
-    """The symbols (h, g, a, lba, uba, free) of the QP step's branches."""
+    """The symbols (h, g, a, lba, uba, free, lam0) of the QP step's branches: lam0 the
+    multipliers of the QP before, whose nonzeros DAQP starts from as its working set."""
     return [
         ca.MX.sym("h", nu, nu),
         ca.MX.sym("g", nu),
@@ -252,43 +253,68 @@ def _qp_inputs(nu: int, nq: int) -> list:
         ca.MX.sym("lba", nq),
         ca.MX.sym("uba", nq),
         ca.MX.sym("free", nu),
+        ca.MX.sym("lam0", nq),
     ]
 
 
+def _warm_or_cold(qp: ca.Function, nu: int, nq: int) -> ca.Function:
+    """(h, g, a, lba, uba, lam0) -> (x, lam_a) of `qp`, warm started from lam0 (in C); where
+    that fails (a working set DAQP cannot start from, say more rows than variables) the same
+    QP cold, skipped (Switch) otherwise."""
+    h, g, a = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu), ca.MX.sym("a", nq, nu)
+    lo, hi, lam0 = ca.MX.sym("lba", nq), ca.MX.sym("uba", nq), ca.MX.sym("lam0", nq)
+    args = [h, g, a, lo, hi]
+    warm = qp(h=h, g=g, a=a, lba=lo, uba=hi, lam_a0=lam0)
+    cold = qp(h=h, g=g, a=a, lba=lo, uba=hi)
+    x, lam = ca.MX.sym("x", nu), ca.MX.sym("lam", nq)
+    keep = ca.Function("keep", [*args, x, lam], [x, lam])
+    again = ca.Function("cold", [*args, x, lam], [cold["x"], cold["lam_a"]])
+    pick = ca.Function.if_else(qp.name() + "_or_cold", keep, again)
+    ok = ca.sum1(ca.fabs(warm["x"])) < np.inf  # NaN compares false
+    return ca.Function(
+        qp.name() + "_warm", [*args, lam0], pick(ok, *args, warm["x"], warm["lam_a"])
+    )
+
+
 def _qp_solve(pc: _Pieces, nu: int, nq: int) -> ca.Function:
-    """(h, g, a, lba, uba, free) -> (x, lam_a): DAQP on every row; where the problem marks
-    its likely rows (first_rows), DAQP on those alone first, kept where its solution keeps
-    the other rows too (the QP on fewer rows has a larger feasible set: a minimiser of it
-    that is feasible for all is the minimiser of all), else DAQP on every row."""
+    """(h, g, a, lba, uba, free, lam0) -> (x, lam_a): DAQP on every row; where the problem
+    marks its likely rows (first_rows), DAQP on those alone first, kept where its solution
+    keeps the other rows too (the QP on fewer rows has a larger feasible set: a minimiser of
+    it that is feasible for all is the minimiser of all), else DAQP on every row, warm
+    started from the first one's working set. In C, each DAQP call starts from the working
+    set of lam0 (_QP_PATCHES; CasADi's own DAQP interface ignores it, and the QP's solution
+    is the same: it is strictly convex)."""
     inputs = _qp_inputs(nu, nq)
-    h_, g_, a_, lo_, hi_, x_ = inputs
-    sol = pc.qp(h=h_, g=g_, a=a_, lba=lo_, uba=hi_)
-    full = ca.Function("tracking_qp_all", inputs, [sol["x"], sol["lam_a"]])
+    h_, g_, a_, lo_, hi_, _, lam0 = inputs
+    sol = _warm_or_cold(pc.qp, nu, nq)(h_, g_, a_, lo_, hi_, lam0)
+    full = ca.Function("tracking_qp_all", inputs, list(sol))
     if pc.first is None:
         return full
     rows = list(pc.first)
-    part = pc.qp_first(h=h_, g=g_, a=a_[rows, :], lba=lo_[rows], uba=hi_[rows])
-    x_r = part["x"]
+    part = _warm_or_cold(pc.qp_first, nu, len(rows))(
+        h_, g_, a_[rows, :], lo_[rows], hi_[rows], lam0[rows]
+    )
+    x_r = part[0]
     lam_r = ca.MX.zeros(nq)
-    lam_r[rows] = part["lam_a"]
+    lam_r[rows] = part[1]
     others = np.setdiff1d(np.arange(nq), pc.first)
     keeps = ca.logic_and(
         _inside(pc, ca.mtimes(a_, x_r), lo_, hi_, others), ca.sum1(ca.fabs(x_r)) < np.inf
     )
     extra = [ca.MX.sym("x_r", nu), ca.MX.sym("lam_r", nq)]
     reduced = ca.Function("tracking_qp_reduced", inputs + extra, extra)
-    every = ca.Function("tracking_qp_every", inputs + extra, full.call(inputs))
+    every = ca.Function("tracking_qp_every", inputs + extra, full.call([*inputs[:6], extra[1]]))
     pick = ca.Function.if_else("tracking_qp_which", reduced, every)
     return ca.Function("tracking_qp_solve", inputs, pick(keeps, *inputs, x_r, lam_r))
 
 
-def _qp_step(pc: _Pieces, hess, grad, c, gc, free=None, g_free=None):
+def _qp_step(pc: _Pieces, hess, grad, c, gc, free=None, g_free=None, lam0=None):
     """(step, multipliers) of the QP. Its unconstrained minimiser `free` = -hess^-1 grad (an
     LDL' solve where not given, with g_free = gc free) where that keeps every linearised
     limit, as it does in most re-plans once the target is acquired: then it is the QP's
     solution, exactly, with zero multipliers. Else the QP solver (_qp_solve), skipped
     (Switch) when not needed: DAQP forms hess^-1/2 G' for every row it is given, 0.59 ms of
-    a 1.0 ms iteration on the bench's problem."""
+    a 1.0 ms iteration on the bench's problem. lam0: the multipliers DAQP starts from."""
     nu, nq = gc.shape[1], gc.shape[0]
     lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
     if free is None:
@@ -297,19 +323,22 @@ def _qp_step(pc: _Pieces, hess, grad, c, gc, free=None, g_free=None):
     keeps = _inside(pc, g_free, lba, uba)  # a NaN step goes to the QP
     solved = _qp_solve(pc, nu, nq)
     inputs = _qp_inputs(nu, nq)
-    unconstrained = ca.Function("tracking_qp_free", inputs, [inputs[-1], ca.DM.zeros(nq)])
+    unconstrained = ca.Function("tracking_qp_free", inputs, [inputs[5], ca.DM.zeros(nq)])
     pick = ca.Function.if_else("tracking_qp_step", unconstrained, solved)
-    d, lam = pick(keeps, ca.densify(hess), grad, ca.densify(gc), lba, uba, free)
+    lam0 = ca.DM.zeros(nq) if lam0 is None else lam0
+    d, lam = pick(keeps, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0)
     return d, lam
 
 
 def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     """One real-time iteration, skipped (Switch) unless `running`: (running, u, rho, status,
-    count, f, p, limit) -> (u, rho, status, count, f)."""
+    count, f, lam, p, limit) -> (u, rho, status, count, f, lam), lam the QP's multipliers
+    (DAQP's next working set starts from their nonzeros)."""
     u = ca.MX.sym("u", nu)
     rho, status, count, f_in, limit = (
         ca.MX.sym(k) for k in ("rho", "status", "count", "f", "limit")
     )
+    lam_in = ca.MX.sym("lam", pc.lbq.size)
     p = pc.p
     f, hess, grad, c, gc = pc.linearised(pc.w_of(u), p)
     free = g_free = None
@@ -317,7 +346,7 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
         hess, free, g_free = pc.step(hess, grad, gc, regularisation)
     else:  # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
         hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
-    d, lam = _qp_step(pc, hess, grad, c, gc, free, g_free)
+    d, lam = _qp_step(pc, hess, grad, c, gc, free, g_free, lam_in)
     viol = pc.violation(c)
     lin_viol = pc.violation(ca.mtimes(gc, d) + c)  # of the linearised constraints
     step_ok = ca.logic_and(
@@ -341,7 +370,7 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     t_search = _line_search(pc, nu)(0.5, accepted, u, d, p, rho_new, merit, slope)
     t = ca.if_else(accepted, 1.0, t_search)
     converged = ca.mmax(ca.fabs(t * d)) < STEP_TOL
-    inputs = [u, rho, status, count, f_in, p, limit]
+    inputs = [u, rho, status, count, f_in, lam_in, p, limit]
     iterate = ca.Function(
         "tracking_iteration",
         inputs,
@@ -351,9 +380,10 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
             ca.if_else(step_ok, ca.if_else(converged, CONVERGED, RUNNING), FAILED),
             count + 1,
             ca.if_else(step_ok, f, f_in),
+            ca.if_else(step_ok, lam, lam_in),
         ],
     )
-    hold = ca.Function("tracking_hold", inputs, [u, rho, status, count, f_in])
+    hold = ca.Function("tracking_hold", inputs, [u, rho, status, count, f_in, lam_in])
     return ca.Function.if_else("tracking_step", iterate, hold)
 
 
@@ -375,11 +405,11 @@ def replan_function(
     pc = _Pieces(problem, qpsol, kernels)
     step = _iteration(pc, nu, regularisation)
     guess, limit = ca.MX.sym("guess", nu), ca.MX.sym("limit")
-    state = [guess, ca.MX(0.0), ca.MX(RUNNING), ca.MX(0.0), ca.MX(np.nan)]
+    state = [guess, ca.MX(0.0), ca.MX(RUNNING), ca.MX(0.0), ca.MX(np.nan), ca.MX.zeros(pc.lbq.size)]
     for _ in range(iterations):
         running = ca.logic_and(state[2] == RUNNING, state[3] < limit)
         state = list(step(running, *state, pc.p, limit))
-    u_out, _, status_out, count_out, _ = state
+    u_out, _, status_out, count_out, _, _ = state
     f_out, c_out = pc.values(pc.w_of(u_out), pc.p)
     return ca.Function(
         name,
@@ -405,11 +435,21 @@ def qp_build_flags(qpsol: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
 # CasADi's generated DAQP call ends the whole function with an error where a QP fails (in
 # code generation, error_on_fail is not honoured), and a failed setup leaves the success flag
 # of the call before. The re-plan handles a failed QP itself (a NaN step ends the iterations
-# with status FAILED), so the generated code is patched to say so; each pattern must be found.
+# with status FAILED), so the generated code is patched to say so. It is also patched to warm
+# start DAQP from the multipliers given (lam_a0). Each pattern must be found.
 _QP_PATCHES = (
     (
         "  if (flag<0) return 1;\n",
         "  if (flag<0) { d_qp->success = 0; return 1; } /* agile-wrist: a failed setup */\n",
+    ),
+    (  # warm start: the rows with a nonzero lam_a0 (at a finite bound) start in DAQP's working
+        # set (sense bits 1 active, 2 at the lower bound); CasADi resets them every call
+        "    d->daqp.sense[p_qp->nx+i] = d_qp->lba[i]==d_qp->uba[i] ? 5 : 0;\n",
+        "    d->daqp.sense[p_qp->nx+i] = d_qp->lba[i]==d_qp->uba[i] ? 5 : 0;\n"
+        "    if (d_qp->lam_a0 && d_qp->lba[i] != d_qp->uba[i]) { /* agile-wrist: warm start */\n"
+        "      if (d_qp->lam_a0[i] < 0 && d_qp->lba[i] > -1e30) d->daqp.sense[p_qp->nx+i] = 3;\n"
+        "      if (d_qp->lam_a0[i] > 0 && d_qp->uba[i] < 1e30) d->daqp.sense[p_qp->nx+i] = 1;\n"
+        "    }\n",
     ),
     (
         "  if (!d_qp.success) {\n    return -1;\n  }\n",

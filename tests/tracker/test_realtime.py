@@ -47,13 +47,15 @@ def example():
 
 
 def test_the_compiled_replan_is_the_graph_on_the_virtual_machine(example):
-    """The same inputs (the example's first re-plan) through the C library and through
-    CasADi's virtual machine running the same graph (its condensing kernel called as an
-    external): the same plan to 1e-9 of its size, and a usable one (every limit held, three
-    iterations). Without a C compiler the tracker runs the plain graph (CasADi's sparse
-    products for the condensing): the same plan to 1e-7 of its size (measured 1.6e-8: the
-    round-off of two condensings, through three Gauss-Newton steps on a Hessian whose
-    weights span nine decades; the iteration stops at steps of 1e-6)."""
+    """The same inputs (the example's first re-plan, which binds a torque limit) through the
+    C library and through CasADi's virtual machine running the same graph (its kernels called
+    as externals), and the plain graph the tracker runs without a C compiler (CasADi's sparse
+    products and LDL'): the same plan to 1e-7 of its size, and a usable one (every limit
+    held, three iterations). Not to round-off: in C, DAQP starts from the working set of the
+    iteration before (CasADi's own DAQP interface starts empty), and the QPs' Hessians have
+    condition numbers near 1e10 (the roll is held by the torque weight alone, nine decades
+    below the pointing's), so two exact active-set paths part at 1e-8 (measured 1e-8 and
+    1.6e-8; the iteration stops at steps of 1e-6)."""
     compiled, vm = _rti(example, True), _rti(example, False)
     assert compiled.replan_compiled and not vm.replan_compiled
     inputs = codegen.first_replan_inputs(example, Planner(example, Model(example.robot)))
@@ -67,10 +69,10 @@ def test_the_compiled_replan_is_the_graph_on_the_virtual_machine(example):
         np.asarray(x, float).ravel() for x in vm.replan(inputs.guess, inputs.p, 3.0)
     )
     scale = np.abs(u_g).max()
-    assert np.abs(u_c - u_g).max() <= 1e-9 * scale
     assert status_c == status_g == status_v and its_c == its_g == its_v == 3
-    assert f_c == pytest.approx(f_g, rel=1e-9)
-    assert np.abs(u_v - u_g).max() <= 1e-7 * scale and f_v == pytest.approx(f_g, rel=1e-7)
+    for u_other, f_other in ((u_g, f_g), (u_v, f_v)):
+        assert np.abs(u_c - u_other).max() <= 1e-7 * scale
+        assert f_c == pytest.approx(f_other, rel=1e-7)
     assert viol_c < 1e-6 and viol_g < 1e-6 and viol_v < 1e-6
     assert np.array_equal(inputs.plan, u_c)  # what codegen records is what the tracker runs
 
@@ -250,6 +252,44 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
         others_bound |= bool(np.abs(lam_ref[~first]).max() > 0)
     # where the other rows bind, DAQP on all rows answered (the reduced QP's answer has none)
     assert others_bound == (other_bound < 1.0)
+
+
+def test_a_warm_started_qp_in_c_is_the_cold_one():
+    """In C, DAQP starts from the working set of the multipliers it is given (lam0: the QP
+    before). Whatever that guess (right, partly wrong, wrong signs, rows at infinite bounds),
+    the compiled QP step equals DAQP's cold solution on random convex QPs with binding
+    limits, to 1e-9."""
+    import casadi as ca
+
+    from agile_wrist.optimal.realtime import _dense_qp, _qp_step, compile_replan
+
+    rng = np.random.default_rng(13)
+    nu, nq = 12, 30
+    lbq, ubq = -0.05 * np.ones(nq), 0.05 * np.ones(nq)
+    lbq[::4], ubq[1::5] = -np.inf, np.inf
+    qp = _dense_qp("q", "daqp", nu, nq)
+    pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None})
+    h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
+    c, a, lam0 = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu), ca.MX.sym("lam0", nq)
+    d, lam = _qp_step(pieces, h, g, c, a, lam0=lam0)
+    step = compile_replan(ca.Function("warm_step", [h, g, c, a, lam0], [d, lam]))
+    for trial in range(6):
+        root = rng.normal(size=(nu, nu))
+        hv = root @ root.T + 0.1 * np.eye(nu)
+        gv, cv, av = rng.normal(size=nu), 0.01 * rng.normal(size=nq), rng.normal(size=(nq, nu))
+        ref = qp(h=hv, g=gv, a=av, lba=lbq - cv, uba=ubq - cv)
+        x_ref, lam_ref = (np.asarray(ref[k], float).ravel() for k in ("x", "lam_a"))
+        assert np.abs(lam_ref).max() > 0  # some limit binds
+        guesses = [
+            lam_ref,  # the right working set
+            np.where(rng.random(nq) < 0.3, rng.choice([-1.0, 1.0], nq), 0.0),  # at random
+            -lam_ref,  # every sign wrong
+            np.ones(nq) * (-1) ** trial,  # every row, infinite bounds among them
+        ]
+        for guess in guesses:
+            dv, lv = (np.asarray(x, float).ravel() for x in step(hv, gv, cv, av, guess))
+            assert np.abs(dv - x_ref).max() <= 1e-9 * max(1.0, np.abs(x_ref).max())
+            assert np.abs(lv - lam_ref).max() <= 1e-9 * max(1.0, np.abs(lam_ref).max())
 
 
 def test_the_lifted_linearisation_is_the_plain_one(example):
