@@ -89,7 +89,77 @@ def sources_for(code: str) -> str:
     return "".join(src for name, src in _SOURCES.items() if f"int {name}(const" in code)
 
 
-class CondensingKernel:
+_PRELUDE = """
+#ifndef casadi_real
+#define casadi_real double
+#endif
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+#ifndef CASADI_SYMBOL_EXPORT
+#define CASADI_SYMBOL_EXPORT
+#endif
+#include <math.h>
+#include <string.h>
+"""
+
+
+def _external_api(name: str, sparsity_in: list[str], sparsity_out: list[str], sz_w: int) -> str:
+    """The functions besides `name` itself that casadi.external and CasADi's generated calls
+    of an external expect, for a stateless kernel whose sparsity arrays are named
+    `name`_sp_<key> and whose work vector has sz_w reals."""
+
+    def cases(keys):
+        return "\n".join(f"    case {i}: return {name}_sp_{k};" for i, k in enumerate(keys))
+
+    n_in, n_out = len(sparsity_in), len(sparsity_out)
+    return f"""
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
+CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return {n_out}; }}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
+  switch (i) {{
+{cases(sparsity_in)}
+    default: return 0;
+  }}
+}}
+CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
+  switch (i) {{
+{cases(sparsity_out)}
+    default: return 0;
+  }}
+}}
+CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
+                                     casadi_int* sz_w) {{
+  if (sz_arg) *sz_arg = {n_in};
+  if (sz_res) *sz_res = {n_out};
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = {sz_w};
+  return 0;
+}}
+CASADI_SYMBOL_EXPORT int {name}_checkout(void) {{ return 0; }}
+CASADI_SYMBOL_EXPORT void {name}_release(int mem) {{ (void) mem; }}
+CASADI_SYMBOL_EXPORT void {name}_incref(void) {{}}
+CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
+"""
+
+
+class _Kernel:
+    """A C kernel in CasADi's external calling convention: `name` and `source` given by the
+    subclass; `function` builds it once (the cache) and records its C for sources_for."""
+
+    name: str
+    source: str
+
+    @cached_property
+    def function(self) -> ca.Function:
+        """The kernel as a casadi Function (a shared library from the cache; raises
+        CompilerUnavailable without a C compiler)."""
+        library = build(self.source, self.name, C_FLAGS)
+        _SOURCES[self.name] = self.source
+        return ca.external(self.name, str(library))
+
+
+class CondensingKernel(_Kernel):
     """(jw, r, gw) -> (H, g, G) for Jacobians of the sparsities `jw_sp` (residuals x w) and
     `gw_sp` (limits x w): H (nu x nu), g (nu), G (limits x nu) dense. Its C symbol is named by
     a hash of the layout and the patterns."""
@@ -161,19 +231,10 @@ class CondensingKernel:
             f"static const casadi_int {name}_sp_{key}[{len(v)}] = {_ints(v)};"
             for key, v in sp_arrays.items()
         )
+        sz_w = self.hw_sp.nnz() + (na + nv + nu) * (nu + 1)  # Hw, Y, 2 Jw' r
         return f"""
 /* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
-#ifndef casadi_real
-#define casadi_real double
-#endif
-#ifndef casadi_int
-#define casadi_int long long int
-#endif
-#ifndef CASADI_SYMBOL_EXPORT
-#define CASADI_SYMBOL_EXPORT
-#endif
-#include <string.h>
-
+{_PRELUDE}
 {tables}
 {sp_text}
 
@@ -246,45 +307,8 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return 3; }}
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return 3; }}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
-  switch (i) {{
-    case 0: return {name}_sp_jw;
-    case 1: return {name}_sp_r;
-    case 2: return {name}_sp_gw;
-    default: return 0;
-  }}
-}}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
-  switch (i) {{
-    case 0: return {name}_sp_h;
-    case 1: return {name}_sp_g;
-    case 2: return {name}_sp_gu;
-    default: return 0;
-  }}
-}}
-CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
-                                     casadi_int* sz_w) {{
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 3;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = {self.hw_sp.nnz() + (na + nv + nu) * (nu + 1)};
-  return 0;
-}}
-CASADI_SYMBOL_EXPORT int {name}_checkout(void) {{ return 0; }}
-CASADI_SYMBOL_EXPORT void {name}_release(int mem) {{ (void) mem; }}
-CASADI_SYMBOL_EXPORT void {name}_incref(void) {{}}
-CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
+{_external_api(name, ["jw", "r", "gw"], ["h", "g", "gu"], sz_w)}
 """
-
-    @cached_property
-    def function(self) -> ca.Function:
-        """The kernel as a casadi Function (a shared library from the cache; raises
-        CompilerUnavailable without a C compiler)."""
-        library = build(self.source, self.name, C_FLAGS)
-        _SOURCES[self.name] = self.source
-        return ca.external(self.name, str(library))
 
     def reference(self, jw: np.ndarray, r: np.ndarray, gw: np.ndarray):
         """(H, g, G) by dense products with S: what the kernel must give."""
@@ -292,7 +316,7 @@ CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
         return s.T @ (2 * jw.T @ jw) @ s, s.T @ (2 * jw.T @ r), gw @ s
 
 
-class StepKernel:
+class StepKernel(_Kernel):
     """(H, g, G, reg) -> (H + mu I, d, G d) for the dense QP of `nu` variables and `nq`
     limits: mu = reg max(1, trace(H) / nu) (DAQP's Cholesky factor then exists at any scale),
     d = -(H + mu I)^-1 g the unconstrained minimiser by a dense Cholesky factorisation (row
@@ -309,17 +333,7 @@ class StepKernel:
         name, nu, nq = self.name, self.nu, self.nq
         return f"""
 /* agile-wrist: the QP's unconstrained minimiser (optimal/condensing.py) */
-#ifndef casadi_real
-#define casadi_real double
-#endif
-#ifndef casadi_int
-#define casadi_int long long int
-#endif
-#ifndef CASADI_SYMBOL_EXPORT
-#define CASADI_SYMBOL_EXPORT
-#endif
-#include <math.h>
-
+{_PRELUDE}
 static const casadi_int {name}_sp_h[3] = {{{nu}, {nu}, 1}};
 static const casadi_int {name}_sp_g[3] = {{{nu}, 1, 1}};
 static const casadi_int {name}_sp_a[3] = {{{nq}, {nu}, 1}};
@@ -374,42 +388,5 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return 4; }}
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return 3; }}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
-  switch (i) {{
-    case 0: return {name}_sp_h;
-    case 1: return {name}_sp_g;
-    case 2: return {name}_sp_a;
-    case 3: return {name}_sp_s;
-    default: return 0;
-  }}
-}}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
-  switch (i) {{
-    case 0: return {name}_sp_h;
-    case 1: return {name}_sp_g;
-    case 2: return {name}_sp_q;
-    default: return 0;
-  }}
-}}
-CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
-                                     casadi_int* sz_w) {{
-  if (sz_arg) *sz_arg = 4;
-  if (sz_res) *sz_res = 3;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = {nu * nu + nu};
-  return 0;
-}}
-CASADI_SYMBOL_EXPORT int {name}_checkout(void) {{ return 0; }}
-CASADI_SYMBOL_EXPORT void {name}_release(int mem) {{ (void) mem; }}
-CASADI_SYMBOL_EXPORT void {name}_incref(void) {{}}
-CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
+{_external_api(name, ["h", "g", "a", "s"], ["h", "g", "q"], nu * nu + nu)}
 """
-
-    @cached_property
-    def function(self) -> ca.Function:
-        """The kernel as a casadi Function (raises CompilerUnavailable without a compiler)."""
-        library = build(self.source, self.name, C_FLAGS)
-        _SOURCES[self.name] = self.source
-        return ca.external(self.name, str(library))

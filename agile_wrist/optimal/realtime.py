@@ -9,12 +9,17 @@ integrator) with residuals r(w), constraint values c(w) and their Jacobians J, G
 
     min_d  1/2 d' (2 J'J + mu I) d + (2 J'r)' d   s.t.   lbq - c <= G d <= ubq - c
 
-(mu = 1e-10 of the mean diagonal of 2 J'J, at least 1e-10). Its unconstrained minimiser (an
-LDL' solve) is its solution where it keeps every linearised limit, as in most re-plans once
-the target is acquired; else DAQP on the motor torque rows alone (the rows that bind while the
-motors accelerate at their limits), whose solution is the QP's where it keeps the other rows;
-else DAQP on every row. Each is exact: a minimiser over a larger set that lies in the smaller
-one is the minimiser over the smaller.
+(mu = 1e-10 of the mean diagonal of 2 J'J, at least 1e-10). Its unconstrained minimiser (a
+Cholesky solve) is its solution where it keeps every linearised limit, as in most re-plans
+once the target is acquired; else DAQP on the motor torque rows alone (the rows that bind
+while the motors accelerate at their limits), whose solution is the QP's where it keeps the
+other rows; else DAQP on every row. Each is exact: a minimiser over a larger set that lies in
+the smaller one is the minimiser over the smaller. In C, DAQP starts from the working set of
+the QP before (the iteration before, or the torque rows' QP).
+
+Compiled (`kernels`), the condensing and the unconstrained step are C loops on the double
+integrator's structure (optimal.condensing); on CasADi's virtual machine, CasADi's sparse
+products and LDL'. The two give the same linearisation to round-off.
 
 then u += t d, t = 1 where the full step stays feasible (l1 violation at most max(1e-6, the
 current one)) and does not raise the objective, else the first of 1/2, 1/4, ... that lowers
