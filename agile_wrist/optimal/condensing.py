@@ -208,36 +208,36 @@ class CondensingKernel(_Kernel):
             "gw_nz": list(gnz),
         }
 
-    @cached_property
-    def source(self) -> str:
-        """C of the kernel in CasADi's external calling convention (self-contained)."""
-        lay = self.layout
-        na, nv, nu = lay.sizes
-        nres, nlim = self.jw_sp.size1(), self.gw_sp.size1()
-        t = self._tables()
-        name = self.name
+    def _declarations(self) -> str:
+        """The C arrays: the tables (_tables) and the inputs' and outputs' sparsities."""
+        name, (_, _, nu) = self.name, self.layout.sizes
         tables = "\n".join(
-            f"static const int {name}_{key}[{max(len(v), 1)}] = {_ints(v)};" for key, v in t.items()
+            f"static const int {name}_{key}[{max(len(v), 1)}] = {_ints(v)};"
+            for key, v in self._tables().items()
         )
         sp_arrays = {
             "jw": _sparsity_array(self.jw_sp),
-            "r": [nres, 1, 1],
+            "r": [self.jw_sp.size1(), 1, 1],
             "gw": _sparsity_array(self.gw_sp),
             "h": [nu, nu, 1],
             "g": [nu, 1, 1],
-            "gu": [nlim, nu, 1],
+            "gu": [self.gw_sp.size1(), nu, 1],
         }
-        sp_text = "\n".join(
-            f"static const casadi_int {name}_sp_{key}[{len(v)}] = {_ints(v)};"
-            for key, v in sp_arrays.items()
+        return (
+            tables
+            + "\n"
+            + "\n".join(
+                f"static const casadi_int {name}_sp_{key}[{len(v)}] = {_ints(v)};"
+                for key, v in sp_arrays.items()
+            )
         )
-        sz_w = self.hw_sp.nnz() + (na + nv + nu) * (nu + 1)  # Hw, Y, 2 Jw' r
-        return f"""
-/* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
-{_PRELUDE}
-{tables}
-{sp_text}
 
+    def _s_products(self) -> str:
+        """The C of the two products with S the kernel is made of: a row of S added into an
+        output row, and S' times a vector by suffix sums."""
+        lay, name = self.layout, self.name
+        na, nv, nu = lay.sizes
+        return f"""
 /* out (nrow x {nu}, column-major, leading dimension ld) row `row` += v * (row b of S) */
 static void {name}_add_s_row(casadi_real* out, casadi_int ld, casadi_int row, casadi_int b,
                              casadi_real v) {{
@@ -272,7 +272,22 @@ static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* ou
     }}
   }}
 }}
+"""
 
+    @cached_property
+    def source(self) -> str:
+        """C of the kernel in CasADi's external calling convention (self-contained)."""
+        lay, name = self.layout, self.name
+        na, nv, nu = lay.sizes
+        nlim = self.gw_sp.size1()
+        t = self._tables()
+        sz_w = self.hw_sp.nnz() + (na + nv + nu) * (nu + 1)  # Hw, Y, 2 Jw' r
+        return f"""
+/* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
+{_PRELUDE}
+{self._declarations()}
+
+{self._s_products()}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
   const casadi_real *jw = arg[0], *r = arg[1], *gw = arg[2];
