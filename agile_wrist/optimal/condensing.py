@@ -10,8 +10,10 @@ c_a = U h^2 and c_v = U h / V, U and V the transcription's scales). CasADi's gen
 products spent 46 % of a re-plan here (1.7 million instructions an iteration at horizon 20,
 measured with callgrind); the loops below use S's structure: a row of Jw, Gw or of
 2 Jw' Jw times S touches only the intervals before its node, and S' Y is two suffix sums per
-axis. The kernel is a CasADi external (`function`) whose C (`source`) goes into the re-plan's
-generated code, so the compiled tracker and `codegen --tracker` run the same loops.
+axis. StepKernel then regularises H and solves for the QP's unconstrained minimiser by a
+dense Cholesky factorisation. Each kernel is a CasADi external (`function`) whose C
+(`source`) goes into the re-plan's generated code (sources_for), so the compiled tracker and
+`codegen --tracker` run the same loops.
 """
 
 from __future__ import annotations
