@@ -25,7 +25,9 @@ A re-plan that takes longer than h misses its deadline: with latency interval or
 is dropped and the plan in force runs on, shifted (its later intervals), and the miss is
 counted; the status is then `late`, not `tracked`. With those latencies a re-plan's catch-up
 takes only the iterations that fit in the interval (timed from its first ones), and one that
-still fails is dropped too, its iterate warm-starting the next (`dropped_replans`): Ipopt,
+still fails is dropped too, the next starting again from the newest plan that held the
+limits (`dropped_replans`; warm-starting from the failed iterate instead was measured worse:
+at 1 kHz with nodes 10 ms, 10 Ipopt rescues where there was 1): Ipopt,
 which a controller cannot wait for, only where the plan in force would end before the next
 re-plan could take over. Measured on the bench's target with max_iterations 1: an inline
 Ipopt rescue after a 14 ms catch-up took 1.5 s, the plan in force ran out and the RMS error
@@ -201,8 +203,8 @@ class Planner:
         newest plan. Where its iterations leave a limit broken: more of them, at most as many
         as fit in `budget` [s] (None: CATCH_UP_ITERATIONS); then, where it still fails, Ipopt
         if `fallback`, else the re-plan is returned failed (a controller drops it and runs the
-        plan in force on; its iterate warm-starts the next re-plan, as real-time iterations
-        spread over the samples)."""
+        plan in force on; the next re-plan starts from the newest plan that held the
+        limits)."""
         nlp = self.nlp
         targets, mids = self._targets(t_now, t_start)
         guess = _shift(nlp, latest, t_start)
