@@ -85,6 +85,29 @@ class CondensedProblem:
         return self.s_matrix.shape[1]
 
 
+def _reindexed(x: ca.MX, linear) -> ca.MX:
+    """linear(x) for a linear map that only moves and scales x's nonzeros (here: selections
+    and permutations by constant 0/1 matrices), as an indexing of them: the map is applied
+    once at build to numbers, to find where each nonzero lands and with what factor, where
+    CasADi's generated code would multiply sparse matrices on every call (0.15 million
+    instructions an iteration on the bench's problem). Checked exact at build."""
+    sp = x.sparsity()
+    probe = ca.MX.sym("probe", sp)
+    f = ca.Function("reindex_probe", [probe], [linear(probe)])
+    ones = f(ca.DM(sp, 1.0))
+    scale = np.asarray(ones.nonzeros(), float)
+    labels = np.asarray(f(ca.DM(sp, np.arange(1.0, sp.nnz() + 1))).nonzeros(), float) / scale
+    source = np.rint(labels).astype(int) - 1
+    if not np.array_equal(labels, source + 1.0) or np.unique(source).size != source.size:
+        raise ValueError("the map does not move each nonzero to one place")
+    rng = np.random.default_rng(0)
+    test = ca.DM(sp, rng.normal(size=sp.nnz()))
+    moved = np.asarray(test.nonzeros())[source] * scale
+    if not np.array_equal(moved, np.asarray(f(test).nonzeros(), float)):
+        raise ValueError("the map is not a reindexing of the nonzeros")
+    return ca.sparsity_cast(x.nz[list(source)] * ca.DM(scale), ones.sparsity())
+
+
 def _jacobians(pr: CondensedProblem):
     """(residual, constraints, d residual / dw, d constraints / dw), expressions in (w, p).
     Where the problem lifts the node outputs (pr.lifted), the model's Jacobian is chained in
@@ -114,8 +137,8 @@ def _jacobians(pr: CondensedProblem):
     if ca.depends_on(dx_dw, pr.w) or ca.depends_on(dx_dw, pr.p):
         raise ValueError("the lifted node states must be affine in w")
     blocks = node_jac.map(m)(states[:3, :], states[3:, :])  # rows x 6 m: node k's at 6 k
-    by_node = ca.diagcat(*[blocks[:, 6 * k : 6 * k + 6] for k in range(m)])
-    # by_node's rows run node by node; the symbols' output by output (vec of each output)
+    # dn/dw = P (diag of the nodes' blocks) dx/dw, with P from node-major rows to the symbols'
+    # (output by output, vec of each): by_node's rows run node by node
     sizes = [f.size1_out(i) for i in range(f.n_out())]
     starts = m * np.concatenate([[0], np.cumsum(sizes)[:-1]])
     order = [  # the output-major index of each node-major row
@@ -125,7 +148,13 @@ def _jacobians(pr: CondensedProblem):
         for j in range(size)
     ]
     to_outputs = ca.DM(ca.Sparsity.triplet(rows * m, rows * m, order, list(range(rows * m))), 1.0)
-    dn_dw = ca.mtimes(to_outputs, ca.mtimes(by_node, ca.DM(ca.evalf(dx_dw))))
+    dx = ca.DM(ca.evalf(dx_dw))
+
+    def chain(b):
+        by_node = ca.diagcat(*[b[:, 6 * k : 6 * k + 6] for k in range(m)])
+        return ca.mtimes(to_outputs, ca.mtimes(by_node, dx))
+
+    dn_dw = _reindexed(blocks, chain)
     symbols, values = lifted.symbols, lifted.evaluated()
 
     def chained(expr):
