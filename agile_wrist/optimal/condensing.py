@@ -244,12 +244,16 @@ class CondensingKernel(_Kernel):
 static void {name}_add_s_row(casadi_real* out, casadi_int ld, casadi_int row, casadi_int b,
                              casadi_real v) {{
   casadi_int j, k, i;
+  casadi_real vc, coef, *o;
   if (b < {na}) {{ /* alpha of node k, axis i: c_a (k - j - 1/2) for j < k */
     k = b / 3; i = b % 3;
-    for (j = 0; j < k; ++j) out[row + ld * (3 * j + i)] += v * {lay.c_alpha!r} * (k - j - 0.5);
+    vc = v * {lay.c_alpha!r};
+    for (j = 0, coef = k - 0.5, o = out + row + ld * i; j < k; ++j, coef -= 1, o += 3 * ld)
+      *o += vc * coef;
   }} else if (b < {na + nv}) {{ /* vel of node k: c_v for j < k */
     k = (b - {na}) / 3; i = (b - {na}) % 3;
-    for (j = 0; j < k; ++j) out[row + ld * (3 * j + i)] += v * {lay.c_vel!r};
+    vc = v * {lay.c_vel!r};
+    for (j = 0, o = out + row + ld * i; j < k; ++j, o += 3 * ld) *o += vc;
   }} else {{ /* acc: the identity */
     out[row + ld * (b - {na + nv})] += v;
   }}
