@@ -5,7 +5,14 @@ Imports `config` and `errors` only.
 
 from ..config import LEG_NAMES
 from .compiled import FLAGS as C_FLAGS
-from .compiled import CompiledFunction, CompilerUnavailable, build, generate_c, with_compiler
+from .compiled import (
+    BufferedCall,
+    CompiledFunction,
+    CompilerUnavailable,
+    build,
+    generate_c,
+    with_compiler,
+)
 from .frames import leg_constants, platform_rotation
 from .inertia import Body, RobotBodies, combine, robot_bodies
 from .kinematics import euler_rate_matrix, inverse_3x3_rows, leg_inverse_kinematics
@@ -31,6 +38,7 @@ from .trajectory import Trajectory, rms
 from .wrist import Model, call_mapped, load, split_mapped
 
 __all__ = [
+    "BufferedCall",
     "C_FLAGS",
     "build",
     "leg_constants",

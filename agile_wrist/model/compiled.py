@@ -10,6 +10,8 @@
 - `with_compiler(build, fallback, mode)`: the one policy for a missing C compiler, which
   every caller follows: `false` never compiles; `true` fails with the compiler's reason;
   `auto` falls back to the CasADi virtual machine and says so once in the log.
+- `BufferedCall(f)`: a casadi Function called into preallocated numpy arrays, for the
+  tracker's calls of a few microseconds, where CasADi's conversions cost more than the work.
 """
 
 from __future__ import annotations
@@ -202,3 +204,32 @@ class CompiledFunction:
         if flag:
             raise RuntimeError(f"{self.name}_batch failed")
         return outs
+
+
+class BufferedCall:
+    """A casadi.Function evaluated into preallocated numpy arrays (Function.buffer): no
+    conversion of its arguments or outputs, which costs more than the arithmetic at these
+    sizes. Arguments: arrays of the inputs' shapes (or their column-major ravel). Returns
+    scalars as floats, vectors as 1-D arrays and matrices as 2-D (dense inputs and outputs
+    only)."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self._buffer, self._trigger = f.buffer()
+        self._in = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._out = []
+        for i in range(f.n_out()):
+            rows, cols = f.size_out(i)
+            out = np.zeros((rows, cols), order="F") if cols > 1 else np.zeros(rows)
+            self._out.append(out)
+            self._buffer.set_res(i, memoryview(out.reshape(-1, order="F")))
+        for i, arr in enumerate(self._in):
+            self._buffer.set_arg(i, memoryview(arr))
+
+    def __call__(self, *args):
+        for buf, arg in zip(self._in, args, strict=True):
+            buf[:] = np.ravel(arg, order="F")  # CasADi stores matrices column by column
+        self._trigger()
+        if self._buffer.ret():
+            raise RuntimeError(f"{self.f.name()} failed (return code {self._buffer.ret()})")
+        return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]

@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 from ..config import CompileMode
-from ..model import Model, with_compiler
+from ..model import BufferedCall, Model, with_compiler
 from ..motion import PiecewiseQuadratic
 from .condensing import DoubleIntegrator
 from .nlp import NlpOutcome
@@ -52,33 +52,6 @@ class TrackingSolution:
     def after(self, earlier: TrackingSolution, *, iterations: bool = True) -> TrackingSolution:
         """This solve, continued from `earlier` (NlpOutcome.after)."""
         return replace(self, outcome=self.outcome.after(earlier.outcome, iterations=iterations))
-
-
-class _Evaluator:
-    """A casadi.Function evaluated into preallocated numpy arrays (Function.buffer): no
-    conversion of its outputs, which costs more than the arithmetic at these sizes. Returns
-    scalars as floats, vectors as 1-D arrays and matrices as 2-D (dense outputs only)."""
-
-    def __init__(self, f: ca.Function):
-        self.f = f
-        self._buffer, self._trigger = f.buffer()
-        self._in = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
-        self._out = []
-        for i in range(f.n_out()):
-            rows, cols = f.size_out(i)
-            out = np.zeros((rows, cols), order="F") if cols > 1 else np.zeros(rows)
-            self._out.append(out)
-            self._buffer.set_res(i, memoryview(out.reshape(-1, order="F")))
-        for i, arr in enumerate(self._in):
-            self._buffer.set_arg(i, memoryview(arr))
-
-    def __call__(self, *args):
-        for buf, arg in zip(self._in, args, strict=True):
-            buf[:] = np.ravel(arg)
-        self._trigger()
-        if self._buffer.ret():
-            raise RuntimeError(f"{self.f.name()} failed (return code {self._buffer.ret()})")
-        return [float(out[0]) if out.size == 1 else out.copy() for out in self._out]
 
 
 @dataclass(frozen=True)
@@ -192,7 +165,7 @@ class TrackingNlp:
             "the tracker's re-plan",
         )
         self.replan_compiled = self.replan is not self.replan_graph
-        self._replan = _Evaluator(self.replan)
+        self._replan = BufferedCall(self.replan)
 
     @property
     def _layout(self) -> DoubleIntegrator:

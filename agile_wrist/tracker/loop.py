@@ -46,7 +46,7 @@ from threadpoolctl import threadpool_limits
 
 from ..config import Config, Latency, Preview
 from ..errors import ConfigError, MotionError
-from ..model import Model, MotorLaw, angle_between, euler_from_matrix
+from ..model import BufferedCall, Model, MotorLaw, angle_between, euler_from_matrix
 from ..optimal import (
     Method,
     TargetPath,
@@ -107,12 +107,14 @@ class _Predictor:
         law = MotorLaw.of(config.motors, config.limits)
         self.loop = ClosedLoop(sim, nominal, law, nominal, law, alpha0)
         self.per = per
-        self.interval = self.loop.period.mapaccum("prediction", per)
+        # into preallocated arrays: a CasADi call from Python converts its arguments and
+        # results, 49 us of the 168 us a prediction took at one period (9.5 us this way)
+        self.interval = BufferedCall(self.loop.period.mapaccum("prediction", per))
 
     def __call__(self, s: np.ndarray, plan, t: float) -> np.ndarray:
         with np.errstate(all="ignore"):
             states, _ = self.interval(s, self.loop.references(plan, t, self.per))
-        return np.asarray(states, float)[:6, -1]
+        return np.reshape(states, (-1, self.per))[:6, -1]
 
 
 def _checked_counts(config: Config) -> tuple[int, int]:

@@ -226,3 +226,22 @@ def test_one_policy_for_a_missing_compiler(caplog):
             assert value == "vm" and "no cc here" in str(reason)
     assert sum("a test part" in r.getMessage() for r in caplog.records) == 1
     assert with_compiler(lambda: "c", lambda: "vm", CompileMode.AUTO) == ("c", None)
+
+
+def test_a_buffered_call_is_the_casadi_call():
+    """BufferedCall (the tracker's calls into preallocated arrays) against the plain CasADi
+    call, with matrix arguments and outputs, scalar and vector ones, repeated (the buffers
+    are reused): the same numbers, matrices column by column as CasADi stores them."""
+    from agile_wrist.model import BufferedCall
+
+    a, x, k = ca.MX.sym("a", 3, 4), ca.MX.sym("x", 4), ca.MX.sym("k")
+    f = ca.Function("f", [a, x, k], [ca.mtimes(a, x) * k, a.T * k, ca.sumsqr(a)])
+    call = BufferedCall(f)
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        av, xv, kv = rng.normal(size=(3, 4)), rng.normal(size=4), float(rng.normal())
+        y, at, s = call(av, xv, kv)
+        y_ref, at_ref, s_ref = (np.asarray(o, float) for o in f(av, xv, kv))
+        assert y.shape == (3,) and at.shape == (4, 3) and isinstance(s, float)
+        assert np.array_equal(y, y_ref.ravel()) and np.array_equal(at, at_ref)
+        assert s == s_ref.item()
