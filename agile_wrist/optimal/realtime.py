@@ -223,6 +223,8 @@ class _Pieces:
         if first is not None and first.any() and not first.all():
             self.first = np.flatnonzero(first)
             self.qp_first = _dense_qp("tracking_qp_first", qpsol, pr.nu, self.first.size)
+            self.others = np.flatnonzero(~first)
+            self.qp_others = _dense_qp("tracking_qp_others", qpsol, pr.nu, self.others.size)
 
     def w_of(self, u):
         return ca.mtimes(self.s, u) + ca.mtimes(self.b, self.p[:6])
@@ -310,36 +312,52 @@ def _warm_or_cold(qp: ca.Function, nu: int, nq: int) -> ca.Function:
     )
 
 
-def _qp_solve(pc: _Pieces, nu: int, nq: int) -> ca.Function:
-    """(h, g, a, lba, uba, free, lam0) -> (x, lam_a): DAQP on every row; where the problem
-    marks its likely rows (first_rows), DAQP on those alone first, kept where its solution
-    keeps the other rows too (the QP on fewer rows has a larger feasible set: a minimiser of
-    it that is feasible for all is the minimiser of all), else DAQP on every row, warm
-    started from the first one's working set. In C, each DAQP call starts from the working
-    set of lam0 (_QP_PATCHES; CasADi's own DAQP interface ignores it, and the QP's solution
-    is the same: it is strictly convex)."""
+def _rows_then_all(pc: _Pieces, nu: int, nq: int, rows, qp_rows, full, name: str):
+    """(h, g, a, lba, uba, free, lam0) -> (x, lam_a): DAQP on `rows` alone (`qp_rows`), kept
+    where its solution keeps the other rows too (the QP on fewer rows has a larger feasible
+    set: a minimiser of it that is feasible for all is the minimiser of all), else `full` on
+    every row, warm started from the first one's working set."""
     inputs = _qp_inputs(nu, nq)
     h_, g_, a_, lo_, hi_, _, lam0 = inputs
-    sol = _warm_or_cold(pc.qp, nu, nq)(h_, g_, a_, lo_, hi_, lam0)
-    full = ca.Function("tracking_qp_all", inputs, list(sol))
-    if pc.first is None:
-        return full
-    rows = list(pc.first)
-    part = _warm_or_cold(pc.qp_first, nu, len(rows))(
+    rows = list(rows)
+    part = _warm_or_cold(qp_rows, nu, len(rows))(
         h_, g_, a_[rows, :], lo_[rows], hi_[rows], lam0[rows]
     )
     x_r = part[0]
     lam_r = ca.MX.zeros(nq)
     lam_r[rows] = part[1]
-    others = np.setdiff1d(np.arange(nq), pc.first)
+    others = np.setdiff1d(np.arange(nq), rows)
     keeps = ca.logic_and(
         _inside(pc, ca.mtimes(a_, x_r), lo_, hi_, others), ca.sum1(ca.fabs(x_r)) < np.inf
     )
     extra = [ca.MX.sym("x_r", nu), ca.MX.sym("lam_r", nq)]
-    reduced = ca.Function("tracking_qp_reduced", inputs + extra, extra)
-    every = ca.Function("tracking_qp_every", inputs + extra, full.call([*inputs[:6], extra[1]]))
-    pick = ca.Function.if_else("tracking_qp_which", reduced, every)
-    return ca.Function("tracking_qp_solve", inputs, pick(keeps, *inputs, x_r, lam_r))
+    reduced = ca.Function(f"tracking_qp_{name}_kept", inputs + extra, extra)
+    warm_full = full.call([*inputs[:6], extra[1]])
+    every = ca.Function(f"tracking_qp_{name}_all", inputs + extra, warm_full)
+    pick = ca.Function.if_else(f"tracking_qp_{name}_which", reduced, every)
+    return ca.Function(f"tracking_qp_{name}", inputs, pick(keeps, *inputs, x_r, lam_r))
+
+
+def _qp_solve(pc: _Pieces, nu: int, nq: int) -> ca.Function:
+    """(h, g, a, lba, uba, free, lam0) -> (x, lam_a): DAQP on every row; where the problem
+    marks its likely rows (first_rows), DAQP on a part of them first (_rows_then_all): on
+    the marked rows, unless the unconstrained step `free` keeps them and breaks only the
+    others, then on the others (measured on the bench: 6 of its 12 re-plans that bind a
+    limit bind a speed or conditioning row, where the torque rows' QP answered nothing and
+    DAQP ran twice). In C, each DAQP call starts from the working set of lam0 (_QP_PATCHES;
+    CasADi's own DAQP interface ignores it, and the QP's solution is the same: it is
+    strictly convex)."""
+    inputs = _qp_inputs(nu, nq)
+    h_, g_, a_, lo_, hi_, free, lam0 = inputs
+    sol = _warm_or_cold(pc.qp, nu, nq)(h_, g_, a_, lo_, hi_, lam0)
+    full = ca.Function("tracking_qp_all", inputs, list(sol))
+    if pc.first is None:
+        return full
+    by_first = _rows_then_all(pc, nu, nq, pc.first, pc.qp_first, full, "first")
+    by_others = _rows_then_all(pc, nu, nq, pc.others, pc.qp_others, full, "others")
+    free_keeps_first = _inside(pc, ca.mtimes(a_, free), lo_, hi_, pc.first)
+    pick = ca.Function.if_else("tracking_qp_start", by_others, by_first)
+    return ca.Function("tracking_qp_solve", inputs, pick(free_keeps_first, *inputs))
 
 
 def _qp_step(pc: _Pieces, hess, grad, c, gc, free=None, g_free=None, lam0=None):

@@ -207,14 +207,16 @@ def test_bad_latency_and_threads_exit_2(tmp_path, capsys, section, needle):
         (0.3, 0.3, False),  # limits bind: DAQP on every row
         (0.3, 1e3, True),  # only the first rows bind: DAQP on those alone is the answer
         (0.3, 0.3, True),  # the others bind too: the reduced answer breaks them, DAQP on all
+        (1e3, 0.3, True),  # only the others bind: the free step keeps the first, DAQP on the rest
     ],
 )
 def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
     first_bound, other_bound, split
 ):
     """The re-plan's step (the unconstrained minimiser where it keeps every linearised limit;
-    else DAQP on the rows marked first, where its answer keeps the others; else DAQP on every
-    row) equals DAQP's solution on all rows, on random convex QPs, some bounds infinite."""
+    else DAQP on the rows marked first, or on the others where the unconstrained minimiser
+    keeps the marked ones, kept where its answer keeps the rest; else DAQP on every row)
+    equals DAQP's solution on all rows, on random convex QPs, some bounds infinite."""
     import casadi as ca
 
     from agile_wrist.optimal.realtime import _dense_qp, _qp_step
@@ -229,6 +231,8 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
     pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None})
     if split:
         pieces.first, pieces.qp_first = np.flatnonzero(first), _dense_qp("q1", "daqp", nu, 12)
+        pieces.others = np.flatnonzero(~first)
+        pieces.qp_others = _dense_qp("q2", "daqp", nu, nq - 12)
     h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
     c, a = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu)
     step = ca.Function("step", [h, g, c, a], list(_qp_step(pieces, h, g, c, a)))
@@ -243,8 +247,10 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
         assert np.abs(d - x_ref).max() <= 1e-9 * max(1.0, np.abs(x_ref).max())
         assert np.abs(lam - lam_ref).max() <= 1e-9 * max(1.0, np.abs(lam_ref).max())
         free = np.linalg.solve(hv, -gv)
-        if first_bound > 1.0:  # loose: the unconstrained minimiser, no multiplier
+        if first_bound > 1.0 and other_bound > 1.0:  # loose: the free step, no multiplier
             assert np.abs(d - free).max() <= 1e-12 * np.abs(free).max() and not lam.any()
+        elif first_bound > 1.0:  # only the others bind
+            assert np.abs(d - free).max() > 1e-3 and not lam[first].any()
         else:  # tight: some limit binds, the QP's answer is not the free step
             assert np.abs(d - free).max() > 1e-3 and np.abs(lam[first]).max() > 0
         if other_bound > 1.0:
