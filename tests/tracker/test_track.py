@@ -256,6 +256,25 @@ def test_a_horizon_coarser_than_the_replanning_interval():
     assert coarse["rescued_replans"] < fine["rescued_replans"]
 
 
+def test_a_coarser_horizon_on_a_controller():
+    """The same grid at the default latency (interval), re-planning every 5 ms over nodes
+    10 ms apart: each plan starts from the state predicted one interval ahead and takes over
+    then; the target is acquired and held within 1e-3 deg. A re-plan takes about 1 ms here,
+    a fifth of its deadline; no deadline is asserted kept (a timing: with two busy processes
+    beside it some are missed, and the ticks after them skipped), the status must agree with
+    the count."""
+    tracking = {"preview": "full", "interval": 0.005, "node_spacing": 0.01}
+    cfg = config(duration=0.4, tracking=tracking)
+    assert cfg.tracking.latency.value == "interval" and cfg.tracking.spacing == 0.01
+    result = track(cfg)
+    j = result.to_json()
+    assert j["node_spacing"] == 0.01 and j["interval"] == 0.005 and not j["idealised"]
+    ticks = result.replan_t[1:] / 0.005  # on the 5 ms grid (a late one skips ticks after it)
+    assert np.allclose(ticks, np.round(ticks)) and np.all(np.diff(ticks) > 0.5)
+    assert j["status"] == ("late" if j["deadline_misses"] else "tracked")
+    assert j["max_pointing_error_deg"] < 1e-3 and j["rescued_replans"] == 0
+
+
 def test_a_shifted_plan_is_sampled_at_its_new_nodes():
     """The warm start of a re-plan: a whole node on, the plan's own intervals from there
     (bit for bit), the last held; a fraction of a node on, the acceleration at the middle of
