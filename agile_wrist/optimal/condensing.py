@@ -178,6 +178,7 @@ class CondensingKernel(_Kernel):
 
     # --- the tables the loops read (all from the sparsity patterns, fixed at build) ---
 
+    @cached_property
     def _tables(self) -> dict[str, list[int]]:
         jw, hw, gw = self.jw_sp, self.hw_sp, self.gw_sp
         # 2 Jw' Jw: for each residual row, every pair of its nonzeros adds to one of Hw's
@@ -196,12 +197,13 @@ class CondensingKernel(_Kernel):
                     pair_dst.append(hw_index[(jc[p], jc[q])])
         hr_s, hc_s, hnz = _rows_of(hw)
         gr, gc, gnz = _rows_of(gw)
+        jw_triplet = jw.get_triplet()
         return {
             "pair_x": pair_x,
             "pair_y": pair_y,
             "pair_dst": pair_dst,
-            "jw_col": list(np.asarray(jw.get_triplet()[1])),
-            "jw_row": list(np.asarray(jw.get_triplet()[0])),
+            "jw_col": list(np.asarray(jw_triplet[1])),
+            "jw_row": list(np.asarray(jw_triplet[0])),
             "hw_row": list(hr_s),
             "hw_col": list(hc_s),
             "hw_nz": list(hnz),
@@ -215,7 +217,7 @@ class CondensingKernel(_Kernel):
         name, (_, _, nu) = self.name, self.layout.sizes
         tables = "\n".join(
             f"static const int {name}_{key}[{max(len(v), 1)}] = {_ints(v)};"
-            for key, v in self._tables().items()
+            for key, v in self._tables.items()
         )
         sp_arrays = {
             "jw": _sparsity_array(self.jw_sp),
@@ -286,7 +288,7 @@ static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* ou
         lay, name = self.layout, self.name
         na, nv, nu = lay.sizes
         nlim = self.gw_sp.size1()
-        t = self._tables()
+        t = self._tables
         sz_w = self.hw_sp.nnz() + (na + nv + nu) * (nu + 1)  # Hw, Y, 2 Jw' r
         return f"""
 /* agile-wrist: condensing on the double integrator (optimal/condensing.py) */

@@ -338,47 +338,53 @@ def _rows_then_all(pc: _Pieces, nu: int, nq: int, rows, qp_rows, full, name: str
     return ca.Function(f"tracking_qp_{name}", inputs, pick(keeps, *inputs, x_r, lam_r))
 
 
-def _qp_solve(pc: _Pieces, nu: int, nq: int) -> ca.Function:
-    """(h, g, a, lba, uba, free, lam0) -> (x, lam_a): DAQP on every row; where the problem
-    marks its likely rows (first_rows), DAQP on a part of them first (_rows_then_all): on
-    the marked rows, unless the unconstrained step `free` keeps them and breaks only the
-    others, then on the others (measured on the bench: 6 of its 12 re-plans that bind a
-    limit bind a speed or conditioning row, where the torque rows' QP answered nothing and
-    DAQP ran twice). In C, each DAQP call starts from the working set of lam0 (_QP_PATCHES;
-    CasADi's own DAQP interface ignores it, and the QP's solution is the same: it is
-    strictly convex)."""
+def _qp_routes(pc: _Pieces, nu: int, nq: int) -> list[ca.Function]:
+    """The QP's DAQP routes, each (h, g, a, lba, uba, free, lam0) -> (x, lam_a): DAQP on
+    every row; where the problem marks its likely rows (first_rows), [on the other rows
+    first, on the marked rows first] (_rows_then_all), _qp_step choosing by which rows the
+    unconstrained step keeps (measured on the bench: 6 of its 12 re-plans that bind a limit
+    bind a speed or conditioning row, where the torque rows' QP answered nothing and DAQP ran
+    twice). In C, each DAQP call starts from the working set of lam0 (_QP_PATCHES; CasADi's
+    own DAQP interface ignores it, and the QP's solution is the same: it is strictly
+    convex)."""
     inputs = _qp_inputs(nu, nq)
-    h_, g_, a_, lo_, hi_, free, lam0 = inputs
+    h_, g_, a_, lo_, hi_, _, lam0 = inputs
     sol = _warm_or_cold(pc.qp, nu, nq)(h_, g_, a_, lo_, hi_, lam0)
     full = ca.Function("tracking_qp_all", inputs, list(sol))
     if pc.first is None:
-        return full
-    by_first = _rows_then_all(pc, nu, nq, pc.first, pc.qp_first, full, "first")
-    by_others = _rows_then_all(pc, nu, nq, pc.others, pc.qp_others, full, "others")
-    free_keeps_first = _inside(pc, ca.mtimes(a_, free), lo_, hi_, pc.first)
-    pick = ca.Function.if_else("tracking_qp_start", by_others, by_first)
-    return ca.Function("tracking_qp_solve", inputs, pick(free_keeps_first, *inputs))
+        return [full]
+    return [
+        _rows_then_all(pc, nu, nq, pc.others, pc.qp_others, full, "others"),
+        _rows_then_all(pc, nu, nq, pc.first, pc.qp_first, full, "first"),
+    ]
 
 
 def _qp_step(pc: _Pieces, hess, grad, c, gc, free=None, g_free=None, lam0=None):
     """(step, multipliers) of the QP. Its unconstrained minimiser `free` = -hess^-1 grad (an
     LDL' solve where not given, with g_free = gc free) where that keeps every linearised
     limit, as it does in most re-plans once the target is acquired: then it is the QP's
-    solution, exactly, with zero multipliers. Else the QP solver (_qp_solve), skipped
-    (Switch) when not needed: DAQP forms hess^-1/2 G' for every row it is given, 0.59 ms of
-    a 1.0 ms iteration on the bench's problem. lam0: the multipliers DAQP starts from."""
+    solution, exactly, with zero multipliers. Else a DAQP route (_qp_routes: on the rows
+    other than the marked ones first where the unconstrained step keeps the marked ones),
+    one Switch choosing, the others skipped: DAQP forms hess^-1/2 G' for every row it is
+    given, 0.59 ms of a 1.0 ms iteration on the bench's problem. lam0: the multipliers DAQP
+    starts from."""
     nu, nq = gc.shape[1], gc.shape[0]
     lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
     if free is None:
         free = ca.solve(hess, -grad, "ldl")
         g_free = ca.mtimes(gc, free)
     keeps = _inside(pc, g_free, lba, uba)  # a NaN step goes to the QP
-    solved = _qp_solve(pc, nu, nq)
+    *routes, last = _qp_routes(pc, nu, nq)
     inputs = _qp_inputs(nu, nq)
     unconstrained = ca.Function("tracking_qp_free", inputs, [inputs[5], ca.DM.zeros(nq)])
-    pick = ca.Function.if_else("tracking_qp_step", unconstrained, solved)
+    # 0: the unconstrained step; with marked rows, 1: the other rows first, where the step
+    # keeps the marked ones; else the last route
+    index = ca.if_else(keeps, 0, 1)
+    if routes:
+        index = ca.if_else(keeps, 0, ca.if_else(_inside(pc, g_free, lba, uba, pc.first), 1, 2))
+    pick = ca.Function.conditional("tracking_qp_step", [unconstrained, *routes], last)
     lam0 = ca.DM.zeros(nq) if lam0 is None else lam0
-    d, lam = pick(keeps, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0)
+    d, lam = pick(index, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0)
     return d, lam
 
 
