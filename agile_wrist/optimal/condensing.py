@@ -10,10 +10,11 @@ c_a = U h^2 and c_v = U h / V, U and V the transcription's scales). CasADi's gen
 products spent 46 % of a re-plan here (1.7 million instructions an iteration at horizon 20,
 measured with callgrind); the loops below use S's structure: a row of Jw, Gw or of
 2 Jw' Jw times S touches only the intervals before its node, and S' Y is two suffix sums per
-axis. StepKernel then regularises H and solves for the QP's unconstrained minimiser by a
-dense Cholesky factorisation. Each kernel is a CasADi external (`function`) whose C
-(`source`) goes into the re-plan's generated code (sources_for), so the compiled tracker and
-`codegen --tracker` run the same loops.
+axis. StepKernel then regularises H, solves for the QP's unconstrained minimiser by a dense
+Cholesky factorisation and, where that breaks a limit, writes the QP in the least-distance
+form DAQP solves, so that DAQP does not factor H and form H^-1/2 G' itself. Each kernel is a
+CasADi external (`function`) whose C (`source`) goes into the re-plan's generated code
+(sources_for), so the compiled tracker and `codegen --tracker` run the same loops.
 """
 
 from __future__ import annotations
@@ -333,6 +334,18 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
 {_external_api(name, ["jw", "r", "gw"], ["h", "g", "gu"], sz_w)}
 """
 
+    @cached_property
+    def g_extent(self) -> list[int]:
+        """Per limit, the number of leading columns of its row of G = Gw S that can be
+        nonzero (a limit at node k depends on the accelerations before k): the rest are zero
+        in the kernel's G."""
+        s = self.layout.matrix() != 0
+        last = np.array([np.flatnonzero(r).max() + 1 if r.any() else 0 for r in s])
+        rows, cols = self.gw_sp.get_triplet()
+        extent = np.zeros(self.gw_sp.size1(), int)
+        np.maximum.at(extent, np.asarray(rows, int), last[np.asarray(cols, int)])
+        return [int(e) for e in extent]
+
     def reference(self, jw: np.ndarray, r: np.ndarray, gw: np.ndarray):
         """(H, g, G) by dense products with S: what the kernel must give."""
         s = self.layout.matrix()
@@ -340,76 +353,165 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
 
 
 class StepKernel(_Kernel):
-    """(H, g, G, reg) -> (H + mu I, d, G d) for the dense QP of `nu` variables and `nq`
-    limits: mu = reg max(1, trace(H) / nu) (DAQP's Cholesky factor then exists at any scale),
-    d = -(H + mu I)^-1 g the unconstrained minimiser by a dense Cholesky factorisation (row
-    major, so that its inner products run over contiguous memory), all NaN where a pivot is
-    not positive. In place of CasADi's sparse LDL' on the dense pattern: 0.38 million
-    instructions an iteration at 60 variables (callgrind)."""
+    """(H, g, G, reg, lba, uba) -> (d, G d, qp, W, M, gz) for the dense QP of `nu` variables
+    and `nq` limits, min 1/2 d' (H + mu I) d + g' d s.t. lba <= G d <= uba, mu = reg max(1,
+    trace(H) / nu) (so that the factor exists at any scale):
 
-    def __init__(self, nu: int, nq: int):
+    - H + mu I = U U' by a dense Cholesky factorisation with U upper triangular (row major, so
+      that its inner products run over contiguous memory), and d = -(H + mu I)^-1 g, the
+      unconstrained minimiser, with G d; all NaN and qp = 0 where a pivot is not positive;
+    - qp = 1 where d breaks a limit (or G d is NaN). Only then, the QP in z = U' d, the form
+      DAQP solves (its least-distance problem): min 1/2 z'z + gz' z s.t. lba <= M z <= uba,
+      with gz = U^-1 g, M = G W and W = U^-T, so d = W z and the multipliers are the QP's.
+      Given H = I, DAQP neither factors H nor forms M (its set-up was 40 % of a re-plan that
+      binds a limit): the kernel forms M once an iteration for every DAQP call. Where qp = 0,
+      W and M are left as they are.
+
+    `extent[r]`: the number of leading columns of G's row r that can be nonzero (a limit at a
+    node depends on the accelerations before it): with U upper triangular, row r of M = G W
+    is zero after them too and costs extent[r]^2 / 2, not nu^2 / 2."""
+
+    def __init__(self, nu: int, nq: int, extent=None):
         self.nu, self.nq = nu, nq
-        self.name = f"tracking_qp_free_{nu}_{nq}"
+        self.extent = [nu] * nq if extent is None else [int(e) for e in extent]
+        if len(self.extent) != nq or not all(0 <= e <= nu for e in self.extent):
+            raise ValueError(f"extent: {nq} column counts in [0, {nu}]")
+        key = hashlib.sha256(repr(self.extent).encode()).hexdigest()[:8]
+        self.name = f"tracking_qp_ldp_{nu}_{nq}_{key}"
+
+    # the sparsity array of each input (h, g, a, reg, lba, uba) and output (d, G d, qp, W, M, gz)
+    _inputs, _outputs = ["h", "g", "a", "s", "q", "q"], ["g", "q", "s", "h", "a", "g"]
 
     @cached_property
     def source(self) -> str:
         name, nu, nq = self.name, self.nu, self.nq
+        extent = np.asarray(self.extent)
+        perm = np.argsort(-extent, kind="stable")  # the rows by extent, longest first
+        count = [int((extent > col).sum()) for col in range(nu)]
+        sp = {"h": [nu, nu], "g": [nu, 1], "a": [nq, nu], "s": [1, 1], "q": [nq, 1]}
+        sp_c = "\n".join(
+            f"static const casadi_int {name}_sp_{k}[3] = {{{r}, {c}, 1}};"
+            for k, (r, c) in sp.items()
+        )
         return f"""
-/* agile-wrist: the QP's unconstrained minimiser (optimal/condensing.py) */
+/* agile-wrist: the QP's unconstrained minimiser and least-distance form (optimal/condensing.py) */
 {_PRELUDE}
-static const casadi_int {name}_sp_h[3] = {{{nu}, {nu}, 1}};
-static const casadi_int {name}_sp_g[3] = {{{nu}, 1, 1}};
-static const casadi_int {name}_sp_a[3] = {{{nq}, {nu}, 1}};
-static const casadi_int {name}_sp_s[3] = {{1, 1, 1}};
-static const casadi_int {name}_sp_q[3] = {{{nq}, 1, 1}};
+{sp_c}
+static const int {name}_perm[{nq}] = {_ints(perm)};
+static const int {name}_count[{nu}] = {_ints(count)};
+
+/* U' x = b in place (U upper, row major): x overwrites b, column by column of U' */
+static void {name}_lower_solve(const casadi_real* restrict u, casadi_real* restrict b,
+                               casadi_int from) {{
+  casadi_int i, k;
+  casadi_real piv;
+  for (i = from; i < {nu}; ++i) {{
+    piv = b[i] / u[i * {nu} + i];
+    b[i] = piv;
+    for (k = i + 1; k < {nu}; ++k) b[k] -= u[i * {nu} + k] * piv;
+  }}
+}}
+
+/* H + mu I = U U', U upper triangular, row major (u[i * nu + k], k >= i); 0 where a pivot
+   is not positive */
+static int {name}_factor(const casadi_real* h, casadi_real mu, casadi_real* u) {{
+  casadi_int i, j, k;
+  casadi_real s, piv;
+  for (j = {nu - 1}; j >= 0; --j) {{
+    s = h[j + {nu} * j] + mu;
+    for (k = j + 1; k < {nu}; ++k) s -= u[j * {nu} + k] * u[j * {nu} + k];
+    if (!(s > 0)) return 0;
+    piv = sqrt(s);
+    u[j * {nu} + j] = piv;
+    for (i = 0; i < j; ++i) {{
+      s = h[i + {nu} * j];
+      for (k = j + 1; k < {nu}; ++k) s -= u[i * {nu} + k] * u[j * {nu} + k];
+      u[i * {nu} + j] = s / piv;
+    }}
+  }}
+  return 1;
+}}
+
+/* W = U^-T (lower triangular, column-major) and M = G W. G's rows sorted by extent (gp: the
+   rows by perm; count[l]: how many have column l in their extent) make each column of M a
+   sum of leading segments of gp's columns, contiguous (the compiler vectorises them). */
+static void {name}_ldp(const casadi_real* restrict u, const casadi_real* restrict a,
+                       casadi_real* restrict wi, casadi_real* restrict m,
+                       casadi_real* restrict gp, casadi_real* restrict acc) {{
+  casadi_int i, j, l, n;
+  casadi_real c;
+  const casadi_real* restrict gl;
+  for (j = 0; j < {nu}; ++j) {{ /* U' w_j = e_j */
+    for (i = 0; i < {nu}; ++i) wi[i + {nu} * j] = i == j;
+    {name}_lower_solve(u, wi + {nu} * j, j);
+  }}
+  for (l = 0; l < {nu}; ++l)
+    for (i = 0; i < {name}_count[l]; ++i) gp[i + {nq} * l] = a[{name}_perm[i] + {nq} * l];
+  for (j = 0; j < {nu}; ++j) {{
+    n = {name}_count[j];
+    for (i = 0; i < n; ++i) acc[i] = 0;
+    for (l = j; l < {nu}; ++l) {{ /* acc += W[l, j] G[:, l] over the rows that reach l */
+      c = wi[l + {nu} * j];
+      gl = gp + {nq} * l;
+      for (i = 0; i < {name}_count[l]; ++i) acc[i] += c * gl[i];
+    }}
+    for (i = 0; i < n; ++i) m[{name}_perm[i] + {nq} * j] = acc[i];
+    for (; i < {nq}; ++i) m[{name}_perm[i] + {nq} * j] = 0;
+  }}
+}}
+
+/* gd = G d, column by column of G */
+static void {name}_times(const casadi_real* restrict a, const casadi_real* restrict d,
+                         casadi_real* restrict gd) {{
+  casadi_int i, j;
+  for (i = 0; i < {nq}; ++i) gd[i] = 0;
+  for (j = 0; j < {nu}; ++j)
+    for (i = 0; i < {nq}; ++i) gd[i] += a[i + {nq} * j] * d[j];
+}}
 
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
-  const casadi_real *h = arg[0], *g = arg[1], *a = arg[2];
-  casadi_real *hr = res[0], *d = res[1], *ad = res[2];
-  casadi_real *l = w, *y = w + {nu * nu};
-  casadi_real mu = 0, s, piv;
-  casadi_int i, j, k, ok = 1;
+  const casadi_real *h = arg[0], *g = arg[1], *a = arg[2], *lo = arg[4], *hi = arg[5];
+  casadi_real *d = res[0], *ad = res[1], *qp = res[2], *wi = res[3], *m = res[4];
+  casadi_real *gz = res[5];
+  casadi_real *u = w, *y = w + {nu * nu}, *gp = y + {nu}, *acc = gp + {nq * nu};
+  casadi_real *gd = acc + {nq};
+  casadi_real mu = 0, s;
+  casadi_int i, j, k, need = 0;
   (void) iw; (void) mem;
   for (i = 0; i < {nu}; ++i) mu += h[i + {nu} * i];
   mu = arg[3][0] * fmax(1.0, mu / {nu});
-  for (i = 0; i < {nu * nu}; ++i) hr[i] = h[i];
-  for (i = 0; i < {nu}; ++i) hr[i + {nu} * i] += mu;
-  /* H + mu I = L L', L row by row (l[i * nu + k], k <= i) */
-  for (i = 0; i < {nu} && ok; ++i) {{
-    for (j = 0; j <= i; ++j) {{
-      s = hr[i + {nu} * j];
-      for (k = 0; k < j; ++k) s -= l[i * {nu} + k] * l[j * {nu} + k];
-      if (j < i) {{
-        l[i * {nu} + j] = s / l[j * {nu} + j];
-      }} else {{
-        if (!(s > 0)) {{ ok = 0; break; }}
-        l[i * {nu} + i] = sqrt(s);
-      }}
-    }}
-  }}
-  if (ok) {{
-    for (i = 0; i < {nu}; ++i) {{ /* L y = -g */
-      s = -g[i];
-      for (k = 0; k < i; ++k) s -= l[i * {nu} + k] * y[k];
-      y[i] = s / l[i * {nu} + i];
-    }}
-    for (i = {nu - 1}; i >= 0; --i) {{ /* L' d = y, column by column of L' */
-      piv = y[i] / l[i * {nu} + i];
-      d[i] = piv;
-      for (k = 0; k < i; ++k) y[k] -= l[i * {nu} + k] * piv;
-    }}
-    if (ad) {{
-      for (i = 0; i < {nq}; ++i) ad[i] = 0;
-      for (j = 0; j < {nu}; ++j)
-        for (i = 0; i < {nq}; ++i) ad[i] += a[i + {nq} * j] * d[j];
-    }}
-  }} else {{
+  if (!{name}_factor(h, mu, u)) {{
     for (i = 0; i < {nu}; ++i) d[i] = NAN;
     if (ad) for (i = 0; i < {nq}; ++i) ad[i] = NAN;
+    if (gz) for (i = 0; i < {nu}; ++i) gz[i] = NAN;
+    if (qp) qp[0] = 0;
+    return 0;
   }}
+  for (i = {nu - 1}; i >= 0; --i) {{ /* U y = -g: y = -gz, the free step in z */
+    s = -g[i];
+    for (k = i + 1; k < {nu}; ++k) s -= u[i * {nu} + k] * y[k];
+    y[i] = s / u[i * {nu} + i];
+  }}
+  for (i = 0; i < {nu}; ++i) d[i] = y[i];
+  if (gz) for (i = 0; i < {nu}; ++i) gz[i] = -y[i];
+  {name}_lower_solve(u, d, 0); /* U' d = y */
+  {name}_times(a, d, gd);
+  for (i = 0; i < {nq}; ++i) need |= !(gd[i] >= lo[i] && gd[i] <= hi[i]); /* NaN: false */
+  if (ad) for (i = 0; i < {nq}; ++i) ad[i] = gd[i];
+  if (qp) qp[0] = need;
+  if (need && wi && m) {name}_ldp(u, a, wi, m, gp, acc);
   return 0;
 }}
 
-{_external_api(name, ["h", "g", "a", "s"], ["h", "g", "q"], nu * nu + nu)}
+{_external_api(name, self._inputs, self._outputs, nu * nu + nu + nq * nu + 2 * nq)}
 """
+
+    def reference(self, h, g, a, reg):
+        """(d, G d, U) by numpy: the minimiser and the factor the kernel must give."""
+        nu = self.nu
+        hr = h + reg * max(1.0, np.trace(h) / nu) * np.eye(nu)
+        flip = np.eye(nu)[::-1]
+        u = flip @ np.linalg.cholesky(flip @ hr @ flip) @ flip  # upper: hr = U U'
+        d = -np.linalg.solve(hr, g)
+        return d, a @ d, u

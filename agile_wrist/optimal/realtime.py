@@ -18,8 +18,10 @@ the smaller one is the minimiser over the smaller. In C, DAQP starts from the wo
 the QP before (the iteration before, or the torque rows' QP).
 
 Compiled (`kernels`), the condensing and the unconstrained step are C loops on the double
-integrator's structure (optimal.condensing); on CasADi's virtual machine, CasADi's sparse
-products and LDL'. The two give the same linearisation to round-off.
+integrator's structure (optimal.condensing), and DAQP is given the QP in z = U' d (H + mu I =
+U U'): H = I, so it neither factors H nor forms its own H^-1/2 G' on each call; on CasADi's
+virtual machine, CasADi's sparse products and LDL', and DAQP on H. The two give the same
+linearisation to round-off.
 
 then u += t d, t = 1 where the full step stays feasible (l1 violation at most max(1e-6, the
 current one)) and does not raise the objective, else the first of 1/2, 1/4, ... that lowers
@@ -175,7 +177,7 @@ def _condensed_by_kernel(pr: CondensedProblem, residual, jac_w, jac_c):
     if s_formula.shape != s_given.shape or np.abs(s_formula - s_given).max() > 1e-12 * scale:
         raise ValueError("the problem's S is not its layout's double integrator")
     kernel = CondensingKernel(pr.layout, jac_w.sparsity(), jac_c.sparsity())
-    return tuple(kernel.function(jac_w, residual, jac_c))
+    return tuple(kernel.function(jac_w, residual, jac_c)), kernel.g_extent
 
 
 class _Pieces:
@@ -195,8 +197,9 @@ class _Pieces:
             [ca.sumsqr(residual), constraints],
             {"cse": True},
         )
+        extent = None
         if kernels and pr.layout is not None:
-            condensed = _condensed_by_kernel(pr, residual, jac_w, jac_c)
+            condensed, extent = _condensed_by_kernel(pr, residual, jac_w, jac_c)
         else:
             # Gauss-Newton on the full vector, then condensed: H = S' (2 Jw' Jw) S,
             # g = S' (2 Jw' r), G = Gw S, with Jw, Gw the sparse Jacobians in w (a residual or
@@ -216,8 +219,10 @@ class _Pieces:
             {"cse": True},
         )
         self.qp = _dense_qp("tracking_qp", qpsol, pr.nu, pr.constraints.shape[0])
-        # with kernels, the regularisation and the unconstrained step in C (StepKernel)
-        self.step = StepKernel(pr.nu, pr.constraints.shape[0]).function if kernels else None
+        # with kernels, the regularisation, the unconstrained step and the QP's
+        # least-distance form in C (StepKernel)
+        nq = pr.constraints.shape[0]
+        self.step = StepKernel(pr.nu, nq, extent).function if kernels else None
         first = pr.first_rows
         self.first = None  # the rows the reduced QP holds, where some but not all are
         if first is not None and first.any() and not first.all():
@@ -359,32 +364,53 @@ def _qp_routes(pc: _Pieces, nu: int, nq: int) -> list[ca.Function]:
     ]
 
 
-def _qp_step(pc: _Pieces, hess, grad, c, gc, free=None, g_free=None, lam0=None):
-    """(step, multipliers) of the QP. Its unconstrained minimiser `free` = -hess^-1 grad (an
-    LDL' solve where not given, with g_free = gc free) where that keeps every linearised
-    limit, as it does in most re-plans once the target is acquired: then it is the QP's
-    solution, exactly, with zero multipliers. Else a DAQP route (_qp_routes: on the rows
-    other than the marked ones first where the unconstrained step keeps the marked ones),
-    one Switch choosing, the others skipped: DAQP forms hess^-1/2 G' for every row it is
-    given, 0.59 ms of a 1.0 ms iteration on the bench's problem. lam0: the multipliers DAQP
-    starts from."""
+def _in_d(route: ca.Function, nu: int, nq: int) -> ca.Function:
+    """route(h, g, a, lba, uba, free, lam0) -> (z, lam) of the QP in z = U' d (StepKernel) as
+    (..., W) -> (W z, lam), W = U^-T: the step and its multipliers, the same for both forms."""
+    inputs, back = _qp_inputs(nu, nq), ca.MX.sym("back", nu, nu)
+    z, lam = route(*inputs)
+    return ca.Function(route.name() + "_in_d", [*inputs, back], [ca.mtimes(back, z), lam])
+
+
+def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
+    """(step, multipliers) of the QP min 1/2 d' hess d + grad' d s.t. lba <= gc d <= uba.
+    Its unconstrained minimiser `free` where that keeps every linearised limit, as it does in
+    most re-plans once the target is acquired: then it is the QP's solution, exactly, with
+    zero multipliers. Else a DAQP route (_qp_routes: on the rows other than the marked ones
+    first where the unconstrained step keeps the marked ones), one Switch choosing, the
+    others skipped. lam0: the multipliers DAQP starts from.
+
+    free_step: (free, g_free = G free, needs_qp, W) from StepKernel, where (hess, grad, gc)
+    are the QP's least-distance form in z (I, U^-1 g, G W) and d = W z; else an LDL' solve of
+    hess, and DAQP forms hess^-1/2 G' on every call (0.59 ms of a 1.0 ms iteration on the
+    bench's problem, before the kernel)."""
     nu, nq = gc.shape[1], gc.shape[0]
-    lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
-    if free is None:
+    if free_step is None:
         free = ca.solve(hess, -grad, "ldl")
         g_free = ca.mtimes(gc, free)
-    keeps = _inside(pc, g_free, lba, uba)  # a NaN step goes to the QP
+        needs_qp = ca.logic_not(_inside(pc, g_free, lba, uba))  # a NaN step goes to the QP
+        extra, wrap = [], lambda route: route
+    else:
+        free, g_free, needs_qp, back = free_step
+        extra, wrap = [back], lambda route: _in_d(route, nu, nq)
     *routes, last = _qp_routes(pc, nu, nq)
     inputs = _qp_inputs(nu, nq)
-    unconstrained = ca.Function("tracking_qp_free", inputs, [inputs[5], ca.DM.zeros(nq)])
+    unconstrained = ca.Function(
+        "tracking_qp_free",
+        [*inputs, *(ca.MX.sym("back", nu, nu) for _ in extra)],
+        [inputs[5], ca.DM.zeros(nq)],
+    )
     # 0: the unconstrained step; with marked rows, 1: the other rows first, where the step
     # keeps the marked ones; else the last route
-    index = ca.if_else(keeps, 0, 1)
+    index = ca.if_else(needs_qp, 1, 0)
     if routes:
-        index = ca.if_else(keeps, 0, ca.if_else(_inside(pc, g_free, lba, uba, pc.first), 1, 2))
-    pick = ca.Function.conditional("tracking_qp_step", [unconstrained, *routes], last)
+        first_kept = _inside(pc, g_free, lba, uba, pc.first)
+        index = ca.if_else(needs_qp, ca.if_else(first_kept, 1, 2), 0)
+    pick = ca.Function.conditional(
+        "tracking_qp_step", [unconstrained, *map(wrap, routes)], wrap(last)
+    )
     lam0 = ca.DM.zeros(nq) if lam0 is None else lam0
-    d, lam = pick(index, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0)
+    d, lam = pick(index, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0, *extra)
     return d, lam
 
 
@@ -399,12 +425,16 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     lam_in = ca.MX.sym("lam", pc.lbq.size)
     p = pc.p
     f, hess, grad, c, gc = pc.linearised(pc.w_of(u), p)
-    free = g_free = None
-    if pc.step is not None:  # the same in C, with the step and its limits' values
-        hess, free, g_free = pc.step(hess, grad, gc, regularisation)
+    lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
+    if pc.step is not None:  # the same in C, the QP in its least-distance form
+        free, g_free, needs_qp, back, gc_z, grad_z = pc.step(
+            hess, grad, gc, regularisation, lba, uba
+        )
+        free_step = (free, g_free, needs_qp, back)
+        d, lam = _qp_step(pc, ca.DM.eye(nu), grad_z, lba, uba, gc_z, lam_in, free_step)
     else:  # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
         hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
-    d, lam = _qp_step(pc, hess, grad, c, gc, free, g_free, lam_in)
+        d, lam = _qp_step(pc, hess, grad, lba, uba, gc, lam_in)
     viol = pc.violation(c)
     lin_viol = pc.violation(ca.mtimes(gc, d) + c)  # of the linearised constraints
     step_ok = ca.logic_and(

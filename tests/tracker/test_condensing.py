@@ -7,7 +7,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from agile_wrist.optimal.condensing import CondensingKernel, DoubleIntegrator, sources_for
+from agile_wrist.optimal.condensing import (
+    CondensingKernel,
+    DoubleIntegrator,
+    StepKernel,
+    sources_for,
+)
 
 
 def _random_pattern(rng, rows, cols, per_row):
@@ -36,6 +41,11 @@ def test_the_kernel_is_the_dense_condensing(n, h):
         for a, b in zip(got, want, strict=True):
             b = np.reshape(b, a.shape)
             assert np.abs(a - b).max() <= 1e-13 * np.abs(b).max()
+        # a limit's row of G is zero after its extent (what the step kernel skips), and the
+        # extent is not longer than the row
+        g_rows = got[2]
+        for row, e in zip(g_rows, kernel.g_extent, strict=True):
+            assert not row[e:].any() and (e == 0 or row[e - 1] != 0 or not row.any())
     assert kernel.name in sources_for(f"int {kernel.name}(const casadi_real** arg")
     assert sources_for("int other(const casadi_real** arg") == ""
 
@@ -60,3 +70,60 @@ def test_s_is_the_double_integrator_step_by_step():
     na = 3 * 7
     assert np.abs(w[:na] - alpha.ravel()).max() <= 1e-14
     assert np.abs(w[na : 2 * na] - dalpha.ravel()).max() <= 1e-14  # V_SCALE = 1
+
+
+def _step_case(rng, nu, nq, extent, scale):
+    """A random dense QP: H (SPD, or not), g, G zero after each row's extent."""
+    root = rng.normal(size=(nu, nu))
+    h = scale * (root @ root.T + 0.1 * np.eye(nu))
+    g, a = rng.normal(size=nu), rng.normal(size=(nq, nu))
+    for r, e in enumerate(extent):
+        a[r, e:] = 0.0
+    return h, g, a
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e6])
+def test_the_step_kernel_gives_the_free_step_and_the_least_distance_form(scale):
+    """StepKernel: d = -(H + mu I)^-1 g, G d; qp = 1 exactly where d breaks a bound; then
+    W = U^-T with H + mu I = U U', U upper (W lower, W W' = (H + mu I)^-1, W' (H + mu I) W =
+    I), M = G W and gz = W' g, so that the QP in z = W^-1 d has H = I. To 1e-10 of their size,
+    at two scales of H, random extents and bounds, some infinite."""
+    rng = np.random.default_rng(3)
+    nu, nq, reg = 12, 30, 1e-10
+    extent = rng.integers(0, nu + 1, size=nq)
+    kernel = StepKernel(nu, nq, extent)
+    for trial in range(6):
+        h, g, a = _step_case(rng, nu, nq, extent, scale)
+        d_ref, gd_ref, u_ref = kernel.reference(h, g, a, reg)
+        width = np.abs(gd_ref) * (1.5 if trial % 2 else 0.5)  # odd trials: no bound broken
+        width += 1e-3 * np.abs(gd_ref).max()
+        lo, hi = -width, width
+        lo[::5], hi[1::7] = -np.inf, np.inf
+        d, gd, qp, w, m, gz = (np.asarray(x, float) for x in kernel.function(h, g, a, reg, lo, hi))
+        d, gd, gz = d.ravel(), gd.ravel(), gz.ravel()
+        assert np.abs(d - d_ref).max() <= 1e-10 * np.abs(d_ref).max()
+        assert np.abs(gd - gd_ref).max() <= 1e-10 * np.abs(gd_ref).max()
+        broken = bool(np.any((gd_ref < lo) | (gd_ref > hi)))
+        assert qp.item() == float(broken) and broken == (trial % 2 == 0)
+        if not broken:
+            continue
+        hr = u_ref @ u_ref.T
+        assert not np.triu(w, 1).any()
+        assert np.abs(w - np.linalg.inv(u_ref).T).max() <= 1e-10 * np.abs(w).max()
+        assert np.abs(w.T @ hr @ w - np.eye(nu)).max() <= 1e-10
+        assert np.abs(m - a @ w).max() <= 1e-10 * np.abs(m).max()
+        assert np.abs(gz - w.T @ g).max() <= 1e-10 * np.abs(gz).max()
+        assert np.abs(w @ (-gz) - d_ref).max() <= 1e-10 * np.abs(d_ref).max()  # z free = -gz
+
+
+def test_the_step_kernel_marks_a_matrix_without_a_factor():
+    """Where H + mu I has no Cholesky factor (not positive definite), the step is NaN and no
+    QP is asked for: the re-plan ends that iteration as failed."""
+    nu, nq = 4, 3
+    kernel = StepKernel(nu, nq)
+    h = -np.eye(nu)
+    out = kernel.function(h, np.ones(nu), np.ones((nq, nu)), 1e-10, -np.ones(nq), np.ones(nq))
+    d, gd, qp = (np.asarray(x, float) for x in out[:3])
+    assert np.isnan(d).all() and np.isnan(gd).all() and qp.item() == 0.0
+    with pytest.raises(ValueError, match="extent"):
+        StepKernel(nu, nq, [1, 2])

@@ -235,7 +235,8 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
         pieces.qp_others = _dense_qp("q2", "daqp", nu, nq - 12)
     h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
     c, a = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu)
-    step = ca.Function("step", [h, g, c, a], list(_qp_step(pieces, h, g, c, a)))
+    bounds = (ca.DM(lbq) - c, ca.DM(ubq) - c)
+    step = ca.Function("step", [h, g, c, a], list(_qp_step(pieces, h, g, *bounds, a)))
     others_bound = False
     for _ in range(5):
         root = rng.normal(size=(nu, nu))
@@ -277,7 +278,7 @@ def test_a_warm_started_qp_in_c_is_the_cold_one():
     pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None})
     h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
     c, a, lam0 = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu), ca.MX.sym("lam0", nq)
-    d, lam = _qp_step(pieces, h, g, c, a, lam0=lam0)
+    d, lam = _qp_step(pieces, h, g, ca.DM(lbq) - c, ca.DM(ubq) - c, a, lam0=lam0)
     step = compile_replan(ca.Function("warm_step", [h, g, c, a, lam0], [d, lam]))
     for trial in range(6):
         root = rng.normal(size=(nu, nu))
