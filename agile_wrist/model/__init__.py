@@ -11,6 +11,7 @@ from .compiled import (
     CompilerUnavailable,
     build,
     generate_c,
+    native_flags,
     with_compiler,
 )
 from .frames import leg_constants, platform_rotation
@@ -41,6 +42,7 @@ __all__ = [
     "BufferedCall",
     "C_FLAGS",
     "build",
+    "native_flags",
     "leg_constants",
     "platform_rotation",
     "euler_rate_matrix",

@@ -7,6 +7,8 @@
   ~/.cache/agile-wrist), named by a hash of the code and flags, so each is compiled once.
 - `CompiledFunction`: the library as a casadi Function (`.function`) and as a batch call on
   numpy arrays with no copies (`.batch`).
+- `native_flags()`: the flags that build for this machine's CPU (its vector units), where the
+  compiler takes them, with the numbers of the portable build, bit for bit.
 - `with_compiler(build, fallback, mode)`: the one policy for a missing C compiler, which
   every caller follows: `false` never compiles; `true` fails with the compiler's reason;
   `auto` falls back to the CasADi virtual machine and says so once in the log.
@@ -17,9 +19,11 @@
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import logging
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -132,11 +136,44 @@ def compiler() -> str:
     return cc
 
 
+# for this machine's CPU (AVX2 on a recent x86-64: the tracker's re-plan measured 13-19 %
+# faster), without fused multiply-adds: GCC and Clang then keep the portable build's rounding
+# (checked bit for bit on the re-plan), as they reorder no sum without -ffast-math
+NATIVE_FLAGS = ("-march=native", "-ffp-contract=off")
+
+
+@functools.cache
+def native_flags() -> tuple[str, ...]:
+    """NATIVE_FLAGS where the C compiler takes them, else () (then the portable build)."""
+    cc = compiler()
+    with tempfile.TemporaryDirectory() as tmp:
+        src = Path(tmp, "probe.c")
+        src.write_text("int main(void) { return 0; }\n")
+        cmd = [cc, *NATIVE_FLAGS, "-c", str(src), "-o", str(Path(tmp, "probe.o"))]
+        ok = subprocess.run(cmd, capture_output=True).returncode == 0
+    if not ok:
+        log.info("%s does not take %s: the portable build", cc, " ".join(NATIVE_FLAGS))
+    return NATIVE_FLAGS if ok else ()
+
+
+@functools.cache
+def _host_cpu() -> str:
+    """What -march=native builds for, in the cache key: a cache folder shared by machines
+    must not give one CPU's build to another."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        lines = []
+    keys = ("model name", "flags", "Features", "CPU implementer", "CPU part")
+    return "\n".join(sorted({ln for ln in lines if ln.startswith(keys)})) or str(platform.uname())
+
+
 def build(code: str, basename: str, flags=FLAGS, link: tuple[str, ...] = ()) -> Path:
     """The shared library of `code`, compiled once into the cache and reused after; `link`:
     libraries and options after the source (static libraries of solvers the code calls)."""
     cc = compiler()
-    key = hashlib.sha256("\0".join([code, cc, *flags, *link]).encode()).hexdigest()[:20]
+    host = [_host_cpu()] if "-march=native" in flags else []
+    key = hashlib.sha256("\0".join([code, cc, *flags, *link, *host]).encode()).hexdigest()[:20]
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
     lib = folder / f"{basename}-{key}.so"

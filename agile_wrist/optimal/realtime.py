@@ -39,7 +39,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..model import C_FLAGS, CompilerUnavailable, build, generate_c
+from ..model import C_FLAGS, CompilerUnavailable, build, generate_c, native_flags
 from .condensing import CondensingKernel, DoubleIntegrator, StepKernel, sources_for
 
 STEP_TOL = 1e-6  # converged below this step (scaled accelerations)
@@ -559,9 +559,12 @@ def replan_c(f: ca.Function) -> tuple[str, str]:
     return code + sources_for(code), header
 
 
-def compile_replan(f: ca.Function, qpsol: str = "daqp") -> ca.Function:
+def compile_replan(f: ca.Function, qpsol: str = "daqp", native: bool = True) -> ca.Function:
     """`f` (replan_function) as C in a shared library, loaded back as a casadi Function of the
-    same name and calling convention."""
+    same name and calling convention; `native`: built for this machine's CPU where the
+    compiler can (native_flags: the same numbers)."""
     code, _ = replan_c(f)
     flags, link = qp_build_flags(qpsol)
+    if native:
+        flags = (*flags, *native_flags())
     return ca.external(f.name(), str(build(code, f.name(), flags, link)))

@@ -136,6 +136,8 @@ def _makefile(include: str, static: str) -> str:
     return (
         "# agile-wrist: the re-plan and its driver. CASADI_INCLUDE and DAQP_LIB point into the\n"
         "# casadi Python package that generated this code (its DAQP headers and static library).\n"
+        "# The Python tracker builds with CFLAGS='-O3 -march=native -ffp-contract=off' (for the\n"
+        "# CPU it runs on, the same numbers); the default below builds for any CPU of the target.\n"
         f"CASADI_INCLUDE ?= {include}\nDAQP_LIB ?= {static}\nCC ?= cc\nCFLAGS ?= -O3\n\n"
         "tracker_driver: tracker_driver.c tracking_replan.c tracking_replan.h tracking_inputs.h\n"
         "\t$(CC) $(CFLAGS) -I$(CASADI_INCLUDE) -I. tracker_driver.c tracking_replan.c "

@@ -77,6 +77,27 @@ def test_the_compiled_replan_is_the_graph_on_the_virtual_machine(example):
     assert np.array_equal(inputs.plan, u_c)  # what codegen records is what the tracker runs
 
 
+def test_the_native_build_of_the_replan_gives_the_portable_numbers(example):
+    """The tracker builds its re-plan for the machine's CPU (native_flags, the default) and
+    `codegen --tracker`'s Makefile for any: the same plan, bit for bit, on the example's first
+    re-plan (it binds a torque limit, so DAQP and the least-distance form run), as no fused
+    multiply-add is allowed."""
+    from agile_wrist.model import native_flags
+    from agile_wrist.optimal.realtime import compile_replan
+
+    if not native_flags():
+        pytest.skip("the C compiler takes no native flags")
+    nlp = _rti(example, True)
+    inputs = codegen.first_replan_inputs(example, Planner(example, Model(example.robot)))
+    portable = compile_replan(nlp.replan_graph, native=False)
+    native = compile_replan(nlp.replan_graph)
+    for limit in (1.0, 3.0):
+        a = [np.asarray(x) for x in portable(inputs.guess, inputs.p, limit)]
+        b = [np.asarray(x) for x in native(inputs.guess, inputs.p, limit)]
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert np.array_equal(np.ravel(b[0]), inputs.plan)  # the tracker runs the native build
+
+
 @pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
 def test_codegen_tracker_builds_with_the_system_compiler_and_matches_the_tracker(tmp_path):
     """`codegen --tracker` writes C that the system's cc builds into a driver with no
