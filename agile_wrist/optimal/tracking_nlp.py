@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -196,18 +197,22 @@ class TrackingNlp:
         ddalpha = U_SCALE * np.asarray(w, float)[-nu:].reshape(-1, 3)
         if not self.condensed:
             return w[:na].reshape(-1, 3), V_SCALE * w[na : na + nv].reshape(-1, 3), ddalpha
-        # interval by interval, on plain floats: the same operations in the same order as on
-        # numpy rows (bit for bit), in a third of the time (36 against 102 us at 20 intervals,
-        # inside the re-plan's measured time)
-        h, h2 = self.h, self.h**2
-        a, d = self._x0[:3].tolist(), self._x0[3:].tolist()
-        alpha, dalpha = [a], [d]
-        for uk in ddalpha.tolist():
-            a = [a[i] + d[i] * h + 0.5 * uk[i] * h2 for i in range(3)]
-            d = [d[i] + uk[i] * h for i in range(3)]
-            alpha.append(a)
-            dalpha.append(d)
-        return np.array(alpha), np.array(dalpha), ddalpha
+        # the states as the re-plan's graph forms them, w = S u + B x0 (exact for the double
+        # integrator), on the alpha and vel rows: 9 us at 20 intervals inside the re-plan's
+        # measured time, against 36 us interval by interval on floats
+        s_av, b_av = self._states_matrices
+        states = s_av @ np.asarray(w, float) + b_av @ self._x0
+        return states[:na].reshape(-1, 3), V_SCALE * states[na:].reshape(-1, 3), ddalpha
+
+    @cached_property
+    def _states_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """The alpha and vel rows of S and B (unpack), contiguous."""
+        na, nv, _ = self._sizes
+        rows = slice(0, na + nv)
+        return (
+            np.ascontiguousarray(self._s_matrix[rows]),
+            np.ascontiguousarray(self._b_matrix[rows]),
+        )
 
     def pack(self, alpha, dalpha, ddalpha) -> np.ndarray:
         if self.condensed:

@@ -51,12 +51,14 @@ def test_the_kernel_is_the_dense_condensing(n, h):
 
 
 def test_s_is_the_double_integrator_step_by_step():
-    """w = S u + B x0 against the exact integration of piecewise-constant accelerations,
-    interval by interval: alpha, dalpha at every node, to round-off."""
+    """w = S u + B x0 (and the plan's states, unpack) against the exact integration of
+    piecewise-constant accelerations, interval by interval: alpha, dalpha at every node, to
+    round-off."""
     from test_track import config
 
     from agile_wrist.model import Model
     from agile_wrist.optimal import Method, TrackingNlp
+    from agile_wrist.optimal.tracking import U_SCALE
 
     cfg = config(duration=0.5, tracking={"horizon": 6, "interval": 0.02})
     nlp = TrackingNlp(
@@ -65,11 +67,19 @@ def test_s_is_the_double_integrator_step_by_step():
     rng = np.random.default_rng(5)
     x0, u = rng.normal(size=6), rng.normal(size=18)
     w = nlp._s_matrix @ u + nlp._b_matrix @ x0
-    nlp._x0 = x0
-    alpha, dalpha, _ = nlp.unpack(u)
+    h, acc = 0.02, U_SCALE * u.reshape(-1, 3)
+    alpha, dalpha = [x0[:3]], [x0[3:]]
+    for a in acc:  # interval by interval
+        alpha.append(alpha[-1] + dalpha[-1] * h + 0.5 * a * h**2)
+        dalpha.append(dalpha[-1] + a * h)
+    alpha, dalpha = np.array(alpha), np.array(dalpha)
     na = 3 * 7
     assert np.abs(w[:na] - alpha.ravel()).max() <= 1e-14
     assert np.abs(w[na : 2 * na] - dalpha.ravel()).max() <= 1e-14  # V_SCALE = 1
+    nlp._x0 = x0
+    plan = nlp.unpack(u)
+    for got, want in zip(plan, (alpha, dalpha, acc), strict=True):
+        assert np.abs(got - want).max() <= 1e-14
 
 
 def _step_case(rng, nu, nq, extent, scale):
