@@ -436,9 +436,7 @@ def bench_tracking(args) -> None:
             np.degrees(result.pointing_error),
             j["status"],
         )
-    try:
-        import do_mpc  # noqa: F401
-    except ImportError:
+    if importlib.util.find_spec("do_mpc") is None:
         print("(no do-mpc rows: pip install do-mpc)")
         return
     for label, ipopt in (
@@ -461,9 +459,11 @@ def _do_mpc_tracking(config, ipopt: dict):
 
     import casadi as ca
 
-    with warnings.catch_warnings():
+    with warnings.catch_warnings():  # its optional features', not ours
         warnings.simplefilter("ignore")
         import do_mpc
+    # do-mpc calls numpy on CasADi values (CasADi's legacy behaviour, which it keeps)
+    warnings.filterwarnings("ignore", category=FutureWarning, module="casadi")
     from agile_wrist.model import angle_between, euler_from_matrix
     from agile_wrist.motion import PiecewiseQuadratic
     from agile_wrist.optimal import TargetPath, backed_off, resolve_targets
