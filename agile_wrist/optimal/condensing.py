@@ -8,13 +8,14 @@ with S the exact integration of piecewise-constant accelerations (per axis i, in
 node k > j: d alpha_k / d u_j = c_a (k - j - 1/2), d vel_k / d u_j = c_v, with
 c_a = U h^2 and c_v = U h / V, U and V the transcription's scales). CasADi's generic sparse
 products spent 46 % of a re-plan here (1.7 million instructions an iteration at horizon 20,
-measured with callgrind); the loops below use S's structure: a row of Jw, Gw or of
-2 Jw' Jw times S touches only the intervals before its node, and S' Y is two suffix sums per
-axis. StepKernel then regularises H, solves for the QP's unconstrained minimiser by a dense
-Cholesky factorisation and, where that breaks a limit, writes the QP in the least-distance
-form DAQP solves, so that DAQP does not factor H and form H^-1/2 G' itself. Each kernel is a
-CasADi external (`function`) whose C (`source`) goes into the re-plan's generated code
-(sources_for), so the compiled tracker and `codegen --tracker` run the same loops.
+measured with callgrind); the loops below use S's structure: a row of Gw times S touches
+only the intervals before its node, and S' times a vector (or Hw, row by row) is suffix sums
+over the nodes, per axis. StepKernel then regularises H, solves for the QP's unconstrained
+minimiser by a dense Cholesky factorisation and, where that breaks a limit, writes the QP in
+the least-distance form DAQP solves, so that DAQP does not factor H and form H^-1/2 G'
+itself. Each kernel is a CasADi external (`function`) whose C (`source`) goes into the
+re-plan's generated code (sources_for), so the compiled tracker and `codegen --tracker` run
+the same loops.
 """
 
 from __future__ import annotations
@@ -188,26 +189,30 @@ class CondensingKernel(_Kernel):
         hr, hc = hw.get_triplet()
         for k, (a, b) in enumerate(zip(hr, hc, strict=True)):
             hw_index[(a, b)] = k
+        # on the upper triangle only: Hw is symmetric to the bit ((2 x) y = (2 y) x, the rows
+        # in the same order), its lower triangle copied (mirror_src -> mirror_dst)
         pair_x, pair_y, pair_dst = [], [], []
         starts = np.flatnonzero(np.r_[True, jr[1:] != jr[:-1]])
         for s, e in zip(starts, np.r_[starts[1:], jr.size], strict=True):
             for p in range(s, e):
                 for q in range(s, e):
-                    pair_x.append(jnz[p])
-                    pair_y.append(jnz[q])
-                    pair_dst.append(hw_index[(jc[p], jc[q])])
-        hr_s, hc_s, hnz = _rows_of(hw)
+                    if jc[p] <= jc[q]:
+                        pair_x.append(jnz[p])
+                        pair_y.append(jnz[q])
+                        pair_dst.append(hw_index[(jc[p], jc[q])])
+        lower = [(k, hw_index[(b, a)]) for (a, b), k in hw_index.items() if a > b]
         gr, gc, gnz = _rows_of(gw)
         jw_triplet = jw.get_triplet()
         return {
             "pair_x": pair_x,
             "pair_y": pair_y,
             "pair_dst": pair_dst,
+            "mirror_dst": [k for k, _ in lower],
+            "mirror_src": [k for _, k in lower],
+            "hw_colind": list(hw.colind()),
+            "hw_rows": list(hw.row()),
             "jw_col": list(np.asarray(jw_triplet[1])),
             "jw_row": list(np.asarray(jw_triplet[0])),
-            "hw_row": list(hr_s),
-            "hw_col": list(hc_s),
-            "hw_nz": list(hnz),
             "gw_row": list(gr),
             "gw_col": list(gc),
             "gw_nz": list(gnz),
@@ -289,8 +294,8 @@ static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* ou
         lay, name = self.layout, self.name
         na, nv, nu = lay.sizes
         nlim = self.gw_sp.size1()
-        t = self._tables
-        sz_w = self.hw_sp.nnz() + (na + nv + nu) * (nu + 1)  # Hw, Y, 2 Jw' r
+        t, nw = self._tables, na + nv + nu
+        sz_w = self.hw_sp.nnz() + nw * (nu + 4)  # Hw, Y, 2 Jw' r, the suffix sums
         return f"""
 /* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
 {_PRELUDE}
@@ -301,18 +306,39 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
                                 casadi_real* w, int mem) {{
   const casadi_real *jw = arg[0], *r = arg[1], *gw = arg[2];
   casadi_real *h = res[0], *g = res[1], *gu = res[2];
-  casadi_real *hw = w, *y = w + {self.hw_sp.nnz()}, *gw2 = y + {(na + nv + nu) * nu};
-  casadi_int p, q;
+  casadi_real *hw = w, *y = w + {self.hw_sp.nnz()}, *gw2 = y + {nw * nu};
+  casadi_real *sa = gw2 + {nw}, *sb = sa + {nw}, *sv = sb + {nw}, *o, cj;
+  casadi_int p, q, i, j, c, el;
+  const int *col = {name}_hw_colind, *row = {name}_hw_rows;
   (void) iw; (void) mem;
-  /* Hw = 2 Jw' Jw on its pattern */
+  /* Hw = 2 Jw' Jw on its pattern: the upper triangle, then the lower copied */
   memset(hw, 0, sizeof(casadi_real) * {self.hw_sp.nnz()});
   for (p = 0; p < {len(t["pair_x"])}; ++p)
     hw[{name}_pair_dst[p]] += 2 * jw[{name}_pair_x[p]] * jw[{name}_pair_y[p]];
-  /* Y = Hw S ({na + nv + nu} x {nu}, column-major), row by row of Hw */
-  memset(y, 0, sizeof(casadi_real) * {(na + nv + nu) * nu});
-  for (p = 0; p < {self.hw_sp.nnz()}; ++p)
-    {name}_add_s_row(y, {na + nv + nu}, {name}_hw_row[p], {name}_hw_col[p],
-                     hw[{name}_hw_nz[p]]);
+  for (p = 0; p < {len(t["mirror_dst"])}; ++p)
+    hw[{name}_mirror_dst[p]] = hw[{name}_mirror_src[p]];
+  /* Y = Hw S ({nw} x {nu}, column-major) as Y' = S' Hw row by row (Hw's row b is its column
+     b): per axis i, with the suffix sums over the nodes k > j of Hw's alpha rows (sa), k
+     times them (sb) and its vel rows (sv), Y'[3 j + i] = c_a (sb - (j + 1/2) sa) + c_v sv
+     + Hw's acc row 3 j + i: contiguous rows, every entry written */
+  for (i = 0; i < 3; ++i) {{
+    memset(sa, 0, sizeof(casadi_real) * {3 * nw});
+    for (j = {lay.n - 1}; j >= 0; --j) {{
+      q = 3 * (j + 1) + i; /* alpha of node j + 1 */
+      for (el = col[q]; el < col[q + 1]; ++el) {{
+        sa[row[el]] += hw[el];
+        sb[row[el]] += (j + 1) * hw[el];
+      }}
+      q += {na}; /* its vel */
+      for (el = col[q]; el < col[q + 1]; ++el) sv[row[el]] += hw[el];
+      q = 3 * j + i;
+      o = y + {nw} * q;
+      cj = j + 0.5;
+      for (c = 0; c < {nw}; ++c)
+        o[c] = {lay.c_alpha!r} * (sb[c] - cj * sa[c]) + {lay.c_vel!r} * sv[c];
+      for (el = col[q + {na + nv}]; el < col[q + {na + nv + 1}]; ++el) o[row[el]] += hw[el];
+    }}
+  }}
   /* H = S' Y, column by column of Y (H is symmetric: its rows are S' Y's columns) */
   if (h) for (q = 0; q < {nu}; ++q) {name}_st_times(y + {na + nv + nu} * q, 1, h + q, {nu});
   /* g = S' (2 Jw' r) */
