@@ -484,27 +484,32 @@ def replan_function(
     name: str = "tracking_replan",
     kernels: bool = False,
 ) -> ca.Function:
-    """`name`(guess, p, limit) -> (u, status, iterations, f, violation): at most min(limit,
-    `iterations`) real-time iterations from the guess (see the module docstring), unrolled,
-    each skipped once the iterations have ended. status: 1 converged, 2 a QP failed, 0 the
-    iteration limit reached; f = |r|^2 and the l1 violation of the limits at the returned
-    iterate."""
+    """`name`(guess, p, limit, lam0) -> (u, status, iterations, f, violation, lam): at most
+    min(limit, `iterations`) real-time iterations from the guess (see the module docstring),
+    unrolled, each skipped once the iterations have ended. status: 1 converged, 2 a QP failed,
+    0 the iteration limit reached; f = |r|^2 and the l1 violation of the limits at the
+    returned iterate. lam0: multipliers of the limits whose nonzeros the first QP's DAQP
+    starts from as its working set (zeros: a cold start), say those of the re-plan before,
+    shifted to this horizon; lam: those of the last QP. In C they change where DAQP starts,
+    not the plan (each QP is strictly convex: one solution); on CasADi's virtual machine
+    they are ignored."""
     nu = problem.nu
     pc = _Pieces(problem, qpsol, kernels)
     step = _iteration(pc, nu, regularisation)
     guess, limit = ca.MX.sym("guess", nu), ca.MX.sym("limit")
-    state = [guess, ca.MX(0.0), ca.MX(RUNNING), ca.MX(0.0), ca.MX(np.nan), ca.MX.zeros(pc.lbq.size)]
+    lam0 = ca.MX.sym("lam0", pc.lbq.size)
+    state = [guess, ca.MX(0.0), ca.MX(RUNNING), ca.MX(0.0), ca.MX(np.nan), lam0]
     for _ in range(iterations):
         running = ca.logic_and(state[2] == RUNNING, state[3] < limit)
         state = list(step(running, *state, pc.p, limit))
-    u_out, _, status_out, count_out, _, _ = state
+    u_out, _, status_out, count_out, _, lam_out = state
     f_out, c_out = pc.values(pc.w_of(u_out), pc.p)
     return ca.Function(
         name,
-        [guess, pc.p, limit],
-        [u_out, status_out, count_out, f_out, pc.violation(c_out)],
-        ["guess", "p", "limit"],
-        ["u", "status", "iterations", "f", "violation"],
+        [guess, pc.p, limit, lam0],
+        [u_out, status_out, count_out, f_out, pc.violation(c_out), lam_out],
+        ["guess", "p", "limit", "lam0"],
+        ["u", "status", "iterations", "f", "violation", "lam"],
     )
 
 

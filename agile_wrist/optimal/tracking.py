@@ -69,6 +69,10 @@ class Transcription:
     n_dynamics: int
     torque_rows: np.ndarray  # (rows,) bool: the motor torque limits (boxes, envelopes)
     lifted: LiftedNodes | None = None
+    # (rows,) the node (or interval) each row holds at, and (rows,) what it is apart from
+    # that (its block, its row in the block, its point in the interval): row_shift()
+    row_nodes: np.ndarray | None = None
+    row_kinds: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -94,14 +98,35 @@ class LiftedNodes:
         return ca.vertcat(*[ca.vec(o) for o in self.outputs])
 
 
+def row_shift(kinds: np.ndarray, nodes: np.ndarray, steps: int) -> np.ndarray:
+    """For each row (its kind and node, Transcription.row_kinds and row_nodes), the index of
+    the row of the same kind `steps` nodes later (-1: none): where a horizon that starts
+    `steps` nodes later finds the counterpart of each of its rows in this one."""
+    rows = list(zip(np.asarray(kinds).tolist(), np.asarray(nodes).tolist(), strict=True))
+    index = {row: i for i, row in enumerate(rows)}
+    return np.array([index.get((kind, node + steps), -1) for kind, node in rows], int)
+
+
 class _Rows:
     """Constraint rows and their bounds, added block by block (the motor torque limits
-    marked: the rows that bind while the motors accelerate at their limits)."""
+    marked: the rows that bind while the motors accelerate at their limits), each row with
+    the node it holds at and its kind (row_shift)."""
 
     def __init__(self):
         self.g, self.lo, self.hi, self.torque = [], [], [], []
+        self.nodes, self.kinds = [], []
 
-    def add(self, expr, lo, hi, *, torque: bool = False) -> None:
+    def add(self, expr, lo, hi, *, torque: bool = False, nodes=None, points=None) -> None:
+        """expr's columns hold at `nodes` (default 0, 1, ...), at `points` in their interval
+        (default all 0)."""
+        rows, cols = expr.shape
+        nodes = np.arange(cols) if nodes is None else np.asarray(nodes, int)
+        points = np.zeros(cols) if points is None else np.asarray(points, float)
+        _, point_id = np.unique(points, return_inverse=True)
+        block = len(self.g)
+        self.nodes.append(np.repeat(nodes, rows))  # vec: column by column
+        kind = 4096 * block + 64 * np.tile(np.arange(rows), cols)  # block, row in it, point
+        self.kinds.append(kind + np.repeat(point_id, rows))
         expr = ca.vec(expr)
         self.g.append(expr)
         self.lo.append(np.full(expr.shape[0], lo))
@@ -113,27 +138,29 @@ def _limit_rows(rows: _Rows, limit_set: LimitSet, tau, state, pk, pth) -> None:
     """Every limit: torques at the check points, speeds, envelope at the intervals' ends, the
     singularity margin and serial measure, reach, tilt cone (node 0 is the given start)."""
     node_of = np.where(pth == 0, pk, pk + 1)  # the node whose speed goes with a torque
+    nodes = np.arange(1, state["w10"].shape[1])  # the limits held at nodes 1..n
     ends = np.flatnonzero((pth == 0) | (pth == 1))
     for i, motor in enumerate(limit_set.motors):
         if motor.torque is not None:
-            rows.add(motor.torque.scaled(tau[i, :]), -1, 1, torque=True)
+            rows.add(motor.torque.scaled(tau[i, :]), -1, 1, torque=True, nodes=pk, points=pth)
         if motor.speed is not None:  # node 0 is the given start state
-            rows.add(motor.speed.scaled(state["w10"][i, 1:]), -1, 1)
+            rows.add(motor.speed.scaled(state["w10"][i, 1:]), -1, 1, nodes=nodes)
         if motor.envelope is not None:
             w_at = state["w10"][i, list(node_of[ends])]
             for expr in motor.envelope.scaled(tau[i, list(ends)], w_at):
-                rows.add(expr, -np.inf, 1, torque=True)
+                rows.add(expr, -np.inf, 1, torque=True, nodes=pk[ends], points=pth[ends])
     if limit_set.margin is not None:
-        rows.add(state["margin"][:, 1:] - limit_set.margin.bound, 0, np.inf)
-        rows.add(state["serial"][:, 1:] - limit_set.margin.bound, 0, np.inf)
+        rows.add(state["margin"][:, 1:] - limit_set.margin.bound, 0, np.inf, nodes=nodes)
+        rows.add(state["serial"][:, 1:] - limit_set.margin.bound, 0, np.inf, nodes=nodes)
     if limit_set.margin is None:  # else implied: a leg stretched flat breaks the serial bound
-        rows.add(state["reach"][:, 1:], 0, np.inf)
+        rows.add(state["reach"][:, 1:], 0, np.inf, nodes=nodes)
     if limit_set.tilt is not None:
         rows.add(
             ca.mtimes(ca.DM(limit_set.tilt.axis).T, state["camera"][:, 1:])
             - math.cos(limit_set.tilt.half_angle),
             0,
             np.inf,
+            nodes=nodes,
         )
 
 
@@ -225,6 +252,8 @@ def transcribe(
         n_dynamics=n_dynamics,
         torque_rows=np.concatenate(rows.torque),
         lifted=lifted,
+        row_nodes=np.concatenate(rows.nodes),
+        row_kinds=np.concatenate(rows.kinds),
     )
 
 

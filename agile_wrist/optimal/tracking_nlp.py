@@ -18,7 +18,7 @@ from ..motion import PiecewiseQuadratic
 from .condensing import DoubleIntegrator
 from .nlp import NlpOutcome
 from .realtime import FAILED, RTI_STATUS, CondensedProblem, compile_replan, replan_function
-from .tracking import U_SCALE, V_SCALE, model_functions, transcribe
+from .tracking import U_SCALE, V_SCALE, model_functions, row_shift, transcribe
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,10 @@ class TrackingSolution:
     plan: PiecewiseQuadratic
     w: np.ndarray
     outcome: NlpOutcome
+    # multipliers of the limits (one per QP row): the real-time iteration's last QP's, or
+    # Ipopt's where they mark an active limit (else 0): where the next re-plan's first QP
+    # starts (TrackingNlp.solve's lam0)
+    multipliers: np.ndarray | None = None
 
     @property
     def success(self) -> bool:
@@ -53,6 +57,15 @@ class TrackingSolution:
     def after(self, earlier: TrackingSolution, *, iterations: bool = True) -> TrackingSolution:
         """This solve, continued from `earlier` (NlpOutcome.after)."""
         return replace(self, outcome=self.outcome.after(earlier.outcome, iterations=iterations))
+
+
+def _active(lam: np.ndarray) -> np.ndarray:
+    """Ipopt's multipliers of the limits with those of the inactive ones (an interior point
+    method's are small, never 0) set to 0: the active set DAQP can start from."""
+    lam = np.asarray(lam, float).copy()
+    scale = np.abs(lam).max(initial=0.0)
+    lam[~(np.abs(lam) > 1e-6 * scale)] = 0.0
+    return lam
 
 
 @dataclass(frozen=True)
@@ -96,6 +109,9 @@ class TrackingNlp:
         self._x0 = np.zeros(6)
         self._n_dynamics = tr.n_dynamics
         self.lbg, self.ubg = tr.lbg, tr.ubg
+        # the QP rows' kinds and nodes (the dynamics rows are condensed away)
+        self._row_keys = (tr.row_kinds[tr.n_dynamics :], tr.row_nodes[tr.n_dynamics :])
+        self._shifts: dict[int, np.ndarray] = {}
         self.method = method.name
         self._lam_g = None
         self._lam_x = None
@@ -167,6 +183,7 @@ class TrackingNlp:
         )
         self.replan_compiled = self.replan is not self.replan_graph
         self._replan = BufferedCall(self.replan)
+        self._cold = np.zeros(self._lbq.size)  # no working set: DAQP starts cold
 
     @property
     def _layout(self) -> DoubleIntegrator:
@@ -233,16 +250,39 @@ class TrackingNlp:
             ]
         )
 
+    def shifted_multipliers(self, lam: np.ndarray, steps: int) -> np.ndarray:
+        """A re-plan's QP multipliers `lam` moved to a horizon that starts `steps` nodes
+        later: each limit's from the same limit `steps` nodes on, 0 past the horizon's end.
+        The next re-plan's DAQP starts from their working set (solve's lam0)."""
+        if steps not in self._shifts:
+            self._shifts[steps] = row_shift(*self._row_keys, steps)
+        source = self._shifts[steps]
+        out = np.zeros(source.size)
+        found = source >= 0
+        out[found] = np.asarray(lam, float)[source[found]]
+        return out
+
     @property
     def n_qp_constraints(self) -> int:
         """The limits of a re-plan's QP (rows of G; the dynamics are condensed away)."""
         return int(self._lbq.size)
 
     def solve(
-        self, x0, targets, mids, guess, *, t0: float = 0.0, warm: bool = False, max_iter=None
+        self,
+        x0,
+        targets,
+        mids,
+        guess,
+        *,
+        t0: float = 0.0,
+        warm: bool = False,
+        max_iter=None,
+        lam0=None,
     ):
         """From state x0 (6), the target directions at the nodes (n+1, 3) and at the interval
-        midpoints (n, 3), warm-started from the solution vector `guess`."""
+        midpoints (n, 3), warm-started from the solution vector `guess`; with the real-time
+        iteration, its first QP from the multipliers lam0 (None: cold; the working set DAQP
+        starts from, not the plan: realtime.replan_function)."""
         start = time.perf_counter()
         self._x0 = np.asarray(x0, float).copy()  # the condensed states start here
         args = {
@@ -252,8 +292,10 @@ class TrackingNlp:
             "ubg": self.ubg,
         }
         if self.method == "rti":
-            w, code, iterations, f, violation = self._replan(
-                guess, args["p"], float(max_iter or self._max_iter)
+            if lam0 is None:
+                lam0 = self._cold
+            w, code, iterations, f, violation, lam = self._replan(
+                guess, args["p"], float(max_iter or self._max_iter), lam0
             )
             iterations = int(iterations)
             status = RTI_STATUS[int(code)]
@@ -270,8 +312,9 @@ class TrackingNlp:
             success = bool(stats.get("success", False))
             status = str(stats.get("return_status", ""))
             iterations, f = int(stats.get("iter_count", -1)), float(sol["f"])
+            lam = _active(self._lam_g[self._n_dynamics :])
         elapsed = time.perf_counter() - start
         alpha, dalpha, ddalpha = self.unpack(w)
         t = t0 + self.h * np.arange(self.n + 1)
         outcome = NlpOutcome(success, status, iterations, elapsed, 0.0, float(f))
-        return TrackingSolution(PiecewiseQuadratic(t, alpha, dalpha, ddalpha), w, outcome)
+        return TrackingSolution(PiecewiseQuadratic(t, alpha, dalpha, ddalpha), w, outcome, lam)

@@ -67,6 +67,11 @@ from .result import TrackResult
 # runs holds every limit) was measured worse: the broken tails piled up until one re-plan
 # needed Ipopt, 255 ms.
 CATCH_UP_ITERATIONS = 20
+# A catch-up within a deadline takes the iterations that fit at this many times the
+# re-plan's own time per iteration: a catch-up's iterations bind limits and cost more than
+# the re-plan's average (at 1 kHz, 1 iteration, nodes 10 ms apart: 2-iteration re-plans of
+# 0.95-1.04 ms, three misses a run, where a margin of 1 let them start).
+CATCH_UP_MARGIN = 1.5
 MAX_REPLANS = 100_000  # about 10 minutes of re-planning at the bench's pace
 
 
@@ -172,6 +177,7 @@ class Planner:
         )
         self.nlp = TrackingNlp(model, nlp_task, limits, n, h, method=rti)
         self.catch_ups = self.rescues = self.dropped = 0
+        self._lam = None  # (its start, the last re-plan's QP multipliers): where the next starts
 
     def _targets(self, t_now: float, t_start: float):
         """The target directions at the nodes and midpoints of a horizon from t_start, as
@@ -189,7 +195,23 @@ class Planner:
         v = np.gradient(alpha, self.h, axis=0)
         guess = self.first.pack(alpha, v, np.diff(v, axis=0) / self.h)
         sol = self.first.solve(x0, *self._targets(0.0, 0.0), guess, t0=0.0)
+        self._lam = (0.0, sol.multipliers)
+        # the compiled re-plan run once on this horizon, its result dropped, as a controller
+        # runs its code once before it goes live: the first call of it pays for page faults
+        # and its work arrays' first touch (measured 0.2 ms on the example's 0.44 ms re-plan)
+        if np.all(np.isfinite(sol.w)):
+            targets = self._targets(0.0, 0.0)
+            self.nlp.solve(x0, *targets, _shift(self.nlp, sol.plan, 0.0), lam0=sol.multipliers)
         return self._record(0.0, x0, sol)
+
+    def warm_multipliers(self, t_start: float):
+        """The multipliers of the newest plan's limits (the last re-plan's QP, or the start-up
+        solve's active limits) moved to a horizon from t_start: where its DAQP starts, not
+        its plan (None: cold)."""
+        if self._lam is None:
+            return None
+        t_last, lam = self._lam
+        return self.nlp.shifted_multipliers(lam, round((t_start - t_last) / self.h))
 
     def replan_inputs(self, t_now: float, x0, t_start: float, latest):
         """(guess, p) of the compiled re-plan for a horizon from (t_start, x0), measured at
@@ -210,13 +232,15 @@ class Planner:
         nlp = self.nlp
         targets, mids = self._targets(t_now, t_start)
         guess = _shift(nlp, latest, t_start)
-        sol = nlp.solve(x0, targets, mids, guess, t0=t_start)
+        sol = nlp.solve(x0, targets, mids, guess, t0=t_start, lam0=self.warm_multipliers(t_start))
         limit = CATCH_UP_ITERATIONS
-        if budget is not None:  # the iterations that fit before the deadline
-            per_iteration = sol.solve_time_s / max(sol.iterations, 1)
+        if budget is not None:  # the iterations that fit before the deadline, with a margin
+            per_iteration = CATCH_UP_MARGIN * sol.solve_time_s / max(sol.iterations, 1)
             limit = min(limit, int((budget - sol.solve_time_s) / max(per_iteration, 1e-9)))
         if not sol.success and sol.status != "QP failed" and limit >= 1:
-            more = nlp.solve(x0, targets, mids, sol.w, t0=t_start, max_iter=limit)
+            more = nlp.solve(
+                x0, targets, mids, sol.w, t0=t_start, max_iter=limit, lam0=sol.multipliers
+            )
             sol = more.after(sol)
             self.catch_ups += 1
         if not sol.success and fallback:  # the real-time iteration lost its way: Ipopt
@@ -225,6 +249,8 @@ class Planner:
             sol = rescue.after(sol, iterations=False)
         elif not sol.success:
             self.dropped += 1
+        if sol.multipliers is not None and np.all(np.isfinite(sol.multipliers)):
+            self._lam = (t_start, sol.multipliers)
         return self._record(t_now, x0, sol)
 
     @staticmethod

@@ -51,14 +51,16 @@ class ReplanInputs:
     guess: np.ndarray
     p: np.ndarray
     limit: int
+    lam0: np.ndarray
     plan: np.ndarray
 
 
 def first_replan_inputs(config: Config, planner: Planner) -> ReplanInputs:
     """The inputs of a tracking run's first re-plan, as `track` computes them with latency
     interval on the nominal plant: the start-up plan solved to convergence (Ipopt), then the
-    re-plan for t = h from the state that plan reaches there, warm-started from it shifted;
-    and the plan the compiled re-plan returns."""
+    re-plan for t = h from the state that plan reaches there, warm-started from it shifted
+    (its DAQP from the start-up solve's active limits); and the plan the compiled re-plan
+    returns."""
     task, tr = config.task, config.tracking
     h = tr.interval
     alpha0 = euler_from_matrix(resolve_targets(task)[0].orientation)
@@ -70,8 +72,10 @@ def first_replan_inputs(config: Config, planner: Planner) -> ReplanInputs:
         )
     _, a1, v1, _ = start.plan.at_times([h])
     guess, p = planner.replan_inputs(0.0, np.concatenate([a1[0], v1[0]]), h, start.plan)
-    plan = np.asarray(planner.nlp.replan(guess, p, float(tr.max_iterations))[0], float).ravel()
-    return ReplanInputs(guess, p, tr.max_iterations, plan)
+    lam0 = planner.warm_multipliers(h)  # the start-up solve's active limits
+    plan = np.asarray(planner.nlp.replan(guess, p, float(tr.max_iterations), lam0)[0], float)
+    plan = plan.ravel()
+    return ReplanInputs(guess, p, tr.max_iterations, lam0, plan)
 
 
 def _tracker(config: Config, model: Model) -> CodegenResult:
@@ -126,8 +130,10 @@ def _inputs_header(f, tr, inputs: ReplanInputs) -> str:
         f"#define TRACKING_SZ_IW {f.sz_iw()}\n#define TRACKING_SZ_W {f.sz_w()}\n"
         f"#define TRACKING_NU {inputs.guess.size}\n#define TRACKING_HORIZON {tr.horizon}\n"
         f"#define TRACKING_MAX_ITERATIONS {inputs.limit}\n"
+        f"#define TRACKING_NQ {inputs.lam0.size}\n"
         + _array("TRACKING_GUESS", inputs.guess)
         + _array("TRACKING_P", inputs.p)
+        + _array("TRACKING_LAM0", inputs.lam0)
         + "#endif\n"
     )
 

@@ -1,6 +1,6 @@
 /* agile-wrist: a driver of the generated re-plan, tracking_replan(). It runs the re-plan
- * recorded in tracking_inputs.h (the state, the target samples and the previous plan shifted,
- * taken from the Python tracker) a number of times and prints the plan and its timings.
+ * recorded in tracking_inputs.h (the state, the target samples, the previous plan shifted and
+ * the multipliers DAQP starts from, taken from the Python tracker) a number of times and prints the plan and its timings.
  *
  *   cc -O3 -I<casadi>/include tracker_driver.c tracking_replan.c <casadi>/libdaqpstat.a -lm
  *   ./a.out [runs]        timings: p50, p95 and max in microseconds
@@ -23,6 +23,7 @@ static casadi_real* res[TRACKING_SZ_RES];
 static casadi_int iw[TRACKING_SZ_IW > 0 ? TRACKING_SZ_IW : 1];
 static casadi_real w[TRACKING_SZ_W > 0 ? TRACKING_SZ_W : 1];
 static casadi_real u_out[TRACKING_NU], status_out, iterations_out, f_out, violation_out;
+static casadi_real lam_out[TRACKING_NQ];
 
 static double now_us(void) {
   struct timespec ts;
@@ -40,11 +41,13 @@ static int replan(int mem) {
   arg[0] = TRACKING_GUESS;
   arg[1] = TRACKING_P;
   arg[2] = &limit;
+  arg[3] = TRACKING_LAM0;
   res[0] = u_out;
   res[1] = &status_out;
   res[2] = &iterations_out;
   res[3] = &f_out;
   res[4] = &violation_out;
+  res[5] = lam_out;
   return tracking_replan(arg, res, iw, w, mem);
 }
 

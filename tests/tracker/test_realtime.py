@@ -59,15 +59,12 @@ def test_the_compiled_replan_is_the_graph_on_the_virtual_machine(example):
     compiled, vm = _rti(example, True), _rti(example, False)
     assert compiled.replan_compiled and not vm.replan_compiled
     inputs = codegen.first_replan_inputs(example, Planner(example, Model(example.robot)))
-    u_c, status_c, its_c, f_c, viol_c = (
-        np.ravel(x) for x in compiled._replan(inputs.guess, inputs.p, 3.0)
+    args = (inputs.guess, inputs.p, 3.0, inputs.lam0)
+    u_c, status_c, its_c, f_c, viol_c, _ = (np.ravel(x) for x in compiled._replan(*args))
+    u_g, status_g, its_g, f_g, viol_g, _ = (
+        np.asarray(x, float).ravel() for x in compiled.replan_graph(*args)
     )
-    u_g, status_g, its_g, f_g, viol_g = (
-        np.asarray(x, float).ravel() for x in compiled.replan_graph(inputs.guess, inputs.p, 3.0)
-    )
-    u_v, status_v, its_v, f_v, viol_v = (
-        np.asarray(x, float).ravel() for x in vm.replan(inputs.guess, inputs.p, 3.0)
-    )
+    u_v, status_v, its_v, f_v, viol_v, _ = (np.asarray(x, float).ravel() for x in vm.replan(*args))
     scale = np.abs(u_g).max()
     assert status_c == status_g == status_v and its_c == its_g == its_v == 3
     for u_other, f_other in ((u_g, f_g), (u_v, f_v)):
@@ -92,8 +89,8 @@ def test_the_native_build_of_the_replan_gives_the_portable_numbers(example):
     portable = compile_replan(nlp.replan_graph, native=False)
     native = compile_replan(nlp.replan_graph)
     for limit in (1.0, 3.0):
-        a = [np.asarray(x) for x in portable(inputs.guess, inputs.p, limit)]
-        b = [np.asarray(x) for x in native(inputs.guess, inputs.p, limit)]
+        a = [np.asarray(x) for x in portable(inputs.guess, inputs.p, limit, inputs.lam0)]
+        b = [np.asarray(x) for x in native(inputs.guess, inputs.p, limit, inputs.lam0)]
         assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert np.array_equal(np.ravel(b[0]), inputs.plan)  # the tracker runs the native build
 
@@ -368,3 +365,69 @@ def test_the_lifted_linearisation_is_the_plain_one(example):
                 for a, b in zip(plain, other, strict=True):
                     a, b = np.asarray(a, float), np.asarray(b, float)
                     assert np.abs(a - b).max() <= 1e-12 * max(np.abs(a).max(), 1e-300), name
+
+
+def test_shifted_multipliers_follow_each_limit_to_its_node(example):
+    """row_shift maps each limit of a horizon that starts one node later to the same limit
+    at the same instant of the earlier horizon: on one trajectory of n + 2 nodes, the two
+    horizons' limit values agree row for row, and only the rows of the later horizon's last
+    interval and node have no counterpart."""
+    import casadi as ca
+
+    from agile_wrist.optimal.tracking import row_shift, transcribe
+
+    limits, task = backed_off(example.limits, example.task, example.solver.backoff_for(exact=False))
+    model = Model(example.robot)
+    node, point = model.node_function(task.camera_axis), model.pointing_function(task.camera_axis)
+    n, h = 6, 0.01
+    tr = transcribe(node, point, task, limits, n, h)
+    k = tr.n_dynamics
+    g = ca.Function("g", [tr.w, tr.p], [tr.constraints[k:]])
+    rng = np.random.default_rng(5)
+    alpha = rng.normal(scale=0.2, size=(3, n + 2))
+    vel = rng.normal(scale=0.5, size=(3, n + 2))
+    acc = rng.normal(scale=0.5, size=(3, n + 1))
+    p = np.zeros(tr.p.shape[0])
+
+    def values(first):
+        nodes, steps = slice(first, first + n + 1), slice(first, first + n)
+        w = np.concatenate(
+            [alpha[:, nodes].T.ravel(), vel[:, nodes].T.ravel(), acc[:, steps].T.ravel()]
+        )
+        return np.asarray(g(w, p), float).ravel()
+
+    early, late = values(0), values(1)
+    kinds, nodes = tr.row_kinds[k:], tr.row_nodes[k:]
+    source = row_shift(kinds, nodes, 1)
+    found = source >= 0
+    assert np.array_equal(late[found], early[source[found]])
+    last = {kind: nodes[kinds == kind].max() for kind in np.unique(kinds)}
+    at_end = np.array([node == last[kind] for kind, node in zip(kinds, nodes, strict=True)])
+    assert np.array_equal(~found, at_end)  # only the last interval's and node's rows
+    assert np.array_equal(row_shift(kinds, nodes, 0), np.arange(kinds.size))
+
+
+def test_a_replan_warm_started_from_the_last_working_set_gives_the_cold_plan(example):
+    """The re-plan's DAQP starts from the working set of the multipliers it is given (the
+    start-up solve's active limits for the first re-plan, then each re-plan's last QP's,
+    moved on by the nodes the horizon moved): a different start, the same plan (each QP is
+    strictly convex), to 1e-9 of its size, on the example's first two re-plans, which bind
+    torque limits; the multipliers out are nonzero on the same limits either way."""
+    planner = Planner(example, Model(example.robot))
+    inputs = codegen.first_replan_inputs(example, planner)
+    nlp = planner.nlp
+    assert np.count_nonzero(inputs.lam0) > 0  # the start-up solve's active limits
+    cold = np.zeros_like(inputs.lam0)
+    runs = {}
+    for name, lam0 in (("cold", cold), ("warm", inputs.lam0)):
+        runs[name] = [np.ravel(x) for x in nlp._replan(inputs.guess, inputs.p, 3.0, lam0)]
+    (u_c, *rest_c, lam_c), (u_w, *rest_w, lam_w) = runs["cold"], runs["warm"]
+    assert np.array_equal(u_w, inputs.plan)  # what codegen records is the warm start
+    assert np.abs(u_c - u_w).max() <= 1e-9 * np.abs(u_c).max()
+    assert rest_c[:2] == rest_w[:2]  # status, iterations
+    assert np.count_nonzero(lam_c) > 0
+    assert np.array_equal(lam_c != 0, lam_w != 0)
+    # the next re-plan, one interval on, from the first one's multipliers moved on
+    shifted = nlp.shifted_multipliers(lam_w, 1)
+    assert np.count_nonzero(shifted) > 0
+    assert np.array_equal(nlp.shifted_multipliers(lam_w, 0), lam_w)
