@@ -541,3 +541,42 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         u = flip @ np.linalg.cholesky(flip @ hr @ flip) @ flip  # upper: hr = U U'
         d = -np.linalg.solve(hr, g)
         return d, a @ d, u
+
+class TimesKernel(_Kernel):
+    """(A, x) -> A x for a dense A of `rows` x `cols`, column by column of A (axpys over
+    contiguous memory, which the compiler vectorises). CasADi's generated product runs along
+    A's rows with a stride of a column and stores the sum at every step: G d at the bench's
+    260 x 60 took 8 % of a re-plan that binds no limit."""
+
+    def __init__(self, rows: int, cols: int):
+        self.rows, self.cols = rows, cols
+        self.name = f"tracking_times_{rows}_{cols}"
+
+    @cached_property
+    def source(self) -> str:
+        name, rows, cols = self.name, self.rows, self.cols
+        return f"""
+/* agile-wrist: a dense matrix times a vector (optimal/condensing.py) */
+{_PRELUDE}
+static const casadi_int {name}_sp_a[3] = {{{rows}, {cols}, 1}};
+static const casadi_int {name}_sp_x[3] = {{{cols}, 1, 1}};
+static const casadi_int {name}_sp_y[3] = {{{rows}, 1, 1}};
+
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  const casadi_real *a = arg[0], *x = arg[1];
+  casadi_real *y = res[0], c;
+  casadi_int i, j;
+  (void) iw; (void) w; (void) mem;
+  if (!y) return 0;
+  for (i = 0; i < {rows}; ++i) y[i] = 0;
+  if (!a || !x) return 0; /* a structural zero */
+  for (j = 0; j < {cols}; ++j) {{
+    c = x[j];
+    for (i = 0; i < {rows}; ++i) y[i] += a[i + {rows} * j] * c;
+  }}
+  return 0;
+}}
+
+{_external_api(name, ["a", "x"], ["y"], 0)}
+"""

@@ -15,7 +15,8 @@ once the target is acquired; else DAQP on the motor torque rows alone (the rows 
 while the motors accelerate at their limits), whose solution is the QP's where it keeps the
 other rows; else DAQP on every row. Each is exact: a minimiser over a larger set that lies in
 the smaller one is the minimiser over the smaller. In C, DAQP starts from the working set of
-the QP before (the iteration before, or the torque rows' QP).
+the QP before (the iteration before, or the torque rows' QP; for a re-plan's first QP, the
+multipliers it is given, lam0: the re-plan before's, moved on by the tracker).
 
 Compiled (`kernels`), the condensing and the unconstrained step are C loops on the double
 integrator's structure (optimal.condensing), and DAQP is given the QP in z = U' d (H + mu I =
@@ -40,7 +41,7 @@ import casadi as ca
 import numpy as np
 
 from ..model import C_FLAGS, CompilerUnavailable, build, generate_c, native_flags
-from .condensing import CondensingKernel, DoubleIntegrator, StepKernel, sources_for
+from .condensing import CondensingKernel, DoubleIntegrator, StepKernel, TimesKernel, sources_for
 
 STEP_TOL = 1e-6  # converged below this step (scaled accelerations)
 QP_TOL = 1e-6  # a QP step breaking its own linear constraints by more than this failed
@@ -231,6 +232,12 @@ class _Pieces:
             self.others = np.flatnonzero(~first)
             self.qp_others = _dense_qp("tracking_qp_others", qpsol, pr.nu, self.others.size)
 
+    def times(self, a, x):
+        """a x for a dense a: by TimesKernel with the kernels, else CasADi's product."""
+        if self.step is None:
+            return ca.mtimes(a, x)
+        return TimesKernel(*a.shape).function(a, x)
+
     def w_of(self, u):
         return ca.mtimes(self.s, u) + ca.mtimes(self.b, self.p[:6])
 
@@ -333,7 +340,7 @@ def _rows_then_all(pc: _Pieces, nu: int, nq: int, rows, qp_rows, full, name: str
     lam_r[rows] = part[1]
     others = np.setdiff1d(np.arange(nq), rows)
     keeps = ca.logic_and(
-        _inside(pc, ca.mtimes(a_, x_r), lo_, hi_, others), ca.sum1(ca.fabs(x_r)) < np.inf
+        _inside(pc, pc.times(a_, x_r), lo_, hi_, others), ca.sum1(ca.fabs(x_r)) < np.inf
     )
     extra = [ca.MX.sym("x_r", nu), ca.MX.sym("lam_r", nq)]
     reduced = ca.Function(f"tracking_qp_{name}_kept", inputs + extra, extra)
@@ -364,12 +371,12 @@ def _qp_routes(pc: _Pieces, nu: int, nq: int) -> list[ca.Function]:
     ]
 
 
-def _in_d(route: ca.Function, nu: int, nq: int) -> ca.Function:
+def _in_d(pc: _Pieces, route: ca.Function, nu: int, nq: int) -> ca.Function:
     """route(h, g, a, lba, uba, free, lam0) -> (z, lam) of the QP in z = U' d (StepKernel) as
     (..., W) -> (W z, lam), W = U^-T: the step and its multipliers, the same for both forms."""
     inputs, back = _qp_inputs(nu, nq), ca.MX.sym("back", nu, nu)
     z, lam = route(*inputs)
-    return ca.Function(route.name() + "_in_d", [*inputs, back], [ca.mtimes(back, z), lam])
+    return ca.Function(route.name() + "_in_d", [*inputs, back], [pc.times(back, z), lam])
 
 
 def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
@@ -392,7 +399,7 @@ def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
         extra, wrap = [], lambda route: route
     else:
         free, g_free, needs_qp, back = free_step
-        extra, wrap = [back], lambda route: _in_d(route, nu, nq)
+        extra, wrap = [back], lambda route: _in_d(pc, route, nu, nq)
     *routes, last = _qp_routes(pc, nu, nq)
     inputs = _qp_inputs(nu, nq)
     unconstrained = ca.Function(
@@ -414,6 +421,14 @@ def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
     return d, lam
 
 
+def _times_or(pc: _Pieces, nu: int, nq: int) -> ca.Function:
+    """(flag, A, x, y) -> A x where flag, else y; A x skipped (Switch) where not."""
+    a, x, y = ca.MX.sym("a", nq, nu), ca.MX.sym("x", nu), ca.MX.sym("y", nq)
+    given = ca.Function("tracking_given", [a, x, y], [y])
+    times = ca.Function("tracking_times", [a, x, y], [pc.times(a, x)])
+    return ca.Function.if_else("tracking_times_or", times, given)
+
+
 def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     """One real-time iteration, skipped (Switch) unless `running`: (running, u, rho, status,
     count, f, lam, p, limit) -> (u, rho, status, count, f, lam), lam the QP's multipliers
@@ -432,11 +447,15 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
         )
         free_step = (free, g_free, needs_qp, back)
         d, lam = _qp_step(pc, ca.DM.eye(nu), grad_z, lba, uba, gc_z, lam_in, free_step)
+        # G d: the kernel's where the step is the unconstrained one (G times a dense vector
+        # in CasADi's code was 8 % of a re-plan that binds no limit), else formed
+        g_d = _times_or(pc, nu, gc.shape[0])(needs_qp, gc, d, g_free)
     else:  # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
         hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
         d, lam = _qp_step(pc, hess, grad, lba, uba, gc, lam_in)
+        g_d = ca.mtimes(gc, d)
     viol = pc.violation(c)
-    lin_viol = pc.violation(ca.mtimes(gc, d) + c)  # of the linearised constraints
+    lin_viol = pc.violation(g_d + c)  # of the linearised constraints
     step_ok = ca.logic_and(
         ca.sum1(ca.fabs(d)) + ca.sum1(ca.fabs(lam)) < np.inf,  # finite (NaN compares false)
         lin_viol <= QP_TOL,

@@ -11,6 +11,7 @@ from agile_wrist.optimal.condensing import (
     CondensingKernel,
     DoubleIntegrator,
     StepKernel,
+    TimesKernel,
     sources_for,
 )
 
@@ -137,3 +138,24 @@ def test_the_step_kernel_marks_a_matrix_without_a_factor():
     assert np.isnan(d).all() and np.isnan(gd).all() and qp.item() == 0.0
     with pytest.raises(ValueError, match="extent"):
         StepKernel(nu, nq, [1, 2])
+
+
+@pytest.mark.parametrize(("rows", "cols"), [(260, 60), (7, 3)])
+def test_the_times_kernel_is_the_product_summed_column_by_column(rows, cols):
+    """TimesKernel: A x, each entry the sum over A's columns in order (as the step kernel's
+    G d): equal to the bit to that sum written out, within 1e-15 of numpy's; a structural
+    zero in (CasADi passes no pointer) gives zeros; a NaN in x reaches its rows."""
+    rng = np.random.default_rng(rows)
+    a, x = rng.normal(size=(rows, cols)), rng.normal(size=cols)
+    kernel = TimesKernel(rows, cols).function
+    y = np.asarray(kernel(a, x), float).ravel()
+    ordered = np.zeros(rows)
+    for j in range(cols):
+        ordered += a[:, j] * x[j]
+    assert np.array_equal(y, ordered)
+    assert np.abs(y - a @ x).max() <= 1e-15 * np.abs(a).sum(axis=1).max() * np.abs(x).max()
+    xs = ca.MX.sym("x", cols)
+    zero = ca.Function("z", [xs], [kernel(ca.DM.zeros(rows, cols), xs)])
+    assert np.array_equal(np.asarray(zero(x), float).ravel(), np.zeros(rows))
+    x[1] = np.nan
+    assert np.isnan(np.asarray(kernel(a, x), float)).all()

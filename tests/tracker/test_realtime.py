@@ -246,7 +246,11 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
     lbq, ubq = -bound.copy(), bound.copy()
     lbq[::4], ubq[1::5] = -np.inf, np.inf
     qp = _dense_qp("q", "daqp", nu, nq)
-    pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None})
+    pieces = type(
+        "Pieces",
+        (),
+        {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None, "times": staticmethod(ca.mtimes)},
+    )
     if split:
         pieces.first, pieces.qp_first = np.flatnonzero(first), _dense_qp("q1", "daqp", nu, 12)
         pieces.others = np.flatnonzero(~first)
@@ -293,7 +297,11 @@ def test_a_warm_started_qp_in_c_is_the_cold_one():
     lbq, ubq = -0.05 * np.ones(nq), 0.05 * np.ones(nq)
     lbq[::4], ubq[1::5] = -np.inf, np.inf
     qp = _dense_qp("q", "daqp", nu, nq)
-    pieces = type("Pieces", (), {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None})
+    pieces = type(
+        "Pieces",
+        (),
+        {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None, "times": staticmethod(ca.mtimes)},
+    )
     h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
     c, a, lam0 = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu), ca.MX.sym("lam0", nq)
     d, lam = _qp_step(pieces, h, g, ca.DM(lbq) - c, ca.DM(ubq) - c, a, lam0=lam0)
