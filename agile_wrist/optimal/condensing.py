@@ -426,33 +426,38 @@ class StepKernel(_Kernel):
 static const int {name}_perm[{nq}] = {_ints(perm)};
 static const int {name}_count[{nu}] = {_ints(count)};
 
-/* U' x = b in place (U upper, row major): x overwrites b, column by column of U' */
-static void {name}_lower_solve(const casadi_real* restrict u, casadi_real* restrict b,
-                               casadi_int from) {{
+/* U' x = b in place (U upper, row major; rd: the reciprocals of its diagonal, so that no
+   division sits in the chain from one row to the next): x overwrites b, column by column */
+static void {name}_lower_solve(const casadi_real* restrict u, const casadi_real* restrict rd,
+                               casadi_real* restrict b, casadi_int from) {{
   casadi_int i, k;
   casadi_real piv;
   for (i = from; i < {nu}; ++i) {{
-    piv = b[i] / u[i * {nu} + i];
+    piv = b[i] * rd[i];
     b[i] = piv;
     for (k = i + 1; k < {nu}; ++k) b[k] -= u[i * {nu} + k] * piv;
   }}
 }}
 
 /* H + mu I = U U', U upper triangular, row major (u[i * nu + k], k >= i); 0 where a pivot
-   is not positive */
-static int {name}_factor(const casadi_real* h, casadi_real mu, casadi_real* u) {{
+   is not positive. Right-looking, from the last column: each column's pivot, the column
+   divided by it, then the rank-one update of the rows above, every inner loop an axpy over
+   contiguous memory (no chain of dependent additions, which held the dot-product form to
+   one addition per 4 cycles). */
+static int {name}_factor(const casadi_real* h, casadi_real mu, casadi_real* restrict u,
+                         casadi_real* restrict col) {{
   casadi_int i, j, k;
-  casadi_real s, piv;
+  casadi_real piv, c;
+  for (i = 0; i < {nu}; ++i)
+    for (k = i; k < {nu}; ++k) u[i * {nu} + k] = h[i + {nu} * k] + (i == k ? mu : 0);
   for (j = {nu - 1}; j >= 0; --j) {{
-    s = h[j + {nu} * j] + mu;
-    for (k = j + 1; k < {nu}; ++k) s -= u[j * {nu} + k] * u[j * {nu} + k];
-    if (!(s > 0)) return 0;
-    piv = sqrt(s);
+    if (!(u[j * {nu} + j] > 0)) return 0;
+    piv = sqrt(u[j * {nu} + j]);
     u[j * {nu} + j] = piv;
-    for (i = 0; i < j; ++i) {{
-      s = h[i + {nu} * j];
-      for (k = j + 1; k < {nu}; ++k) s -= u[i * {nu} + k] * u[j * {nu} + k];
-      u[i * {nu} + j] = s / piv;
+    for (i = 0; i < j; ++i) col[i] = u[i * {nu} + j] = u[i * {nu} + j] / piv;
+    for (i = 0; i < j; ++i) {{ /* rows above: a[i][k] -= U[i][j] U[k][j], i <= k < j */
+      c = col[i];
+      for (k = i; k < j; ++k) u[i * {nu} + k] -= c * col[k];
     }}
   }}
   return 1;
@@ -460,29 +465,45 @@ static int {name}_factor(const casadi_real* h, casadi_real mu, casadi_real* u) {
 
 /* W = U^-T (lower triangular, column-major) and M = G W. G's rows sorted by extent (gp: the
    rows by perm; count[l]: how many have column l in their extent) make each column of M a
-   sum of leading segments of gp's columns, contiguous (the compiler vectorises them). */
-static void {name}_ldp(const casadi_real* restrict u, const casadi_real* restrict a,
+   sum of leading segments of gp's columns, contiguous (the compiler vectorises them), four
+   columns of M at a time (one load of gp's column for four sums): each entry summed in the
+   order of l, the terms before a column's diagonal (W's zeros) exact zeros. */
+static void {name}_ldp(const casadi_real* restrict u, const casadi_real* restrict rd,
+                       const casadi_real* restrict a,
                        casadi_real* restrict wi, casadi_real* restrict m,
                        casadi_real* restrict gp, casadi_real* restrict acc) {{
-  casadi_int i, j, l, n;
-  casadi_real c;
+  casadi_int i, j, l, c, n, cnt, j0;
+  casadi_real w0, w1, w2, w3;
+  casadi_real *restrict a0 = acc, *restrict a1 = acc + {nq}, *restrict a2 = acc + {2 * nq};
+  casadi_real *restrict a3 = acc + {3 * nq};
   const casadi_real* restrict gl;
   for (j = 0; j < {nu}; ++j) {{ /* U' w_j = e_j */
     for (i = 0; i < {nu}; ++i) wi[i + {nu} * j] = i == j;
-    {name}_lower_solve(u, wi + {nu} * j, j);
+    {name}_lower_solve(u, rd, wi + {nu} * j, j);
   }}
   for (l = 0; l < {nu}; ++l)
     for (i = 0; i < {name}_count[l]; ++i) gp[i + {nq} * l] = a[{name}_perm[i] + {nq} * l];
-  for (j = 0; j < {nu}; ++j) {{
-    n = {name}_count[j];
-    for (i = 0; i < n; ++i) acc[i] = 0;
-    for (l = j; l < {nu}; ++l) {{ /* acc += W[l, j] G[:, l] over the rows that reach l */
-      c = wi[l + {nu} * j];
+  for (j0 = 0; j0 < {nu}; j0 += 4) {{
+    n = {name}_count[j0]; /* the rows that reach column j0, the most of the four */
+    for (i = 0; i < n; ++i) a0[i] = a1[i] = a2[i] = a3[i] = 0;
+    for (l = j0; l < {nu}; ++l) {{ /* a_c += W[l, j0 + c] G[:, l] over the rows that reach l */
+      cnt = {name}_count[l];
       gl = gp + {nq} * l;
-      for (i = 0; i < {name}_count[l]; ++i) acc[i] += c * gl[i];
+      w0 = wi[l + {nu} * j0];
+      w1 = j0 + 1 < {nu} ? wi[l + {nu} * (j0 + 1)] : 0;
+      w2 = j0 + 2 < {nu} ? wi[l + {nu} * (j0 + 2)] : 0;
+      w3 = j0 + 3 < {nu} ? wi[l + {nu} * (j0 + 3)] : 0;
+      for (i = 0; i < cnt; ++i) {{
+        a0[i] += w0 * gl[i];
+        a1[i] += w1 * gl[i];
+        a2[i] += w2 * gl[i];
+        a3[i] += w3 * gl[i];
+      }}
     }}
-    for (i = 0; i < n; ++i) m[{name}_perm[i] + {nq} * j] = acc[i];
-    for (; i < {nq}; ++i) m[{name}_perm[i] + {nq} * j] = 0;
+    for (c = 0; c < 4 && j0 + c < {nu}; ++c) {{
+      for (i = 0; i < n; ++i) m[{name}_perm[i] + {nq} * (j0 + c)] = acc[i + {nq} * c];
+      for (; i < {nq}; ++i) m[{name}_perm[i] + {nq} * (j0 + c)] = 0;
+    }}
   }}
 }}
 
@@ -500,14 +521,14 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   const casadi_real *h = arg[0], *g = arg[1], *a = arg[2], *lo = arg[4], *hi = arg[5];
   casadi_real *d = res[0], *ad = res[1], *qp = res[2], *wi = res[3], *m = res[4];
   casadi_real *gz = res[5];
-  casadi_real *u = w, *y = w + {nu * nu}, *gp = y + {nu}, *acc = gp + {nq * nu};
-  casadi_real *gd = acc + {nq};
+  casadi_real *u = w, *y = w + {nu * nu}, *gp = y + {nu}, *col = gp + {nq * nu};
+  casadi_real *acc = col + {nu}, *gd = acc + {4 * nq}, *rd = gd + {nq};
   casadi_real mu = 0, s;
   casadi_int i, j, k, need = 0;
   (void) iw; (void) mem;
   for (i = 0; i < {nu}; ++i) mu += h[i + {nu} * i];
   mu = arg[3][0] * fmax(1.0, mu / {nu});
-  if (!{name}_factor(h, mu, u)) {{
+  if (!{name}_factor(h, mu, u, col)) {{
     for (i = 0; i < {nu}; ++i) d[i] = NAN;
     if (ad) for (i = 0; i < {nq}; ++i) ad[i] = NAN;
     if (gz) for (i = 0; i < {nu}; ++i) gz[i] = NAN;
@@ -521,16 +542,17 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   }}
   for (i = 0; i < {nu}; ++i) d[i] = y[i];
   if (gz) for (i = 0; i < {nu}; ++i) gz[i] = -y[i];
-  {name}_lower_solve(u, d, 0); /* U' d = y */
+  for (i = 0; i < {nu}; ++i) rd[i] = 1 / u[i * {nu} + i];
+  {name}_lower_solve(u, rd, d, 0); /* U' d = y */
   {name}_times(a, d, gd);
   for (i = 0; i < {nq}; ++i) need |= !(gd[i] >= lo[i] && gd[i] <= hi[i]); /* NaN: false */
   if (ad) for (i = 0; i < {nq}; ++i) ad[i] = gd[i];
   if (qp) qp[0] = need;
-  if (need && wi && m) {name}_ldp(u, a, wi, m, gp, acc);
+  if (need && wi && m) {name}_ldp(u, rd, a, wi, m, gp, acc);
   return 0;
 }}
 
-{_external_api(name, self._inputs, self._outputs, nu * nu + nu + nq * nu + 2 * nq)}
+{_external_api(name, self._inputs, self._outputs, nu * nu + 3 * nu + nq * nu + 5 * nq)}
 """
 
     def reference(self, h, g, a, reg):
@@ -541,6 +563,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         u = flip @ np.linalg.cholesky(flip @ hr @ flip) @ flip  # upper: hr = U U'
         d = -np.linalg.solve(hr, g)
         return d, a @ d, u
+
 
 class TimesKernel(_Kernel):
     """(A, x) -> A x for a dense A of `rows` x `cols`, column by column of A (axpys over
