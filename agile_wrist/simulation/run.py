@@ -267,11 +267,52 @@ class ClosedLoop:
         """The plan (anything with `at_times`) at every RK4 stage of n_periods periods from t0:
         the R input of the period Function, (9, width n_periods)."""
         sim = self.sim
-        steps = t0 + np.arange(n_periods * sim.substeps) * sim.step
+        steps = self.stage_starts(t0, n_periods)
         # one evaluation of the plan at every stage: column 3 k + j is stage j of step k
         times = (steps[:, None] + np.array([0.0, sim.step / 2, sim.step])).ravel()
         _, a, v, u = plan.at_times(times)
         return np.vstack([a.T, v.T, u.T])
+
+    def stage_starts(self, t0: float, n_periods: int) -> np.ndarray:
+        """The start of each RK4 step of n_periods periods from t0 (references())."""
+        return t0 + np.arange(n_periods * self.sim.substeps) * self.sim.step
+
+    def references_function(self, n_periods: int, n_intervals: int) -> ca.Function:
+        """references() as one Function, compiled where a compiler works, for a
+        PiecewiseQuadratic of n_intervals: (stage_starts(t0, n_periods), t (n + 1), alpha,
+        dalpha (3 x (n + 1)), ddalpha (3 x n)) -> R. The interval of each stage is picked by
+        comparisons of the same times (one factor 1, the others 0), then the same operations
+        as PiecewiseQuadratic.at: the same bits, without numpy's dozen calls (161 us of a
+        re-plan's prediction between the plant's periods, 3x their cost on their own)."""
+        sim, n = self.sim, n_intervals
+        starts, knots = ca.SX.sym("starts", n_periods * sim.substeps), ca.SX.sym("t", n + 1)
+        alpha, dalpha = ca.SX.sym("alpha", 3, n + 1), ca.SX.sym("dalpha", 3, n + 1)
+        u = ca.SX.sym("u", 3, n)
+        columns = []
+        for i in range(starts.shape[0]):
+            for offset in (0.0, sim.step / 2, sim.step):
+                time = ca.fmin(ca.fmax(starts[i] + offset, knots[0]), knots[n])
+                pick = [  # k: the last knot at or before the time, at most n - 1
+                    (knots[k] <= time) * (time < knots[k + 1]) if k < n - 1 else knots[k] <= time
+                    for k in range(n)
+                ]
+
+                def sel(values, pick=pick):
+                    return sum(p * v for p, v in zip(pick, values, strict=True))
+
+                t_k = sel([knots[k] for k in range(n)])
+                # theta times the interval's length, as `at` computes it: the two lengths are
+                # separate nodes, or CasADi would simplify (x / h) * h to x (not the same bits)
+                h, h_again = (sel([knots[k + 1] - knots[k] for k in range(n)]) for _ in "ab")
+                tau = ((time - t_k) / h) * h_again
+                a_k, v_k, u_k = (sel([x[:, k] for k in range(n)]) for x in (alpha, dalpha, u))
+                columns.append(
+                    ca.vertcat(a_k + v_k * tau + 0.5 * u_k * tau**2, v_k + u_k * tau, u_k)
+                )
+        f = ca.Function(
+            f"references_{n_periods}_{n}", [starts, knots, alpha, dalpha, u], [ca.horzcat(*columns)]
+        )
+        return compiled(f)
 
     def run(self, s, refs, n_periods):
         """(samples by OUTPUTS name, the state after) of n_periods periods from state s."""

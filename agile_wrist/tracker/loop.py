@@ -47,6 +47,7 @@ from threadpoolctl import threadpool_limits
 from ..config import Config, Latency, Preview
 from ..errors import ConfigError, MotionError
 from ..model import BufferedCall, Model, MotorLaw, angle_between, euler_from_matrix
+from ..motion import PiecewiseQuadratic
 from ..optimal import (
     Method,
     TargetPath,
@@ -115,10 +116,19 @@ class _Predictor:
         # into preallocated arrays: a CasADi call from Python converts its arguments and
         # results, 49 us of the 168 us a prediction took at one period (9.5 us this way)
         self.interval = BufferedCall(self.loop.period.mapaccum("prediction", per))
+        # the plans the tracker computes (horizon intervals) at the stages in one compiled
+        # call, not numpy's: the same bits; in the loop 161 -> 40 us of the prediction
+        self.n = config.tracking.horizon
+        self.refs = BufferedCall(self.loop.references_function(per, self.n))
 
     def __call__(self, s: np.ndarray, plan, t: float) -> np.ndarray:
+        if isinstance(plan, PiecewiseQuadratic) and plan.n_intervals == self.n:
+            starts = self.loop.stage_starts(t, self.per)
+            refs = self.refs(starts, plan.t, plan.alpha.T, plan.dalpha.T, plan.u.T)[0]
+        else:  # the hold before a first plan, say
+            refs = self.loop.references(plan, t, self.per)
         with np.errstate(all="ignore"):
-            states, _ = self.interval(s, self.loop.references(plan, t, self.per))
+            states, _ = self.interval(s, refs)
         return np.reshape(states, (-1, self.per))[:6, -1]
 
 
