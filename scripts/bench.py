@@ -665,18 +665,55 @@ def bench_optimisation(args) -> None:
         "free path, minimum energy / minimum time: "
         + ", ".join(f"{r:.2f} at {n}" for r, n in zip(ratios, nodes, strict=True))
     )
+    _free_path_against_plain_opti(model, args)
 
 
-def stagewise_min_time(model, solver_name, nodes, tol):
+def _free_path_against_plain_opti(model, args, nodes: int = 50) -> None:
+    """`optimize`'s free-path minimum time against a plain Opti transcription of the same
+    problem (0.5 N m torque boxes at both ends of every interval, the singularity margin at
+    0.02; Ipopt at its defaults on the model's CasADi graphs), in the same run: solve times
+    (`optimize` warm, median of --free-repeats; refinements included) and minimum times."""
+    from agile_wrist.config import parse_config
+    from agile_wrist.optimal import optimize
+
+    cfg = parse_config(
+        {
+            "robot": {},
+            "task": {
+                "objective": "min_time",
+                "path": "free",
+                "start": {"euler_deg": [0, 0, 0]},
+                "goal": {"euler_deg": [10, 20, 30]},
+            },
+            "limits": {"torque": [0.5] * 3, "min_conditioning": 0.02},
+            "solver": {"nodes": nodes},
+        },
+        require_task=True,
+    )
+    optimize(model, cfg, progress=lambda m: None)  # its compiled pieces built and cached
+    runs = [optimize(model, cfg, progress=lambda m: None) for _ in range(args.free_repeats)]
+    ours = statistics.median(r.solve_time_s for r in runs)
+    wall, iterations, plain = stagewise_min_time(model, "ipopt", nodes, 1e-8, plain=True)
+    print(
+        f"free-path minimum time, {nodes} nodes: optimize {ours:.3f} s "
+        f"({runs[-1].duration:.6f} s), plain Opti transcription {wall:.3f} s "
+        f"({iterations} iterations, {plain:.6f} s): {ours / wall:.3f}x"
+    )
+
+
+def stagewise_min_time(model, solver_name, nodes, tol, plain=False):
     """Free-path minimum time written stage by stage (x_k = [alpha, dalpha, T], u_k = ddalpha,
     x_k+1 = F(x_k, u_k) first in each stage), the layout fatrop's structure detection needs;
-    torque limits at both interval ends, the singularity margin at the nodes."""
+    torque limits at both interval ends, the singularity margin at the nodes. The model's
+    pieces compiled with their derivatives, or with `plain` its CasADi graphs as they are (a
+    plain Opti transcription, as a CasADi user would first write it)."""
     import casadi as ca
 
     from agile_wrist.model.compiled import with_derivatives
 
-    tau_f = with_derivatives(model.inverse_dynamics_function())
-    state_f = with_derivatives(model.state_function())
+    tau_f, state_f = model.inverse_dynamics_function(), model.state_function()
+    if not plain:
+        tau_f, state_f = with_derivatives(tau_f), with_derivatives(state_f)
     goal, t0, lim, u_scale = np.radians([10, 20, 30]), 0.11, 0.5, 300.0
     opti = ca.Opti()
     xs, us = [], []
