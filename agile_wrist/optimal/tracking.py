@@ -123,6 +123,8 @@ class _Rows:
         nodes = np.arange(cols) if nodes is None else np.asarray(nodes, int)
         points = np.zeros(cols) if points is None else np.asarray(points, float)
         _, point_id = np.unique(points, return_inverse=True)
+        if rows >= 64 or (point_id.size and point_id.max() >= 64):  # the kinds' encoding
+            raise ValueError("a block of limits has fewer than 64 rows and points in an interval")
         block = len(self.g)
         self.nodes.append(np.repeat(nodes, rows))  # vec: column by column
         kind = 4096 * block + 64 * np.tile(np.arange(rows), cols)  # block, row in it, point

@@ -403,16 +403,28 @@ def test_the_lifted_linearisation_is_the_plain_one(example):
                     assert np.abs(a - b).max() <= 1e-12 * max(np.abs(a).max(), 1e-300), name
 
 
-def test_shifted_multipliers_follow_each_limit_to_its_node(example):
+@pytest.mark.parametrize("every_kind", [False, True])
+def test_shifted_multipliers_follow_each_limit_to_its_node(example, every_kind):
     """row_shift maps each limit of a horizon that starts one node later to the same limit
     at the same instant of the earlier horizon: on one trajectory of n + 2 nodes, the two
     horizons' limit values agree row for row, and only the rows of the later horizon's last
-    interval and node have no counterpart."""
+    interval and node have no counterpart. On the example's limits (torques, speeds,
+    singularity margin), and with every other kind: the torque-speed envelope, the reach
+    (no margin), the tilt cone."""
+    from dataclasses import replace
+
     import casadi as ca
 
     from agile_wrist.optimal.tracking import row_shift, transcribe
 
-    limits, task = backed_off(example.limits, example.task, example.solver.backoff_for(exact=False))
+    cfg_limits, cfg_task = example.limits, example.task
+    if every_kind:
+        cfg_limits = replace(
+            cfg_limits, stall_torque=np.full(3, 0.8), no_load_speed=np.full(3, 40.0)
+        )
+        cfg_limits = replace(cfg_limits, min_conditioning=0.0)
+        cfg_task = replace(cfg_task, tilt_cone=np.radians(70.0))
+    limits, task = backed_off(cfg_limits, cfg_task, example.solver.backoff_for(exact=False))
     model = Model(example.robot)
     node, point = model.node_function(task.camera_axis), model.pointing_function(task.camera_axis)
     n, h = 6, 0.01
@@ -434,6 +446,7 @@ def test_shifted_multipliers_follow_each_limit_to_its_node(example):
 
     early, late = values(0), values(1)
     kinds, nodes = tr.row_kinds[k:], tr.row_nodes[k:]
+    assert np.unique(kinds).size == 13 if not every_kind else np.unique(kinds).size > 13
     source = row_shift(kinds, nodes, 1)
     found = source >= 0
     assert np.array_equal(late[found], early[source[found]])
