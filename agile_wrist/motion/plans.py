@@ -59,6 +59,12 @@ class PiecewiseQuadratic:
         theta = (times - self.t[k]) / (self.t[k + 1] - self.t[k])
         return self.at(k, theta)
 
+    def accelerations_at(self, times) -> np.ndarray:
+        """ddalpha at arbitrary times, (n, 3): at_times' last output, alone."""
+        times = np.asarray(times, float)
+        k = np.searchsorted(self.t, np.clip(times, self.t[0], self.t[-1]), side="right") - 1
+        return self.u[np.clip(k, 0, self.n_intervals - 1)]
+
 
 class GeodesicPath:
     """Piecewise geodesic through full orientations: on segment j, with local s in [0, 1],

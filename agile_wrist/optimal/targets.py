@@ -175,12 +175,17 @@ class TargetPath:
             self._t, self._d = read_direction_csv(motion.file)
         if motion.law is TargetLaw.SINUSOID:
             self._u, self._v = orthonormal_complement(motion.center)
+        if motion.law is TargetLaw.CONSTANT_RATE:  # start = along + across, turning about axis
+            along = motion.axis * float(motion.axis @ motion.start)
+            self._turn = (motion.start - along, np.cross(motion.axis, motion.start), along)
 
     def at(self, t) -> np.ndarray:
         t = np.atleast_1d(np.asarray(t, float))
         m = self.motion
-        if m.law is TargetLaw.CONSTANT_RATE:
-            return rotate(m.start, m.axis, m.rate * t)
+        if m.law is TargetLaw.CONSTANT_RATE:  # rotate()'s Rodrigues, its constant parts once
+            across, normal, along = self._turn
+            angle = (m.rate * t)[:, None]
+            return across * np.cos(angle) + normal * np.sin(angle) + along
         if m.law is TargetLaw.SINUSOID:
             tilt = m.amplitude[None, :] * np.sin(
                 2 * np.pi * m.frequency[None, :] * t[:, None] + m.phase[None, :]

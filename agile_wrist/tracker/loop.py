@@ -21,15 +21,17 @@ period:
   time, rounded up to a whole control period;
 - none: it starts from the state at t_k and drives the plant from t_k on (a computer
   infinitely fast: an idealisation, labelled so in the result).
-A re-plan that takes longer than h misses its deadline: with latency interval or measured it
-is dropped and the plan in force runs on, shifted (its later intervals), and the miss is
-counted; the status is then `late`, not `tracked`. With those latencies a re-plan's catch-up
-takes only the iterations that fit in the interval (timed from its first ones), and one that
-still fails is dropped too, the next starting again from the newest plan that held the
-limits (`dropped_replans`; warm-starting from the failed iterate instead was measured worse:
-at 1 kHz with nodes 10 ms, 10 Ipopt rescues where there was 1): Ipopt,
-which a controller cannot wait for, only where the plan in force would end before the next
-re-plan could take over. Measured on the bench's target with max_iterations 1: an inline
+A re-plan's time runs from its measurement to its plan: the target samples of its horizon,
+the shifted guess and the multipliers it starts from, the prediction (latency interval) and
+the compiled call. A re-plan that takes longer than h misses its deadline: with latency
+interval or measured it is dropped and the plan in force runs on, shifted (its later
+intervals), and the miss is counted; the status is then `late`, not `tracked`. With those
+latencies a re-plan's catch-up takes only the iterations that fit in the interval (timed from
+its first ones), and one that still fails is dropped too, the next starting again from the
+newest plan that held the limits (`dropped_replans`; warm-starting from the failed iterate
+instead was measured worse: at 1 kHz with nodes 10 ms, 10 Ipopt rescues where there was 1):
+Ipopt, which a controller cannot wait for, only where the plan in force would end before
+the next re-plan could take over. Measured on the bench's target with max_iterations 1: an inline
 Ipopt rescue after a 14 ms catch-up took 1.5 s, the plan in force ran out and the RMS error
 grew to 14 deg; with the budget and the drop, the same run tracks at 8.7e-6 deg.
 """
@@ -92,7 +94,10 @@ def _shift(nlp: TrackingNlp, plan, t_start: float) -> np.ndarray:
     """The plan moved on to start at t_start, as a starting point of `nlp`: its acceleration
     at the middle of each interval of the new horizon, the last one held past its end. Where
     the re-plans are one node spacing apart, these are its intervals from t_start on."""
-    _, _, _, u = plan.at_times(t_start + nlp.h * (np.arange(nlp.n) + 0.5))
+    times = t_start + nlp.h * (np.arange(nlp.n) + 0.5)
+    if isinstance(plan, PiecewiseQuadratic):
+        return nlp.pack(None, None, plan.accelerations_at(times))
+    _, _, _, u = plan.at_times(times)
     return nlp.pack(None, None, u)
 
 
@@ -191,11 +196,14 @@ class Planner:
 
     def _targets(self, t_now: float, t_start: float):
         """The target directions at the nodes and midpoints of a horizon from t_start, as
-        known at t_now (the future of the target, or its extrapolation)."""
-        nodes, mids = t_start + self.nodes, t_start + self.nodes[:-1] + self.h / 2
+        known at t_now (the future of the target, or its extrapolation), in one evaluation."""
+        n = self.nodes.size
+        times = t_start + np.concatenate([self.nodes, self.nodes[:-1] + self.h / 2])
         if self.preview is Preview.FULL:
-            return self.path.at(nodes), self.path.at(mids)
-        return self.path.predicted(t_now, nodes, self.h), self.path.predicted(t_now, mids, self.h)
+            both = self.path.at(times)
+        else:
+            both = self.path.predicted(t_now, times, self.h)
+        return both[:n], both[n:]
 
     def start_up(self, x0) -> _Replan:
         """The first plan, from the state x0 (at rest), solved to convergence from the guess
@@ -240,9 +248,13 @@ class Planner:
         plan in force on; the next re-plan starts from the newest plan that held the
         limits)."""
         nlp = self.nlp
+        started = time.perf_counter()  # the target samples and the guess count as the re-plan's
         targets, mids = self._targets(t_now, t_start)
         guess = _shift(nlp, latest, t_start)
-        sol = nlp.solve(x0, targets, mids, guess, t0=t_start, lam0=self.warm_multipliers(t_start))
+        lam0 = self.warm_multipliers(t_start)
+        prepared = time.perf_counter() - started
+        sol = nlp.solve(x0, targets, mids, guess, t0=t_start, lam0=lam0)
+        sol = replace(sol, outcome=replace(sol.outcome, solve_time_s=sol.solve_time_s + prepared))
         limit = CATCH_UP_ITERATIONS
         if budget is not None:  # the iterations that fit before the deadline, with a margin
             per_iteration = CATCH_UP_MARGIN * sol.solve_time_s / max(sol.iterations, 1)

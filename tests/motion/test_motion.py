@@ -90,3 +90,19 @@ def test_bad_tables_name_column_and_line(tmp_path, text, fragments):
         read_motion_csv(path)
     for fragment in fragments:
         assert fragment in str(info.value), str(info.value)
+
+
+def test_a_plans_accelerations_alone_are_at_times_own():
+    """PiecewiseQuadratic.accelerations_at (the tracker's shifted guess) gives at_times'
+    ddalpha bit for bit: inside intervals, at every knot (right-continuous), before the
+    start and past the end (held)."""
+    from agile_wrist.motion import PiecewiseQuadratic
+
+    rng = np.random.default_rng(2)
+    n = 20
+    t = 0.37 + 0.01 * np.arange(n + 1)
+    plan = PiecewiseQuadratic(
+        t, rng.normal(size=(n + 1, 3)), rng.normal(size=(n + 1, 3)), rng.normal(size=(n, 3))
+    )
+    times = np.concatenate([t, t[0] + rng.uniform(-0.05, 0.3, 200)])
+    assert np.array_equal(plan.accelerations_at(times), plan.at_times(times)[3])

@@ -16,7 +16,7 @@ from agile_wrist.config import parse_config
 from agile_wrist.model import Model
 from agile_wrist.model.orientation import euler_to_matrix
 from agile_wrist.optimal import optimize
-from agile_wrist.optimal.targets import TargetPath
+from agile_wrist.optimal.targets import TargetPath, rotate
 from agile_wrist.tracker import CATCH_UP_ITERATIONS, track
 
 LIMITS = {"torque": [0.5, 0.5, 0.5], "speed": [30, 30, 30], "min_conditioning": 0.05}
@@ -76,6 +76,14 @@ def test_target_laws():
     }
     p = TargetPath(config(great).task.target)
     assert np.abs(p.predicted(0.5, [0.5, 1.0, 2.0], 0.01) - p.at([0.5, 1.0, 2.0])).max() < 1e-12
+    # the constant rate evaluated with its constant parts split off once: rotate() to 1e-15,
+    # unit vectors, about an axis the start is not normal to
+    slant = {**great, "start": {"point": [0.3, -0.2, 1]}, "axis": [0.2, 0.1, 1]}
+    q = TargetPath(config(slant).task.target)
+    times = np.linspace(-1.0, 7.0, 401)
+    m = q.motion
+    assert np.abs(q.at(times) - rotate(m.start, m.axis, m.rate * times)).max() < 1e-15
+    assert np.abs(np.linalg.norm(q.at(times), axis=1) - 1).max() < 1e-15
     s = TargetPath(config(SINUSOID).task.target)
     centre = np.array([0, 0.1, 1.0]) / np.linalg.norm([0, 0.1, 1.0])
     angles = np.degrees(np.arccos(np.clip(s.at(np.linspace(0, 3, 301)) @ centre, -1, 1)))
