@@ -507,15 +507,7 @@ static void {name}_ldp(const casadi_real* restrict u, const casadi_real* restric
   }}
 }}
 
-/* gd = G d, column by column of G */
-static void {name}_times(const casadi_real* restrict a, const casadi_real* restrict d,
-                         casadi_real* restrict gd) {{
-  casadi_int i, j;
-  for (i = 0; i < {nq}; ++i) gd[i] = 0;
-  for (j = 0; j < {nu}; ++j)
-    for (i = 0; i < {nq}; ++i) gd[i] += a[i + {nq} * j] * d[j];
-}}
-
+{_dense_times_c(name, nq, nu)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
   const casadi_real *h = arg[0], *g = arg[1], *a = arg[2], *lo = arg[4], *hi = arg[5];
@@ -565,6 +557,22 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         return d, a @ d, u
 
 
+def _dense_times_c(name: str, rows: int, cols: int) -> str:
+    """C of `name`_times(a, x, y): y = A x for a dense A (rows x cols, column-major), column
+    by column of A (axpys over contiguous memory, which the compiler vectorises), each entry
+    summed in the order of the columns."""
+    return f"""
+/* y = A x, column by column of A */
+static void {name}_times(const casadi_real* restrict a, const casadi_real* restrict x,
+                         casadi_real* restrict y) {{
+  casadi_int i, j;
+  for (i = 0; i < {rows}; ++i) y[i] = 0;
+  for (j = 0; j < {cols}; ++j)
+    for (i = 0; i < {rows}; ++i) y[i] += a[i + {rows} * j] * x[j];
+}}
+"""
+
+
 class TimesKernel(_Kernel):
     """(A, x) -> A x for a dense A of `rows` x `cols`, column by column of A (axpys over
     contiguous memory, which the compiler vectorises). CasADi's generated product runs along
@@ -585,19 +593,17 @@ static const casadi_int {name}_sp_a[3] = {{{rows}, {cols}, 1}};
 static const casadi_int {name}_sp_x[3] = {{{cols}, 1, 1}};
 static const casadi_int {name}_sp_y[3] = {{{rows}, 1, 1}};
 
+{_dense_times_c(name, rows, cols)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
-  const casadi_real *a = arg[0], *x = arg[1];
-  casadi_real *y = res[0], c;
-  casadi_int i, j;
+  casadi_int i;
   (void) iw; (void) w; (void) mem;
-  if (!y) return 0;
-  for (i = 0; i < {rows}; ++i) y[i] = 0;
-  if (!a || !x) return 0; /* a structural zero */
-  for (j = 0; j < {cols}; ++j) {{
-    c = x[j];
-    for (i = 0; i < {rows}; ++i) y[i] += a[i + {rows} * j] * c;
+  if (!res[0]) return 0;
+  if (!arg[0] || !arg[1]) {{ /* a structural zero */
+    for (i = 0; i < {rows}; ++i) res[0][i] = 0;
+    return 0;
   }}
+  {name}_times(arg[0], arg[1], res[0]);
   return 0;
 }}
 

@@ -224,6 +224,7 @@ class _Pieces:
         # least-distance form in C (StepKernel)
         nq = pr.constraints.shape[0]
         self.step = StepKernel(pr.nu, nq, extent).function if kernels else None
+        self._times: dict[tuple[int, int], ca.Function] = {}  # TimesKernel by shape
         first = pr.first_rows
         self.first = None  # the rows the reduced QP holds, where some but not all are
         if first is not None and first.any() and not first.all():
@@ -233,10 +234,13 @@ class _Pieces:
             self.qp_others = _dense_qp("tracking_qp_others", qpsol, pr.nu, self.others.size)
 
     def times(self, a, x):
-        """a x for a dense a: by TimesKernel with the kernels, else CasADi's product."""
+        """a x for a dense a: by TimesKernel with the kernels (one per shape), else CasADi's
+        product."""
         if self.step is None:
             return ca.mtimes(a, x)
-        return TimesKernel(*a.shape).function(a, x)
+        if a.shape not in self._times:
+            self._times[a.shape] = TimesKernel(*a.shape).function
+        return self._times[a.shape](a, x)
 
     def w_of(self, u):
         return ca.mtimes(self.s, u) + ca.mtimes(self.b, self.p[:6])

@@ -122,7 +122,7 @@ class _Predictor:
         # results, 49 us of the 168 us a prediction took at one period (9.5 us this way)
         self.interval = BufferedCall(self.loop.period.mapaccum("prediction", per))
         # the plans the tracker computes (horizon intervals) at the stages in one compiled
-        # call, not numpy's: the same bits; in the loop 161 -> 40 us of the prediction
+        # call, not numpy's: the same bits; in the loop 161 -> 36 us of the prediction
         self.n = config.tracking.horizon
         self.refs = BufferedCall(self.loop.references_function(per, self.n))
 
@@ -212,13 +212,13 @@ class Planner:
         alpha[0] = x0[:3]
         v = np.gradient(alpha, self.h, axis=0)
         guess = self.first.pack(alpha, v, np.diff(v, axis=0) / self.h)
-        sol = self.first.solve(x0, *self._targets(0.0, 0.0), guess, t0=0.0)
+        targets = self._targets(0.0, 0.0)
+        sol = self.first.solve(x0, *targets, guess, t0=0.0)
         self._lam = (0.0, sol.multipliers)
         # the compiled re-plan run once on this horizon, its result dropped, as a controller
         # runs its code once before it goes live: the first call of it pays for page faults
         # and its work arrays' first touch (measured 0.2 ms on the example's 0.44 ms re-plan)
         if np.all(np.isfinite(sol.w)):
-            targets = self._targets(0.0, 0.0)
             self.nlp.solve(x0, *targets, _shift(self.nlp, sol.plan, 0.0), lam0=sol.multipliers)
         return self._record(0.0, x0, sol)
 

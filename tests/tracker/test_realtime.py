@@ -41,6 +41,15 @@ def _rti(cfg, compiled: bool) -> TrackingNlp:
     )
 
 
+def _pieces(lbq, ubq, qp):
+    """What realtime._qp_step reads of realtime._Pieces, without the kernels: the limits'
+    bounds, the QP, no marked rows, CasADi's products."""
+    import casadi as ca
+
+    attrs = {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None, "times": staticmethod(ca.mtimes)}
+    return type("Pieces", (), attrs)
+
+
 @pytest.fixture(scope="module")
 def example():
     return load_config(EXAMPLE, require_task=True)
@@ -274,11 +283,7 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
     lbq, ubq = -bound.copy(), bound.copy()
     lbq[::4], ubq[1::5] = -np.inf, np.inf
     qp = _dense_qp("q", "daqp", nu, nq)
-    pieces = type(
-        "Pieces",
-        (),
-        {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None, "times": staticmethod(ca.mtimes)},
-    )
+    pieces = _pieces(lbq, ubq, qp)
     if split:
         pieces.first, pieces.qp_first = np.flatnonzero(first), _dense_qp("q1", "daqp", nu, 12)
         pieces.others = np.flatnonzero(~first)
@@ -325,11 +330,7 @@ def test_a_warm_started_qp_in_c_is_the_cold_one():
     lbq, ubq = -0.05 * np.ones(nq), 0.05 * np.ones(nq)
     lbq[::4], ubq[1::5] = -np.inf, np.inf
     qp = _dense_qp("q", "daqp", nu, nq)
-    pieces = type(
-        "Pieces",
-        (),
-        {"lbq": lbq, "ubq": ubq, "qp": qp, "first": None, "times": staticmethod(ca.mtimes)},
-    )
+    pieces = _pieces(lbq, ubq, qp)
     h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
     c, a, lam0 = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu), ca.MX.sym("lam0", nq)
     d, lam = _qp_step(pieces, h, g, ca.DM(lbq) - c, ca.DM(ubq) - c, a, lam0=lam0)
