@@ -383,9 +383,10 @@ class StepKernel(_Kernel):
     and `nq` limits, min 1/2 d' (H + mu I) d + g' d s.t. lba <= G d <= uba, mu = reg max(1,
     trace(H) / nu) (so that the factor exists at any scale):
 
-    - H + mu I = U U' by a dense Cholesky factorisation with U upper triangular (row major, so
-      that its inner products run over contiguous memory), and d = -(H + mu I)^-1 g, the
-      unconstrained minimiser, with G d; all NaN and qp = 0 where a pivot is not positive;
+    - H + mu I = U U' by a dense Cholesky factorisation with U upper triangular (row major,
+      right-looking, so that its updates run over contiguous memory), and d = -(H + mu I)^-1
+      g, the unconstrained minimiser, with G d; all NaN and qp = 0 where a pivot is not
+      positive;
     - qp = 1 where d breaks a limit (or G d is NaN). Only then, the QP in z = U' d, the form
       DAQP solves (its least-distance problem): min 1/2 z'z + gz' z s.t. lba <= M z <= uba,
       with gz = U^-1 g, M = G W and W = U^-T, so d = W z and the multipliers are the QP's.
@@ -414,10 +415,8 @@ class StepKernel(_Kernel):
         extent = np.asarray(self.extent)
         perm = np.argsort(-extent, kind="stable")  # the rows by extent, longest first
         count = [int((extent > col).sum()) for col in range(nu)]
-        sp = {"h": [nu, nu], "g": [nu, 1], "a": [nq, nu], "s": [1, 1], "q": [nq, 1]}
-        sp_c = "\n".join(
-            f"static const casadi_int {name}_sp_{k}[3] = {{{r}, {c}, 1}};"
-            for k, (r, c) in sp.items()
+        sp_c = _dense_sparsities_c(
+            name, {"h": (nu, nu), "g": (nu, 1), "a": (nq, nu), "s": (1, 1), "q": (nq, 1)}
         )
         return f"""
 /* agile-wrist: the QP's unconstrained minimiser and least-distance form (optimal/condensing.py) */
@@ -557,6 +556,15 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         return d, a @ d, u
 
 
+def _dense_sparsities_c(name: str, shapes: dict[str, tuple[int, int]]) -> str:
+    """C of the compressed sparsity arrays `name`_sp_<key> of dense matrices (rows, cols):
+    CasADi's short form {rows, cols, 1}, which _external_api's sparsity functions return."""
+    return "\n".join(
+        f"static const casadi_int {name}_sp_{k}[3] = {{{r}, {c}, 1}};"
+        for k, (r, c) in shapes.items()
+    )
+
+
 def _dense_times_c(name: str, rows: int, cols: int) -> str:
     """C of `name`_times(a, x, y): y = A x for a dense A (rows x cols, column-major), column
     by column of A (axpys over contiguous memory, which the compiler vectorises), each entry
@@ -589,9 +597,7 @@ class TimesKernel(_Kernel):
         return f"""
 /* agile-wrist: a dense matrix times a vector (optimal/condensing.py) */
 {_PRELUDE}
-static const casadi_int {name}_sp_a[3] = {{{rows}, {cols}, 1}};
-static const casadi_int {name}_sp_x[3] = {{{cols}, 1, 1}};
-static const casadi_int {name}_sp_y[3] = {{{rows}, 1, 1}};
+{_dense_sparsities_c(name, {"a": (rows, cols), "x": (cols, 1), "y": (rows, 1)})}
 
 {_dense_times_c(name, rows, cols)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
