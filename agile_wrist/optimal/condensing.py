@@ -379,42 +379,35 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
 
 
 class StepKernel(_Kernel):
-    """(H, g, G, reg, lba, uba) -> (d, G d, qp, W, M, gz) for the dense QP of `nu` variables
-    and `nq` limits, min 1/2 d' (H + mu I) d + g' d s.t. lba <= G d <= uba, mu = reg max(1,
+    """(H, g, G, reg, lba, uba) -> (d, G d, qp, W, gz) for the dense QP of `nu` variables and
+    `nq` limits, min 1/2 d' (H + mu I) d + g' d s.t. lba <= G d <= uba, mu = reg max(1,
     trace(H) / nu) (so that the factor exists at any scale):
 
     - H + mu I = U U' by a dense Cholesky factorisation with U upper triangular (row major,
       right-looking, so that its updates run over contiguous memory), and d = -(H + mu I)^-1
       g, the unconstrained minimiser, with G d; all NaN and qp = 0 where a pivot is not
       positive;
-    - qp = 1 where d breaks a limit (or G d is NaN). Only then, the QP in z = U' d, the form
-      DAQP solves (its least-distance problem): min 1/2 z'z + gz' z s.t. lba <= M z <= uba,
-      with gz = U^-1 g, M = G W and W = U^-T, so d = W z and the multipliers are the QP's.
-      Given H = I, DAQP neither factors H nor forms M (its set-up was 40 % of a re-plan that
-      binds a limit): the kernel forms M once an iteration for every DAQP call. Where qp = 0,
-      W and M are left as they are.
+    - qp = 1 where d breaks a limit (or G d is NaN). Only then W = U^-T, so that the QP in
+      z = U' d is DAQP's least-distance problem: min 1/2 z'z + gz' z s.t. lba <= M z <= uba,
+      with gz = U^-1 g and M = G W, d = W z, the multipliers the QP's. Given H = I, DAQP
+      neither factors H nor forms M (its set-up was 40 % of a re-plan that binds a limit).
+      M's rows are formed where the QP needs them: those that can bind (SelectKernel), all
+      of them where those are not enough (FormKernel). Where qp = 0, W is left as it is.
 
-    `extent[r]`: the number of leading columns of G's row r that can be nonzero (a limit at a
-    node depends on the accelerations before it): with U upper triangular, row r of M = G W
-    is zero after them too and costs extent[r]^2 / 2, not nu^2 / 2."""
+    `extent`: see FormKernel."""
 
     def __init__(self, nu: int, nq: int, extent=None):
         self.nu, self.nq = nu, nq
-        self.extent = [nu] * nq if extent is None else [int(e) for e in extent]
-        if len(self.extent) != nq or not all(0 <= e <= nu for e in self.extent):
-            raise ValueError(f"extent: {nq} column counts in [0, {nu}]")
+        self.extent = _extent(nu, nq, extent)
         key = hashlib.sha256(repr(self.extent).encode()).hexdigest()[:8]
-        self.name = f"tracking_qp_ldp_{nu}_{nq}_{key}"
+        self.name = f"tracking_qp_step_{nu}_{nq}_{key}"
 
-    # the sparsity array of each input (h, g, a, reg, lba, uba) and output (d, G d, qp, W, M, gz)
-    _inputs, _outputs = ["h", "g", "a", "s", "q", "q"], ["g", "q", "s", "h", "a", "g"]
+    # the sparsity array of each input (h, g, a, reg, lba, uba) and output (d, G d, qp, W, gz)
+    _inputs, _outputs = ["h", "g", "a", "s", "q", "q"], ["g", "q", "s", "h", "g"]
 
     @cached_property
     def source(self) -> str:
         name, nu, nq = self.name, self.nu, self.nq
-        extent = np.asarray(self.extent)
-        perm = np.argsort(-extent, kind="stable")  # the rows by extent, longest first
-        count = [int((extent > col).sum()) for col in range(nu)]
         sp_c = _dense_sparsities_c(
             name, {"h": (nu, nu), "g": (nu, 1), "a": (nq, nu), "s": (1, 1), "q": (nq, 1)}
         )
@@ -422,22 +415,8 @@ class StepKernel(_Kernel):
 /* agile-wrist: the QP's unconstrained minimiser and least-distance form (optimal/condensing.py) */
 {_PRELUDE}
 {sp_c}
-static const int {name}_perm[{nq}] = {_ints(perm)};
-static const int {name}_count[{nu}] = {_ints(count)};
 
-/* U' x = b in place (U upper, row major; rd: the reciprocals of its diagonal, so that no
-   division sits in the chain from one row to the next): x overwrites b, column by column */
-static void {name}_lower_solve(const casadi_real* restrict u, const casadi_real* restrict rd,
-                               casadi_real* restrict b, casadi_int from) {{
-  casadi_int i, k;
-  casadi_real piv;
-  for (i = from; i < {nu}; ++i) {{
-    piv = b[i] * rd[i];
-    b[i] = piv;
-    for (k = i + 1; k < {nu}; ++k) b[k] -= u[i * {nu} + k] * piv;
-  }}
-}}
-
+{_lower_solve_c(name, nu)}
 /* H + mu I = U U', U upper triangular, row major (u[i * nu + k], k >= i); 0 where a pivot
    is not positive. Right-looking, from the last column: each column's pivot, the column
    divided by it, then the rank-one update of the rows above, every inner loop an axpy over
@@ -462,58 +441,12 @@ static int {name}_factor(const casadi_real* h, casadi_real mu, casadi_real* rest
   return 1;
 }}
 
-/* W = U^-T (lower triangular, column-major) and M = G W. G's rows sorted by extent (gp: the
-   rows by perm; count[l]: how many have column l in their extent) make each column of M a
-   sum of leading segments of gp's columns, contiguous (the compiler vectorises them), four
-   columns of M at a time (one load of gp's column for four sums): each entry summed in the
-   order of l, the terms before a column's diagonal (W's zeros) exact zeros. */
-static void {name}_ldp(const casadi_real* restrict u, const casadi_real* restrict rd,
-                       const casadi_real* restrict a,
-                       casadi_real* restrict wi, casadi_real* restrict m,
-                       casadi_real* restrict gp, casadi_real* restrict acc) {{
-  casadi_int i, j, l, c, n, cnt, j0;
-  casadi_real w0, w1, w2, w3;
-  casadi_real *restrict a0 = acc, *restrict a1 = acc + {nq}, *restrict a2 = acc + {2 * nq};
-  casadi_real *restrict a3 = acc + {3 * nq};
-  const casadi_real* restrict gl;
-  for (j = 0; j < {nu}; ++j) {{ /* U' w_j = e_j */
-    for (i = 0; i < {nu}; ++i) wi[i + {nu} * j] = i == j;
-    {name}_lower_solve(u, rd, wi + {nu} * j, j);
-  }}
-  for (l = 0; l < {nu}; ++l)
-    for (i = 0; i < {name}_count[l]; ++i) gp[i + {nq} * l] = a[{name}_perm[i] + {nq} * l];
-  for (j0 = 0; j0 < {nu}; j0 += 4) {{
-    n = {name}_count[j0]; /* the rows that reach column j0, the most of the four */
-    for (i = 0; i < n; ++i) a0[i] = a1[i] = a2[i] = a3[i] = 0;
-    for (l = j0; l < {nu}; ++l) {{ /* a_c += W[l, j0 + c] G[:, l] over the rows that reach l */
-      cnt = {name}_count[l];
-      gl = gp + {nq} * l;
-      w0 = wi[l + {nu} * j0];
-      w1 = j0 + 1 < {nu} ? wi[l + {nu} * (j0 + 1)] : 0;
-      w2 = j0 + 2 < {nu} ? wi[l + {nu} * (j0 + 2)] : 0;
-      w3 = j0 + 3 < {nu} ? wi[l + {nu} * (j0 + 3)] : 0;
-      for (i = 0; i < cnt; ++i) {{
-        a0[i] += w0 * gl[i];
-        a1[i] += w1 * gl[i];
-        a2[i] += w2 * gl[i];
-        a3[i] += w3 * gl[i];
-      }}
-    }}
-    for (c = 0; c < 4 && j0 + c < {nu}; ++c) {{
-      for (i = 0; i < n; ++i) m[{name}_perm[i] + {nq} * (j0 + c)] = acc[i + {nq} * c];
-      for (; i < {nq}; ++i) m[{name}_perm[i] + {nq} * (j0 + c)] = 0;
-    }}
-  }}
-}}
-
 {_dense_times_c(name, nq, nu)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
   const casadi_real *h = arg[0], *g = arg[1], *a = arg[2], *lo = arg[4], *hi = arg[5];
-  casadi_real *d = res[0], *ad = res[1], *qp = res[2], *wi = res[3], *m = res[4];
-  casadi_real *gz = res[5];
-  casadi_real *u = w, *y = w + {nu * nu}, *gp = y + {nu}, *col = gp + {nq * nu};
-  casadi_real *acc = col + {nu}, *gd = acc + {4 * nq}, *rd = gd + {nq};
+  casadi_real *d = res[0], *ad = res[1], *qp = res[2], *wi = res[3], *gz = res[4];
+  casadi_real *u = w, *y = w + {nu * nu}, *col = y + {nu}, *gd = col + {nu}, *rd = gd + {nq};
   casadi_real mu = 0, s;
   casadi_int i, j, k, need = 0;
   (void) iw; (void) mem;
@@ -539,11 +472,15 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   for (i = 0; i < {nq}; ++i) need |= !(gd[i] >= lo[i] && gd[i] <= hi[i]); /* NaN: false */
   if (ad) for (i = 0; i < {nq}; ++i) ad[i] = gd[i];
   if (qp) qp[0] = need;
-  if (need && wi && m) {name}_ldp(u, rd, a, wi, m, gp, acc);
+  if (need && wi)
+    for (j = 0; j < {nu}; ++j) {{ /* W = U^-T, column by column: U' w_j = e_j */
+      for (i = 0; i < {nu}; ++i) wi[i + {nu} * j] = i == j;
+      {name}_lower_solve(u, rd, wi + {nu} * j, j);
+    }}
   return 0;
 }}
 
-{_external_api(name, self._inputs, self._outputs, nu * nu + 3 * nu + nq * nu + 5 * nq)}
+{_external_api(name, self._inputs, self._outputs, nu * nu + 3 * nu + nq)}
 """
 
     def reference(self, h, g, a, reg):
@@ -554,6 +491,235 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         u = flip @ np.linalg.cholesky(flip @ hr @ flip) @ flip  # upper: hr = U U'
         d = -np.linalg.solve(hr, g)
         return d, a @ d, u
+
+
+def _extent(nu: int, nq: int, extent) -> list[int]:
+    out = [nu] * nq if extent is None else [int(e) for e in extent]
+    if len(out) != nq or not all(0 <= e <= nu for e in out):
+        raise ValueError(f"extent: {nq} column counts in [0, {nu}]")
+    return out
+
+
+def _lower_solve_c(name: str, nu: int) -> str:
+    return f"""
+/* U' x = b in place (U upper, row major; rd: the reciprocals of its diagonal, so that no
+   division sits in the chain from one row to the next): x overwrites b, column by column */
+static void {name}_lower_solve(const casadi_real* restrict u, const casadi_real* restrict rd,
+                               casadi_real* restrict b, casadi_int from) {{
+  casadi_int i, k;
+  casadi_real piv;
+  for (i = from; i < {nu}; ++i) {{
+    piv = b[i] * rd[i];
+    b[i] = piv;
+    for (k = i + 1; k < {nu}; ++k) b[k] -= u[i * {nu} + k] * piv;
+  }}
+}}
+"""
+
+
+def _form_c(name: str, nu: int, nq: int, cap: int) -> str:
+    """C of `name`_form: rows of M = G W (G nq x nu, column-major; W lower triangular) for n
+    rows of G sorted by extent, longest first (rows[i]; cnt[l]: how many of them reach column
+    l), row i of them written to out[dest[i] + ld j]. gp (cap x nu) and acc (4 cap): work,
+    cap >= n. Each column of M is then a sum of leading segments of gp's columns, contiguous
+    (the compiler vectorises them), four columns of M at a time (one load of gp's column for
+    four sums): each entry summed in the order of l, the terms before a column's diagonal
+    (W's zeros) exact zeros, so that a row's entries are the same bits whichever rows are
+    formed with it."""
+    return f"""
+static void {name}_form(const casadi_real* restrict a, const casadi_real* restrict wi,
+                        const int* rows, casadi_int n, const int* cnt, const int* dest,
+                        casadi_int ld, casadi_real* restrict out, casadi_real* restrict gp,
+                        casadi_real* restrict acc) {{
+  casadi_int i, l, c, m, k, j0;
+  casadi_real w0, w1, w2, w3;
+  casadi_real *restrict a0 = acc, *restrict a1 = acc + {cap}, *restrict a2 = acc + {2 * cap};
+  casadi_real *restrict a3 = acc + {3 * cap};
+  const casadi_real* restrict gl;
+  for (l = 0; l < {nu}; ++l)
+    for (i = 0; i < cnt[l]; ++i) gp[i + {cap} * l] = a[rows[i] + {nq} * l];
+  for (j0 = 0; j0 < {nu}; j0 += 4) {{
+    m = cnt[j0]; /* the rows that reach column j0, the most of the four */
+    for (i = 0; i < m; ++i) a0[i] = a1[i] = a2[i] = a3[i] = 0;
+    for (l = j0; l < {nu}; ++l) {{ /* a_c += W[l, j0 + c] G[:, l] over the rows that reach l */
+      k = cnt[l];
+      gl = gp + {cap} * l;
+      w0 = wi[l + {nu} * j0];
+      w1 = j0 + 1 < {nu} ? wi[l + {nu} * (j0 + 1)] : 0;
+      w2 = j0 + 2 < {nu} ? wi[l + {nu} * (j0 + 2)] : 0;
+      w3 = j0 + 3 < {nu} ? wi[l + {nu} * (j0 + 3)] : 0;
+      for (i = 0; i < k; ++i) {{
+        a0[i] += w0 * gl[i];
+        a1[i] += w1 * gl[i];
+        a2[i] += w2 * gl[i];
+        a3[i] += w3 * gl[i];
+      }}
+    }}
+    for (c = 0; c < 4 && j0 + c < {nu}; ++c) {{
+      for (i = 0; i < m; ++i) out[dest[i] + ld * (j0 + c)] = acc[i + {cap} * c];
+      for (; i < n; ++i) out[dest[i] + ld * (j0 + c)] = 0;
+    }}
+  }}
+}}
+"""
+
+
+class FormKernel(_Kernel):
+    """(G, W) -> M = G W, the least-distance form's constraint matrix (StepKernel) for all
+    `nq` rows of G.
+
+    `extent[r]`: the number of leading columns of G's row r that can be nonzero (a limit at a
+    node depends on the accelerations before it): with W lower triangular, row r of M is zero
+    after them too and costs extent[r]^2 / 2, not nu^2 / 2."""
+
+    def __init__(self, nu: int, nq: int, extent=None):
+        self.nu, self.nq = nu, nq
+        self.extent = _extent(nu, nq, extent)
+        key = hashlib.sha256(repr(self.extent).encode()).hexdigest()[:8]
+        self.name = f"tracking_qp_form_{nu}_{nq}_{key}"
+
+    @cached_property
+    def source(self) -> str:
+        name, nu, nq = self.name, self.nu, self.nq
+        extent = np.asarray(self.extent)
+        perm = np.argsort(-extent, kind="stable")  # the rows by extent, longest first
+        count = [int((extent > col).sum()) for col in range(nu)]
+        return f"""
+/* agile-wrist: the least-distance form's M = G W, every row (optimal/condensing.py) */
+{_PRELUDE}
+{_dense_sparsities_c(name, {"a": (nq, nu), "h": (nu, nu)})}
+static const int {name}_perm[{nq}] = {_ints(perm)};
+static const int {name}_count[{nu}] = {_ints(count)};
+{_form_c(name, nu, nq, nq)}
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  (void) iw; (void) mem;
+  if (!res[0]) return 0;
+  {name}_form(arg[0], arg[1], {name}_perm, {nq}, {name}_count, {name}_perm, {nq}, res[0], w,
+              w + {nq * nu});
+  return 0;
+}}
+
+{_external_api(name, ["a", "h"], ["a"], nq * nu + 4 * nq)}
+"""
+
+
+class SelectKernel(_Kernel):
+    """(G, W, G d, lba, uba, lam0) -> (M_s, lba_s, uba_s, lam0_s, rows, fits): the QP on the
+    rows that can bind, in `capacity` slots: the rows the unconstrained step d breaks and
+    those with a nonzero multiplier in lam0 (the working set DAQP starts from), their rows of
+    M = G W (the same bits as FormKernel's), bounds and multipliers, in slots by extent
+    (longest first); rows[s] the row in slot s. An unused slot holds a unit row with infinite
+    bounds (never active) and rows[s] = -1. Where more rows than slots are selected, fits = 0
+    and every slot is unused. A QP on fewer rows has the larger feasible set: its minimiser is
+    the whole QP's where it keeps the other rows (realtime._selected checks)."""
+
+    def __init__(self, nu: int, nq: int, capacity: int, extent=None):
+        self.nu, self.nq, self.capacity = nu, nq, int(capacity)
+        if not 1 <= self.capacity <= nq:
+            raise ValueError(f"capacity: between 1 and {nq} slots")
+        self.extent = _extent(nu, nq, extent)
+        key = hashlib.sha256(repr(self.extent).encode()).hexdigest()[:8]
+        self.name = f"tracking_qp_select_{nu}_{nq}_{self.capacity}_{key}"
+
+    _inputs = ["a", "h", "q", "q", "q", "q"]
+    _outputs = ["m", "k", "k", "k", "k", "s"]
+
+    @cached_property
+    def source(self) -> str:
+        name, nu, nq, cap = self.name, self.nu, self.nq, self.capacity
+        extent = np.asarray(self.extent)
+        perm = np.argsort(-extent, kind="stable")  # the rows by extent, longest first
+        sp_c = _dense_sparsities_c(
+            name,
+            {
+                "a": (nq, nu),
+                "h": (nu, nu),
+                "q": (nq, 1),
+                "m": (cap, nu),
+                "k": (cap, 1),
+                "s": (1, 1),
+            },
+        )
+        return f"""
+/* agile-wrist: the rows of the QP that can bind (optimal/condensing.py) */
+{_PRELUDE}
+{sp_c}
+static const int {name}_perm[{nq}] = {_ints(perm)};
+static const int {name}_extent[{nq}] = {_ints(extent)};
+{_form_c(name, nu, nq, cap)}
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  const casadi_real *a = arg[0], *wi = arg[1], *gd = arg[2], *lo = arg[3], *hi = arg[4];
+  const casadi_real *lam0 = arg[5];
+  casadi_real *ms = res[0], *los = res[1], *his = res[2], *lams = res[3], *rows = res[4];
+  int sel[{cap}], cnt[{nu}], dest[{cap}];
+  casadi_int i, r, s, j, l, p, n = 0;
+  (void) iw; (void) mem;
+  for (i = 0; i < {nq}; ++i) {{ /* by extent, longest first: the order _form needs */
+    r = {name}_perm[i];
+    if (!(gd[r] >= lo[r] && gd[r] <= hi[r]) || (lam0 && lam0[r] != 0)) {{ /* NaN: selected */
+      if (n < {cap}) sel[n] = (int) r;
+      ++n;
+    }}
+  }}
+  if (res[5]) res[5][0] = n <= {cap};
+  if (n > {cap}) n = 0;
+  for (p = n, l = 0; l < {nu}; ++l) {{ /* cnt[l]: the selected rows that reach column l */
+    while (p > 0 && {name}_extent[sel[p - 1]] <= l) --p;
+    cnt[l] = (int) p;
+  }}
+  for (s = 0; s < n; ++s) dest[s] = (int) s;
+  if (ms) {{
+    if (n) {name}_form(a, wi, sel, n, cnt, dest, {cap}, ms, w, w + {cap * nu});
+    for (s = n; s < {cap}; ++s)
+      for (j = 0; j < {nu}; ++j) ms[s + {cap} * j] = j == s % {nu};
+  }}
+  for (s = 0; s < {cap}; ++s) {{
+    r = s < n ? sel[s] : -1;
+    if (los) los[s] = r < 0 ? -INFINITY : lo[r];
+    if (his) his[s] = r < 0 ? INFINITY : hi[r];
+    if (lams) lams[s] = r < 0 || !lam0 ? 0 : lam0[r];
+    if (rows) rows[s] = (casadi_real) r;
+  }}
+  return 0;
+}}
+
+{_external_api(name, self._inputs, self._outputs, cap * nu + 4 * cap)}
+"""
+
+
+class SpreadKernel(_Kernel):
+    """(rows, x) -> y (`nq`): y[rows[s]] = x[s] for the `capacity` slots of SelectKernel,
+    unused slots (rows[s] < 0) skipped, the other entries of y zero."""
+
+    def __init__(self, nq: int, capacity: int):
+        self.nq, self.capacity = nq, int(capacity)
+        self.name = f"tracking_qp_spread_{nq}_{self.capacity}"
+
+    @cached_property
+    def source(self) -> str:
+        name, nq, cap = self.name, self.nq, self.capacity
+        return f"""
+/* agile-wrist: a QP's multipliers on its slots back to the rows (optimal/condensing.py) */
+{_PRELUDE}
+{_dense_sparsities_c(name, {"k": (cap, 1), "q": (nq, 1)})}
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  casadi_int i, r;
+  (void) iw; (void) w; (void) mem;
+  if (!res[0]) return 0;
+  for (i = 0; i < {nq}; ++i) res[0][i] = 0;
+  if (!arg[0] || !arg[1]) return 0;
+  for (i = 0; i < {cap}; ++i) {{
+    r = (casadi_int) arg[0][i];
+    if (r >= 0 && r < {nq}) res[0][r] = arg[1][i];
+  }}
+  return 0;
+}}
+
+{_external_api(name, ["k", "k"], ["q"], 0)}
+"""
 
 
 def _dense_sparsities_c(name: str, shapes: dict[str, tuple[int, int]]) -> str:

@@ -20,8 +20,11 @@ multipliers it is given, lam0: the re-plan before's, moved on by the tracker).
 
 Compiled (`kernels`), the condensing and the unconstrained step are C loops on the double
 integrator's structure (optimal.condensing), and DAQP is given the QP in z = U' d (H + mu I =
-U U'): H = I, so it neither factors H nor forms its own H^-1/2 G' on each call; on CasADi's
-virtual machine, CasADi's sparse products and LDL', and DAQP on H. The two give the same
+U U'): H = I, so it neither factors H nor forms its own H^-1/2 G' on each call. There the QP
+is first tried on the rows that can bind alone (those the unconstrained step breaks and those
+the working set starts with, at most SELECTED_ROWS), only their rows of G U^-T formed, and
+kept where its step keeps every other row; else on every row as above. On CasADi's virtual
+machine, CasADi's sparse products and LDL', and DAQP on H. The two give the same
 linearisation to round-off.
 
 then u += t d, t = 1 where the full step stays feasible (l1 violation at most max(1e-6, the
@@ -41,11 +44,24 @@ import casadi as ca
 import numpy as np
 
 from ..model import C_FLAGS, CompilerUnavailable, build, generate_c, native_flags
-from .condensing import CondensingKernel, DoubleIntegrator, StepKernel, TimesKernel, sources_for
+from .condensing import (
+    CondensingKernel,
+    DoubleIntegrator,
+    FormKernel,
+    SelectKernel,
+    SpreadKernel,
+    StepKernel,
+    TimesKernel,
+    sources_for,
+)
 
 STEP_TOL = 1e-6  # converged below this step (scaled accelerations)
 QP_TOL = 1e-6  # a QP step breaking its own linear constraints by more than this failed
 SHORTEST = 2.0**-10  # the line search's last step length
+# slots of the QP on the rows that can bind (SelectKernel): on the bench's re-plans the rows
+# the unconstrained step breaks and the warm start's were at most 31 of 260, and that QP's
+# solution kept the other rows in 37 of 38 QPs
+SELECTED_ROWS = 48
 
 # status codes of the outputs
 RUNNING, CONVERGED, FAILED = 0.0, 1.0, 2.0
@@ -221,9 +237,16 @@ class _Pieces:
         )
         self.qp = _dense_qp("tracking_qp", qpsol, pr.nu, pr.constraints.shape[0])
         # with kernels, the regularisation, the unconstrained step and the QP's
-        # least-distance form in C (StepKernel)
+        # least-distance form in C (StepKernel, FormKernel), and the QP on the rows that can
+        # bind first (SelectKernel: at most SELECTED_ROWS of them, where there are more rows)
         nq = pr.constraints.shape[0]
         self.step = StepKernel(pr.nu, nq, extent).function if kernels else None
+        self.form = FormKernel(pr.nu, nq, extent).function if kernels else None
+        self.select = None
+        if kernels and SELECTED_ROWS < nq:
+            self.select = SelectKernel(pr.nu, nq, SELECTED_ROWS, extent).function
+            self.spread = SpreadKernel(nq, SELECTED_ROWS).function
+            self.qp_selected = _dense_qp("tracking_qp_selected", qpsol, pr.nu, SELECTED_ROWS)
         self._times: dict[tuple[int, int], ca.Function] = {}  # TimesKernel by shape
         first = pr.first_rows
         self.first = None  # the rows the reduced QP holds, where some but not all are
@@ -377,51 +400,98 @@ def _qp_routes(pc: _Pieces, nu: int, nq: int) -> list[ca.Function]:
 
 def _in_d(pc: _Pieces, route: ca.Function, nu: int, nq: int) -> ca.Function:
     """route(h, g, a, lba, uba, free, lam0) -> (z, lam) of the QP in z = U' d (StepKernel) as
-    (..., W) -> (W z, lam), W = U^-T: the step and its multipliers, the same for both forms."""
+    (h, g, G, ..., W) -> (W z, lam), W = U^-T, with a = M = G W formed (FormKernel): the step
+    and its multipliers, the same for both forms."""
     inputs, back = _qp_inputs(nu, nq), ca.MX.sym("back", nu, nu)
-    z, lam = route(*inputs)
+    h, g, a, *rest = inputs
+    z, lam = route(h, g, pc.form(a, back), *rest)
     return ca.Function(route.name() + "_in_d", [*inputs, back], [pc.times(back, z), lam])
+
+
+def _formed(pc: _Pieces, nu: int, nq: int) -> ca.Function:
+    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam): the QP on every row in z
+    (_qp_routes; with marked rows, on the other rows first where the unconstrained step keeps
+    the marked ones, else on the marked rows first)."""
+    inputs = [*_qp_inputs(nu, nq), ca.MX.sym("back", nu, nu), ca.MX.sym("g_free", nq)]
+    *routes, last = (_in_d(pc, r, nu, nq) for r in _qp_routes(pc, nu, nq))
+    if routes:
+        lo, hi, g_free = inputs[3], inputs[4], inputs[8]
+        index = ca.if_else(_inside(pc, g_free, lo, hi, pc.first), 0, 1)
+        out = ca.Function.conditional("tracking_qp_formed_which", routes, last)(index, *inputs[:8])
+    else:
+        out = last(*inputs[:8])
+    return ca.Function("tracking_qp_formed", inputs, out)
+
+
+def _selected(pc: _Pieces, nu: int, nq: int, formed: ca.Function) -> ca.Function:
+    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam): DAQP on the rows that can bind
+    (SelectKernel: those the unconstrained step breaks and those lam0 starts active, in
+    SELECTED_ROWS slots), kept where its step keeps every other row (a QP on fewer rows has
+    the larger feasible set: its minimiser that is feasible for all is the minimiser of all),
+    else `formed` on every row, warm started from its working set. Measured on the bench: 37
+    of its 38 QPs were answered on at most 31 rows, where every row's M took a quarter of a
+    re-plan that binds a limit."""
+    inputs = [*_qp_inputs(nu, nq), ca.MX.sym("back", nu, nu), ca.MX.sym("g_free", nq)]
+    h, g, a, lo, hi, _, lam0, back, g_free = inputs
+    slots = SELECTED_ROWS
+    m_s, lo_s, hi_s, lam0_s, rows, fits = pc.select(a, back, g_free, lo, hi, lam0)
+    z, lam_s = _warm_or_cold(pc.qp_selected, nu, slots)(h, g, m_s, lo_s, hi_s, lam0_s)
+    d, lam = pc.times(back, z), pc.spread(rows, lam_s)
+    chosen = pc.spread(rows, ca.DM.ones(slots))
+    g_d = pc.times(a, d)
+    outside = ca.fmax(lo - g_d, 0) + ca.fmax(g_d - hi, 0)  # 0 at an infinite bound
+    kept = ca.logic_and(
+        ca.logic_and(fits, ca.sum1(ca.fabs(d)) + ca.sum1(ca.fabs(lam)) < np.inf),
+        ca.dot(outside, 1 - chosen) <= 0,  # the other rows: within their bounds
+    )
+    extra = [ca.MX.sym("d", nu), ca.MX.sym("lam", nq)]
+    keep = ca.Function("tracking_qp_selected_kept", inputs + extra, extra)
+    every = ca.Function(
+        "tracking_qp_selected_all", inputs + extra, formed(*inputs[:6], extra[1], back, g_free)
+    )
+    pick = ca.Function.if_else("tracking_qp_selected_which", keep, every)
+    return ca.Function("tracking_qp_selected_route", inputs, pick(kept, *inputs, d, lam))
 
 
 def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
     """(step, multipliers) of the QP min 1/2 d' hess d + grad' d s.t. lba <= gc d <= uba.
     Its unconstrained minimiser `free` where that keeps every linearised limit, as it does in
     most re-plans once the target is acquired: then it is the QP's solution, exactly, with
-    zero multipliers. Else a DAQP route (_qp_routes: on the rows other than the marked ones
-    first where the unconstrained step keeps the marked ones), one Switch choosing, the
-    others skipped. lam0: the multipliers DAQP starts from.
+    zero multipliers. Else a DAQP route, one Switch choosing, the others skipped. lam0: the
+    multipliers DAQP starts from.
 
-    free_step: (free, g_free = G free, needs_qp, W) from StepKernel, where (hess, grad, gc)
-    are the QP's least-distance form in z (I, U^-1 g, G W) and d = W z; else an LDL' solve of
-    hess, and DAQP forms hess^-1/2 G' on every call (0.59 ms of a 1.0 ms iteration on the
-    bench's problem, before the kernel)."""
+    free_step: (free, g_free = G free, needs_qp, W) from StepKernel, where (hess, grad) are
+    the QP's least-distance form in z (I, U^-1 g) and d = W z: then DAQP on the rows that
+    can bind first (_selected), else on every row (_formed). Without it, an LDL' solve of
+    hess, then DAQP on H (_qp_routes: with marked rows, on the other rows first where the
+    unconstrained step keeps the marked ones), which forms hess^-1/2 G' on every call (0.59
+    ms of a 1.0 ms iteration on the bench's problem, before the kernels)."""
     nu, nq = gc.shape[1], gc.shape[0]
-    if free_step is None:
-        free = ca.solve(hess, -grad, "ldl")
-        g_free = ca.mtimes(gc, free)
-        needs_qp = ca.logic_not(_inside(pc, g_free, lba, uba))  # a NaN step goes to the QP
-        extra, wrap = [], lambda route: route
-    else:
-        free, g_free, needs_qp, back = free_step
-        extra, wrap = [back], lambda route: _in_d(pc, route, nu, nq)
-    *routes, last = _qp_routes(pc, nu, nq)
     inputs = _qp_inputs(nu, nq)
-    unconstrained = ca.Function(
-        "tracking_qp_free",
-        [*inputs, *(ca.MX.sym("back", nu, nu) for _ in extra)],
-        [inputs[5], ca.DM.zeros(nq)],
-    )
+    lam0 = ca.DM.zeros(nq) if lam0 is None else lam0
+    if free_step is not None:
+        free, g_free, needs_qp, back = free_step
+        formed = _formed(pc, nu, nq)
+        route = formed if pc.select is None else _selected(pc, nu, nq, formed)
+        extra = [ca.MX.sym("back", nu, nu), ca.MX.sym("g_free", nq)]
+        unconstrained = ca.Function(
+            "tracking_qp_free", [*inputs, *extra], [inputs[5], ca.DM.zeros(nq)]
+        )
+        pick = ca.Function.if_else("tracking_qp_step", route, unconstrained)
+        return pick(needs_qp, hess, grad, ca.densify(gc), lba, uba, free, lam0, back, g_free)
+    free = ca.solve(hess, -grad, "ldl")
+    g_free = ca.mtimes(gc, free)
+    needs_qp = ca.logic_not(_inside(pc, g_free, lba, uba))  # a NaN step goes to the QP
+    *routes, last = _qp_routes(pc, nu, nq)
+    unconstrained = ca.Function("tracking_qp_free", inputs, [inputs[5], ca.DM.zeros(nq)])
     # 0: the unconstrained step; with marked rows, 1: the other rows first, where the step
     # keeps the marked ones; else the last route
     index = ca.if_else(needs_qp, 1, 0)
     if routes:
         first_kept = _inside(pc, g_free, lba, uba, pc.first)
         index = ca.if_else(needs_qp, ca.if_else(first_kept, 1, 2), 0)
-    pick = ca.Function.conditional(
-        "tracking_qp_step", [unconstrained, *map(wrap, routes)], wrap(last)
-    )
-    lam0 = ca.DM.zeros(nq) if lam0 is None else lam0
-    d, lam = pick(index, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0, *extra)
+    pick = ca.Function.conditional("tracking_qp_step", [unconstrained, *routes], last)
+    d, lam = pick(index, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0)
     return d, lam
 
 
@@ -446,11 +516,9 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     f, hess, grad, c, gc = pc.linearised(pc.w_of(u), p)
     lba, uba = ca.DM(pc.lbq) - c, ca.DM(pc.ubq) - c
     if pc.step is not None:  # the same in C, the QP in its least-distance form
-        free, g_free, needs_qp, back, gc_z, grad_z = pc.step(
-            hess, grad, gc, regularisation, lba, uba
-        )
+        free, g_free, needs_qp, back, grad_z = pc.step(hess, grad, gc, regularisation, lba, uba)
         free_step = (free, g_free, needs_qp, back)
-        d, lam = _qp_step(pc, ca.DM.eye(nu), grad_z, lba, uba, gc_z, lam_in, free_step)
+        d, lam = _qp_step(pc, ca.DM.eye(nu), grad_z, lba, uba, gc, lam_in, free_step)
         # G d: the kernel's where the step is the unconstrained one (G times a dense vector
         # in CasADi's code was 8 % of a re-plan that binds no limit), else formed
         g_d = _times_or(pc, nu, gc.shape[0])(needs_qp, gc, d, g_free)

@@ -10,6 +10,9 @@ import pytest
 from agile_wrist.optimal.condensing import (
     CondensingKernel,
     DoubleIntegrator,
+    FormKernel,
+    SelectKernel,
+    SpreadKernel,
     StepKernel,
     TimesKernel,
     sources_for,
@@ -97,12 +100,13 @@ def _step_case(rng, nu, nq, extent, scale):
 def test_the_step_kernel_gives_the_free_step_and_the_least_distance_form(scale):
     """StepKernel: d = -(H + mu I)^-1 g, G d; qp = 1 exactly where d breaks a bound; then
     W = U^-T with H + mu I = U U', U upper (W lower, W W' = (H + mu I)^-1, W' (H + mu I) W =
-    I), M = G W and gz = W' g, so that the QP in z = W^-1 d has H = I. To 1e-10 of their size,
-    at two scales of H, random extents and bounds, some infinite."""
+    I) and gz = W' g, and FormKernel's M = G W, so that the QP in z = W^-1 d has H = I. To
+    1e-10 of their size, at two scales of H, random extents and bounds, some infinite."""
     rng = np.random.default_rng(3)
     nu, nq, reg = 12, 30, 1e-10
     extent = rng.integers(0, nu + 1, size=nq)
     kernel = StepKernel(nu, nq, extent)
+    form = FormKernel(nu, nq, extent).function
     for trial in range(6):
         h, g, a = _step_case(rng, nu, nq, extent, scale)
         d_ref, gd_ref, u_ref = kernel.reference(h, g, a, reg)
@@ -110,7 +114,7 @@ def test_the_step_kernel_gives_the_free_step_and_the_least_distance_form(scale):
         width += 1e-3 * np.abs(gd_ref).max()
         lo, hi = -width, width
         lo[::5], hi[1::7] = -np.inf, np.inf
-        d, gd, qp, w, m, gz = (np.asarray(x, float) for x in kernel.function(h, g, a, reg, lo, hi))
+        d, gd, qp, w, gz = (np.asarray(x, float) for x in kernel.function(h, g, a, reg, lo, hi))
         d, gd, gz = d.ravel(), gd.ravel(), gz.ravel()
         assert np.abs(d - d_ref).max() <= 1e-10 * np.abs(d_ref).max()
         assert np.abs(gd - gd_ref).max() <= 1e-10 * np.abs(gd_ref).max()
@@ -122,6 +126,7 @@ def test_the_step_kernel_gives_the_free_step_and_the_least_distance_form(scale):
         assert not np.triu(w, 1).any()
         assert np.abs(w - np.linalg.inv(u_ref).T).max() <= 1e-10 * np.abs(w).max()
         assert np.abs(w.T @ hr @ w - np.eye(nu)).max() <= 1e-10
+        m = np.asarray(form(a, w), float)
         assert np.abs(m - a @ w).max() <= 1e-10 * np.abs(m).max()
         assert np.abs(gz - w.T @ g).max() <= 1e-10 * np.abs(gz).max()
         assert np.abs(w @ (-gz) - d_ref).max() <= 1e-10 * np.abs(d_ref).max()  # z free = -gz
@@ -159,3 +164,45 @@ def test_the_times_kernel_is_the_product_summed_column_by_column(rows, cols):
     assert np.array_equal(np.asarray(zero(x), float).ravel(), np.zeros(rows))
     x[1] = np.nan
     assert np.isnan(np.asarray(kernel(a, x), float)).all()
+
+
+def test_the_selected_rows_are_the_broken_and_the_warm_ones_with_their_rows_of_m():
+    """SelectKernel: the rows the unconstrained step breaks (a NaN breaks) and those with a
+    nonzero lam0, in slots by extent (longest first), with FormKernel's rows of M = G W to
+    the bit, their bounds and multipliers; unused slots a unit row with infinite bounds and
+    row -1; more rows than slots: fits = 0 and every slot unused. SpreadKernel puts the
+    slots back on their rows."""
+    rng = np.random.default_rng(8)
+    nu, nq, cap = 12, 30, 6
+    extent = rng.integers(0, nu + 1, size=nq)
+    h, g, a = _step_case(rng, nu, nq, extent, 1.0)
+    w = np.tril(rng.normal(size=(nu, nu)))
+    m = np.asarray(FormKernel(nu, nq, extent).function(a, w), float)
+    select = SelectKernel(nu, nq, cap, extent).function
+    spread = SpreadKernel(nq, cap).function
+    gd, lo, hi = np.full(nq, 0.5), -np.ones(nq), np.ones(nq)
+    gd[[3, 17]] = [2.0, -3.0]  # broken
+    gd[21] = np.nan  # broken
+    lo[5] = -np.inf
+    lam0 = np.zeros(nq)
+    lam0[[9, 17]] = [0.3, -0.2]  # 17 both
+    ms, los, his, lams, rows, fits = (np.asarray(x, float) for x in select(a, w, gd, lo, hi, lam0))
+    chosen = [3, 9, 17, 21]
+    by_extent = [r for r in np.argsort(-extent, kind="stable") if r in chosen]
+    assert fits.item() == 1.0
+    assert rows.ravel().tolist() == [*by_extent, -1, -1]
+    for slot, r in enumerate(by_extent):
+        assert np.array_equal(ms[slot], m[r])  # the same bits
+        assert los[slot] == lo[r] and his[slot] == hi[r] and lams[slot] == lam0[r]
+    for slot in (4, 5):
+        assert np.array_equal(ms[slot], np.eye(nu)[slot % nu])
+        assert los[slot] == -np.inf and his[slot] == np.inf and lams[slot] == 0
+    back = np.asarray(spread(rows, np.arange(1.0, cap + 1)), float).ravel()
+    want = np.zeros(nq)
+    want[by_extent] = np.arange(1.0, len(by_extent) + 1)
+    assert np.array_equal(back, want)
+    gd[:8] = 5.0  # now 11 rows: more than the slots
+    ms, los, his, lams, rows, fits = (np.asarray(x, float) for x in select(a, w, gd, lo, hi, lam0))
+    assert fits.item() == 0.0 and (rows == -1).all() and np.isinf(los).all()
+    with pytest.raises(ValueError, match="capacity"):
+        SelectKernel(nu, nq, nq + 1)
