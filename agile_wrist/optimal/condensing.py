@@ -378,6 +378,108 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         return s.T @ (2 * jw.T @ jw) @ s, s.T @ (2 * jw.T @ r), gw @ s
 
 
+class ChainKernel(_Kernel):
+    """(D, A, B) -> D + A B for sparse D (rows x n), A (rows x m) and B (m x n) of fixed
+    patterns, on the pattern of the sum: the chain rule of the re-plan's linearisation (D the
+    residuals' or limits' Jacobian in w directly, A theirs in the node outputs, B the node
+    outputs' in w). A few thousand products a linearisation, where CasADi's generic sparse
+    product and projection clear and scatter a dense column for every column of B (25 % of
+    the instructions of a re-plan that binds no limit). Each entry of the product is summed
+    over A's columns in order, then added to D's (CasADi's order)."""
+
+    def __init__(self, d_sp: ca.Sparsity, a_sp: ca.Sparsity, b_sp: ca.Sparsity):
+        if a_sp.size1() != d_sp.size1() or b_sp.size2() != d_sp.size2():
+            raise ValueError("D + A B: D must have A's rows and B's columns")
+        if a_sp.size2() != b_sp.size1():
+            raise ValueError("D + A B: A's columns must be B's rows")
+        self.d_sp, self.a_sp, self.b_sp = d_sp, a_sp, b_sp
+        total = ca.MX.sym("d", d_sp) + ca.mtimes(ca.MX.sym("a", a_sp), ca.MX.sym("b", b_sp))
+        self.sparsity = total.sparsity()
+        key = repr([_sparsity_array(sp) for sp in (d_sp, a_sp, b_sp)])
+        self.name = "tracking_chain_" + hashlib.sha256(key.encode()).hexdigest()[:12]
+
+    @cached_property
+    def _tables(self) -> dict[str, list[int]]:
+        """Per nonzero of the sum: D's nonzero there (or -1) and its products' (A, B) nonzero
+        pairs, by A's column."""
+        out_rows, out_cols = self.sparsity.get_triplet()
+        index = {(r, c): k for k, (r, c) in enumerate(zip(out_rows, out_cols, strict=True))}
+        d_src = [-1] * len(index)
+        d_rows, d_cols = self.d_sp.get_triplet()
+        for k, (r, c) in enumerate(zip(d_rows, d_cols, strict=True)):
+            d_src[index[(r, c)]] = k
+        a_rows, a_cols = self.a_sp.get_triplet()
+        b_colind, b_row = self.b_sp.colind(), self.b_sp.row()
+        b_by_row: dict[int, list[tuple[int, int]]] = {}
+        for c in range(self.b_sp.size2()):
+            for k in range(b_colind[c], b_colind[c + 1]):
+                b_by_row.setdefault(b_row[k], []).append((c, k))
+        pairs: list[list[tuple[int, int, int]]] = [[] for _ in index]
+        for ka, (r, s) in enumerate(zip(a_rows, a_cols, strict=True)):
+            for c, kb in b_by_row.get(s, []):
+                pairs[index[(r, c)]].append((s, ka, kb))
+        start, pa, pb = [0], [], []
+        for entry in pairs:
+            for _, ka, kb in sorted(entry):
+                pa.append(ka)
+                pb.append(kb)
+            start.append(len(pa))
+        return {"d_src": d_src, "start": start, "pa": pa, "pb": pb}
+
+    @cached_property
+    def source(self) -> str:
+        name, t = self.name, self._tables
+        sp_arrays = {
+            key: _sparsity_array(sp)
+            for key, sp in (
+                ("d", self.d_sp),
+                ("a", self.a_sp),
+                ("b", self.b_sp),
+                ("o", self.sparsity),
+            )
+        }
+        declarations = "\n".join(
+            [
+                *(
+                    f"static const int {name}_{key}[{max(len(v), 1)}] = {_ints(v)};"
+                    for key, v in t.items()
+                ),
+                *(
+                    f"static const casadi_int {name}_sp_{key}[{len(v)}] = {_ints(v)};"
+                    for key, v in sp_arrays.items()
+                ),
+            ]
+        )
+        return f"""
+/* agile-wrist: the linearisation's chain rule, D + A B on fixed patterns (optimal/condensing.py) */
+{_PRELUDE}
+{declarations}
+
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  const casadi_real *d = arg[0], *a = arg[1], *b = arg[2];
+  casadi_real *out = res[0], s;
+  casadi_int o, k;
+  (void) iw; (void) w; (void) mem;
+  if (!out) return 0;
+  for (o = 0; o < {self.sparsity.nnz()}; ++o) {{
+    s = 0;
+    if (a && b)
+      for (k = {name}_start[o]; k < {name}_start[o + 1]; ++k)
+        s += a[{name}_pa[k]] * b[{name}_pb[k]];
+    out[o] = {name}_d_src[o] >= 0 && d ? d[{name}_d_src[o]] + s : s;
+  }}
+  return 0;
+}}
+
+{_external_api(name, ["d", "a", "b"], ["o"], 0)}
+"""
+
+    def reference(self, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """D + A B, dense, by numpy."""
+        return d + a @ b
+
+
 class StepKernel(_Kernel):
     """(H, g, G, reg, lba, uba) -> (d, G d, qp, W, gz) for the dense QP of `nu` variables and
     `nq` limits, min 1/2 d' (H + mu I) d + g' d s.t. lba <= G d <= uba, mu = reg max(1,

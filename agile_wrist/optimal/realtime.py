@@ -45,6 +45,7 @@ import numpy as np
 
 from ..model import C_FLAGS, CompilerUnavailable, build, generate_c, native_flags
 from .condensing import (
+    ChainKernel,
     CondensingKernel,
     DoubleIntegrator,
     FormKernel,
@@ -127,11 +128,12 @@ def _reindexed(x: ca.MX, linear) -> ca.MX:
     return ca.sparsity_cast(x.nz[list(source)] * ca.DM(scale), ones.sparsity())
 
 
-def _jacobians(pr: CondensedProblem):
+def _jacobians(pr: CondensedProblem, kernels: bool = False):
     """(residual, constraints, d residual / dw, d constraints / dw), expressions in (w, p).
     Where the problem lifts the node outputs (pr.lifted), the model's Jacobian is chained in
     from the node Function's own SX Jacobian, node by node: the same numbers (to 1e-19 on
-    the bench's problem) in 254 us against 294 us a linearisation."""
+    the bench's problem) in 254 us against 294 us a linearisation; with `kernels`, the chain
+    rule's sparse product and sum in C (ChainKernel)."""
     lifted = pr.lifted
     if lifted is None:
         return (
@@ -177,7 +179,12 @@ def _jacobians(pr: CondensedProblem):
     symbols, values = lifted.symbols, lifted.evaluated()
 
     def chained(expr):
-        total = ca.jacobian(expr, pr.w) + ca.mtimes(ca.jacobian(expr, symbols), dn_dw)
+        direct, partial = ca.jacobian(expr, pr.w), ca.jacobian(expr, symbols)
+        if kernels:
+            kernel = ChainKernel(direct.sparsity(), partial.sparsity(), dn_dw.sparsity())
+            total = kernel.function(direct, partial, dn_dw)
+        else:
+            total = direct + ca.mtimes(partial, dn_dw)
         return ca.substitute(total, symbols, values)
 
     residual, constraints = (
@@ -207,7 +214,7 @@ class _Pieces:
         # S structurally sparse: node k's states depend on the accelerations before it only
         self.s, self.b = ca.sparsify(ca.DM(pr.s_matrix)), ca.sparsify(ca.DM(pr.b_matrix))
         self.lbq, self.ubq, self.p = pr.lbq, pr.ubq, pr.p
-        residual, constraints, jac_w, jac_c = _jacobians(pr)
+        residual, constraints, jac_w, jac_c = _jacobians(pr, kernels)
         self.values = ca.Function(
             "tracking_values",
             [pr.w, pr.p],

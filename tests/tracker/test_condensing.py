@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from agile_wrist.optimal.condensing import (
+    ChainKernel,
     CondensingKernel,
     DoubleIntegrator,
     FormKernel,
@@ -206,3 +207,32 @@ def test_the_selected_rows_are_the_broken_and_the_warm_ones_with_their_rows_of_m
     assert fits.item() == 0.0 and (rows == -1).all() and np.isinf(los).all()
     with pytest.raises(ValueError, match="capacity"):
         SelectKernel(nu, nq, nq + 1)
+
+
+def test_the_chain_kernel_is_d_plus_a_b_on_casadis_pattern():
+    """ChainKernel: D + A B on random patterns (A's rows touching a few of B's rows, B's rows
+    a few columns, as the node outputs' Jacobians do), on the pattern CasADi gives the sum,
+    equal to CasADi's sparse product and sum to round-off and to numpy's dense product;
+    with A zero, D to the bit."""
+    rng = np.random.default_rng(21)
+    rows, m, n = 40, 60, 30
+    d_sp, a_sp = _random_pattern(rng, rows, n, 3), _random_pattern(rng, rows, m, 2)
+    b_sp = _random_pattern(rng, m, n, 4)
+    kernel = ChainKernel(d_sp, a_sp, b_sp)
+    f = kernel.function
+    for _ in range(3):
+        d = ca.DM(d_sp, rng.normal(size=d_sp.nnz()))
+        a = ca.DM(a_sp, rng.normal(size=a_sp.nnz()))
+        b = ca.DM(b_sp, rng.normal(size=b_sp.nnz()))
+        got = f(d, a, b)
+        assert got.sparsity() == kernel.sparsity == (d + ca.mtimes(a, b)).sparsity()
+        want = np.asarray(d + ca.mtimes(a, b), float)
+        dense = kernel.reference(np.asarray(d), np.asarray(a), np.asarray(b))
+        scale = np.abs(dense).max()
+        assert np.abs(np.asarray(got, float) - want).max() <= 1e-15 * scale
+        assert np.abs(np.asarray(got, float) - dense).max() <= 1e-14 * scale
+    xs = ca.MX.sym("d", d_sp)
+    only_d = ca.Function("only_d", [xs], [f(xs, ca.DM(a_sp, 0.0), ca.DM(b_sp, 1.0))])
+    assert np.array_equal(np.asarray(only_d(d), float), np.asarray(d, float))
+    with pytest.raises(ValueError, match="columns"):
+        ChainKernel(d_sp, a_sp, _random_pattern(rng, m + 1, n, 2))
