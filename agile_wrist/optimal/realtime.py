@@ -129,19 +129,18 @@ def _reindexed(x: ca.MX, linear) -> ca.MX:
 
 
 def _jacobians(pr: CondensedProblem, kernels: bool = False):
-    """(residual, constraints, d residual / dw, d constraints / dw), expressions in (w, p).
-    Where the problem lifts the node outputs (pr.lifted), the model's Jacobian is chained in
-    from the node Function's own SX Jacobian, node by node: the same numbers (to 1e-19 on
-    the bench's problem) in 254 us against 294 us a linearisation; with `kernels`, the chain
-    rule's sparse product and sum in C (ChainKernel)."""
+    """(residual, constraints) for the values, then (residual, constraints, d residual / dw,
+    d constraints / dw) for the linearisation, expressions in (w, p). Where the problem lifts
+    the node outputs (pr.lifted), the model's Jacobian is chained in from the node Function's
+    own SX Jacobian, node by node: the same numbers (to 1e-19 on the bench's problem) in 254
+    us against 294 us a linearisation; the linearisation takes the node values from the same
+    call (the Jacobian's forward sweep computes them: 181 more instructions a node, against
+    1828 for a call of the node Function); with `kernels`, the chain rule's sparse product
+    and sum in C (ChainKernel)."""
     lifted = pr.lifted
     if lifted is None:
-        return (
-            pr.residual,
-            pr.constraints,
-            ca.jacobian(pr.residual, pr.w),
-            ca.jacobian(pr.constraints, pr.w),
-        )
+        jacobians = ca.jacobian(pr.residual, pr.w), ca.jacobian(pr.constraints, pr.w)
+        return (pr.residual, pr.constraints), (pr.residual, pr.constraints, *jacobians)
     f = lifted.function
     a, v = ca.SX.sym("alpha", 3), ca.SX.sym("dalpha", 3)
     out = f(a, v)
@@ -149,7 +148,7 @@ def _jacobians(pr: CondensedProblem, kernels: bool = False):
     node_jac = ca.Function(
         "tracking_node_jacobian",
         [a, v],
-        [ca.jacobian(stacked, ca.vertcat(a, v))],
+        [stacked, ca.jacobian(stacked, ca.vertcat(a, v))],
         {"cse": True},
     )
     states = lifted.states
@@ -157,7 +156,8 @@ def _jacobians(pr: CondensedProblem, kernels: bool = False):
     dx_dw = ca.jacobian(ca.vec(states), pr.w)
     if ca.depends_on(dx_dw, pr.w) or ca.depends_on(dx_dw, pr.p):
         raise ValueError("the lifted node states must be affine in w")
-    blocks = node_jac.map(m)(states[:3, :], states[3:, :])  # rows x 6 m: node k's at 6 k
+    # rows x m: node k's outputs in column k; rows x 6 m: node k's Jacobian at 6 k
+    node_values, blocks = node_jac.map(m)(states[:3, :], states[3:, :])
     # dn/dw = P (diag of the nodes' blocks) dx/dw, with P from node-major rows to the symbols'
     # (output by output, vec of each): by_node's rows run node by node
     sizes = [f.size1_out(i) for i in range(f.n_out())]
@@ -176,7 +176,11 @@ def _jacobians(pr: CondensedProblem, kernels: bool = False):
         return ca.mtimes(to_outputs, ca.mtimes(by_node, dx))
 
     dn_dw = _reindexed(blocks, chain)
-    symbols, values = lifted.symbols, lifted.evaluated()
+    symbols = lifted.symbols
+    # the symbols' values from the Jacobian's call (output by output: the node-major rows
+    # of node_values moved to `order`), for the linearisation alone: the values (and the
+    # line search) call the node Function, which costs a sixth of its Jacobian
+    from_jacobian = ca.vec(node_values)[list(np.argsort(order))]
 
     def chained(expr):
         direct, partial = ca.jacobian(expr, pr.w), ca.jacobian(expr, symbols)
@@ -185,12 +189,13 @@ def _jacobians(pr: CondensedProblem, kernels: bool = False):
             total = kernel.function(direct, partial, dn_dw)
         else:
             total = direct + ca.mtimes(partial, dn_dw)
-        return ca.substitute(total, symbols, values)
+        return ca.substitute(total, symbols, from_jacobian)
 
-    residual, constraints = (
-        ca.substitute(e, symbols, values) for e in (pr.residual, pr.constraints)
-    )
-    return residual, constraints, chained(pr.residual), chained(pr.constraints)
+    def valued(values):
+        return tuple(ca.substitute(e, symbols, values) for e in (pr.residual, pr.constraints))
+
+    linearised = (*valued(from_jacobian), chained(pr.residual), chained(pr.constraints))
+    return valued(lifted.evaluated()), linearised
 
 
 def _condensed_by_kernel(pr: CondensedProblem, residual, jac_w, jac_c):
@@ -214,13 +219,14 @@ class _Pieces:
         # S structurally sparse: node k's states depend on the accelerations before it only
         self.s, self.b = ca.sparsify(ca.DM(pr.s_matrix)), ca.sparsify(ca.DM(pr.b_matrix))
         self.lbq, self.ubq, self.p = pr.lbq, pr.ubq, pr.p
-        residual, constraints, jac_w, jac_c = _jacobians(pr, kernels)
+        (residual, constraints), linearisation = _jacobians(pr, kernels)
         self.values = ca.Function(
             "tracking_values",
             [pr.w, pr.p],
             [ca.sumsqr(residual), constraints],
             {"cse": True},
         )
+        residual, constraints, jac_w, jac_c = linearisation
         extent = None
         if kernels and pr.layout is not None:
             condensed, extent = _condensed_by_kernel(pr, residual, jac_w, jac_c)
