@@ -16,6 +16,15 @@ from .compiled import (
 )
 from .frames import leg_constants, platform_rotation
 from .inertia import Body, RobotBodies, combine, robot_bodies
+from .kernels import (
+    C_PRELUDE,
+    CKernel,
+    c_ints,
+    dense_sparsities_c,
+    external_api,
+    kernel_sources,
+    sparsity_array,
+)
 from .kinematics import euler_rate_matrix, inverse_3x3_rows, leg_inverse_kinematics
 from .limits import LimitSeries, LimitSet, SingularityMargin, TiltCone, limit_series
 from .motors import MotorLaw, shaft_side
@@ -40,6 +49,13 @@ from .wrist import Model, call_mapped, load, split_mapped
 
 __all__ = [
     "BufferedCall",
+    "C_PRELUDE",
+    "CKernel",
+    "c_ints",
+    "dense_sparsities_c",
+    "external_api",
+    "kernel_sources",
+    "sparsity_array",
     "C_FLAGS",
     "build",
     "native_flags",

@@ -14,7 +14,7 @@ over the nodes, per axis. StepKernel then regularises H, solves for the QP's unc
 minimiser by a dense Cholesky factorisation and, where that breaks a limit, writes the QP in
 the least-distance form DAQP solves, so that DAQP does not factor H and form H^-1/2 G'
 itself. Each kernel is a CasADi external (`function`) whose C (`source`) goes into the
-re-plan's generated code (sources_for), so the compiled tracker and `codegen --tracker` run
+re-plan's generated code (kernel_sources), so the compiled tracker and `codegen --tracker` run
 the same loops.
 """
 
@@ -27,7 +27,14 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..model import C_FLAGS, build
+from ..model import (
+    C_PRELUDE,
+    CKernel,
+    c_ints,
+    dense_sparsities_c,
+    external_api,
+    sparsity_array,
+)
 
 
 @dataclass(frozen=True)
@@ -66,15 +73,6 @@ class DoubleIntegrator:
         return s
 
 
-def _ints(values) -> str:
-    return "{" + ", ".join(str(int(v)) for v in values) + "}" if len(values) else "{0}"
-
-
-def _sparsity_array(sp: ca.Sparsity) -> list[int]:
-    """CasADi's compressed column form of `sp`: nrow, ncol, colind, row."""
-    return [sp.size1(), sp.size2(), *sp.colind(), *sp.row()]
-
-
 def _rows_of(sp: ca.Sparsity):
     """(row, column, nonzero index) of every nonzero of `sp`, row by row."""
     rows, cols = sp.get_triplet()
@@ -82,88 +80,7 @@ def _rows_of(sp: ca.Sparsity):
     return np.asarray(rows)[order], np.asarray(cols)[order], order
 
 
-# the C of every kernel built in this process, by its symbol: what generated code that calls
-# one must be compiled with (sources_for)
-_SOURCES: dict[str, str] = {}
-
-
-def sources_for(code: str) -> str:
-    """The C of the kernels that generated `code` declares (CasADi declares an external's
-    symbol as `int name(const casadi_real** arg, ...`), to be compiled with it."""
-    return "".join(src for name, src in _SOURCES.items() if f"int {name}(const" in code)
-
-
-_PRELUDE = """
-#ifndef casadi_real
-#define casadi_real double
-#endif
-#ifndef casadi_int
-#define casadi_int long long int
-#endif
-#ifndef CASADI_SYMBOL_EXPORT
-#define CASADI_SYMBOL_EXPORT
-#endif
-#include <math.h>
-#include <string.h>
-"""
-
-
-def _external_api(name: str, sparsity_in: list[str], sparsity_out: list[str], sz_w: int) -> str:
-    """The functions besides `name` itself that casadi.external and CasADi's generated calls
-    of an external expect, for a stateless kernel whose sparsity arrays are named
-    `name`_sp_<key> and whose work vector has sz_w reals."""
-
-    def cases(keys):
-        return "\n".join(f"    case {i}: return {name}_sp_{k};" for i, k in enumerate(keys))
-
-    n_in, n_out = len(sparsity_in), len(sparsity_out)
-    return f"""
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_in(void) {{ return {n_in}; }}
-CASADI_SYMBOL_EXPORT casadi_int {name}_n_out(void) {{ return {n_out}; }}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_in(casadi_int i) {{
-  switch (i) {{
-{cases(sparsity_in)}
-    default: return 0;
-  }}
-}}
-CASADI_SYMBOL_EXPORT const casadi_int* {name}_sparsity_out(casadi_int i) {{
-  switch (i) {{
-{cases(sparsity_out)}
-    default: return 0;
-  }}
-}}
-CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
-                                     casadi_int* sz_w) {{
-  if (sz_arg) *sz_arg = {n_in};
-  if (sz_res) *sz_res = {n_out};
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = {sz_w};
-  return 0;
-}}
-CASADI_SYMBOL_EXPORT int {name}_checkout(void) {{ return 0; }}
-CASADI_SYMBOL_EXPORT void {name}_release(int mem) {{ (void) mem; }}
-CASADI_SYMBOL_EXPORT void {name}_incref(void) {{}}
-CASADI_SYMBOL_EXPORT void {name}_decref(void) {{}}
-"""
-
-
-class _Kernel:
-    """A C kernel in CasADi's external calling convention: `name` and `source` given by the
-    subclass; `function` builds it once (the cache) and records its C for sources_for."""
-
-    name: str
-    source: str
-
-    @cached_property
-    def function(self) -> ca.Function:
-        """The kernel as a casadi Function (a shared library from the cache; raises
-        CompilerUnavailable without a C compiler)."""
-        library = build(self.source, self.name, C_FLAGS)
-        _SOURCES[self.name] = self.source
-        return ca.external(self.name, str(library))
-
-
-class CondensingKernel(_Kernel):
+class CondensingKernel(CKernel):
     """(jw, r, gw) -> (H, g, G) for Jacobians of the sparsities `jw_sp` (residuals x w) and
     `gw_sp` (limits x w): H (nu x nu), g (nu), G (limits x nu) dense. Its C symbol is named by
     a hash of the layout and the patterns."""
@@ -175,7 +92,7 @@ class CondensingKernel(_Kernel):
         if jw_sp.size2() != na + nv + nu or gw_sp.size2() != na + nv + nu:
             raise ValueError("the Jacobians' columns must be the layout's w")
         self.hw_sp = ca.mtimes(ca.DM(jw_sp, 1.0).T, ca.DM(jw_sp, 1.0)).sparsity()  # Jw' Jw
-        key = repr((layout, _sparsity_array(jw_sp), _sparsity_array(gw_sp)))
+        key = repr((layout, sparsity_array(jw_sp), sparsity_array(gw_sp)))
         self.name = "tracking_condense_" + hashlib.sha256(key.encode()).hexdigest()[:12]
 
     # --- the tables the loops read (all from the sparsity patterns, fixed at build) ---
@@ -222,13 +139,13 @@ class CondensingKernel(_Kernel):
         """The C arrays: the tables (_tables) and the inputs' and outputs' sparsities."""
         name, (_, _, nu) = self.name, self.layout.sizes
         tables = "\n".join(
-            f"static const int {name}_{key}[{max(len(v), 1)}] = {_ints(v)};"
+            f"static const int {name}_{key}[{max(len(v), 1)}] = {c_ints(v)};"
             for key, v in self._tables.items()
         )
         sp_arrays = {
-            "jw": _sparsity_array(self.jw_sp),
+            "jw": sparsity_array(self.jw_sp),
             "r": [self.jw_sp.size1(), 1, 1],
-            "gw": _sparsity_array(self.gw_sp),
+            "gw": sparsity_array(self.gw_sp),
             "h": [nu, nu, 1],
             "g": [nu, 1, 1],
             "gu": [self.gw_sp.size1(), nu, 1],
@@ -237,7 +154,7 @@ class CondensingKernel(_Kernel):
             tables
             + "\n"
             + "\n".join(
-                f"static const casadi_int {name}_sp_{key}[{len(v)}] = {_ints(v)};"
+                f"static const casadi_int {name}_sp_{key}[{len(v)}] = {c_ints(v)};"
                 for key, v in sp_arrays.items()
             )
         )
@@ -298,7 +215,7 @@ static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* ou
         sz_w = self.hw_sp.nnz() + nw * (nu + 4)  # Hw, Y, 2 Jw' r, the suffix sums
         return f"""
 /* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
-{_PRELUDE}
+{C_PRELUDE}
 {self._declarations()}
 
 {self._s_products()}
@@ -357,7 +274,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{_external_api(name, ["jw", "r", "gw"], ["h", "g", "gu"], sz_w)}
+{external_api(name, ["jw", "r", "gw"], ["h", "g", "gu"], sz_w)}
 """
 
     @cached_property
@@ -378,7 +295,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         return s.T @ (2 * jw.T @ jw) @ s, s.T @ (2 * jw.T @ r), gw @ s
 
 
-class ChainKernel(_Kernel):
+class ChainKernel(CKernel):
     """(D, A, B) -> D + A B for sparse D (rows x n), A (rows x m) and B (m x n) of fixed
     patterns, on the pattern of the sum: the chain rule of the re-plan's linearisation (D the
     residuals' or limits' Jacobian in w directly, A theirs in the node outputs, B the node
@@ -395,7 +312,7 @@ class ChainKernel(_Kernel):
         self.d_sp, self.a_sp, self.b_sp = d_sp, a_sp, b_sp
         total = ca.MX.sym("d", d_sp) + ca.mtimes(ca.MX.sym("a", a_sp), ca.MX.sym("b", b_sp))
         self.sparsity = total.sparsity()
-        key = repr([_sparsity_array(sp) for sp in (d_sp, a_sp, b_sp)])
+        key = repr([sparsity_array(sp) for sp in (d_sp, a_sp, b_sp)])
         self.name = "tracking_chain_" + hashlib.sha256(key.encode()).hexdigest()[:12]
 
     @cached_property
@@ -430,7 +347,7 @@ class ChainKernel(_Kernel):
     def source(self) -> str:
         name, t = self.name, self._tables
         sp_arrays = {
-            key: _sparsity_array(sp)
+            key: sparsity_array(sp)
             for key, sp in (
                 ("d", self.d_sp),
                 ("a", self.a_sp),
@@ -441,18 +358,18 @@ class ChainKernel(_Kernel):
         declarations = "\n".join(
             [
                 *(
-                    f"static const int {name}_{key}[{max(len(v), 1)}] = {_ints(v)};"
+                    f"static const int {name}_{key}[{max(len(v), 1)}] = {c_ints(v)};"
                     for key, v in t.items()
                 ),
                 *(
-                    f"static const casadi_int {name}_sp_{key}[{len(v)}] = {_ints(v)};"
+                    f"static const casadi_int {name}_sp_{key}[{len(v)}] = {c_ints(v)};"
                     for key, v in sp_arrays.items()
                 ),
             ]
         )
         return f"""
 /* agile-wrist: the linearisation's chain rule, D + A B on fixed patterns (optimal/condensing.py) */
-{_PRELUDE}
+{C_PRELUDE}
 {declarations}
 
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
@@ -472,7 +389,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{_external_api(name, ["d", "a", "b"], ["o"], 0)}
+{external_api(name, ["d", "a", "b"], ["o"], 0)}
 """
 
     def reference(self, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -480,7 +397,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
         return d + a @ b
 
 
-class StepKernel(_Kernel):
+class StepKernel(CKernel):
     """(H, g, G, reg, lba, uba) -> (d, G d, qp, W, gz) for the dense QP of `nu` variables and
     `nq` limits, min 1/2 d' (H + mu I) d + g' d s.t. lba <= G d <= uba, mu = reg max(1,
     trace(H) / nu) (so that the factor exists at any scale):
@@ -510,12 +427,12 @@ class StepKernel(_Kernel):
     @cached_property
     def source(self) -> str:
         name, nu, nq = self.name, self.nu, self.nq
-        sp_c = _dense_sparsities_c(
+        sp_c = dense_sparsities_c(
             name, {"h": (nu, nu), "g": (nu, 1), "a": (nq, nu), "s": (1, 1), "q": (nq, 1)}
         )
         return f"""
 /* agile-wrist: the QP's unconstrained minimiser and least-distance form (optimal/condensing.py) */
-{_PRELUDE}
+{C_PRELUDE}
 {sp_c}
 
 {_lower_solve_c(name, nu)}
@@ -582,7 +499,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{_external_api(name, self._inputs, self._outputs, nu * nu + 3 * nu + nq)}
+{external_api(name, self._inputs, self._outputs, nu * nu + 3 * nu + nq)}
 """
 
     def reference(self, h, g, a, reg):
@@ -666,7 +583,7 @@ static void {name}_form(const casadi_real* restrict a, const casadi_real* restri
 """
 
 
-class FormKernel(_Kernel):
+class FormKernel(CKernel):
     """(G, W) -> M = G W, the least-distance form's constraint matrix (StepKernel) for all
     `nq` rows of G.
 
@@ -688,10 +605,10 @@ class FormKernel(_Kernel):
         count = [int((extent > col).sum()) for col in range(nu)]
         return f"""
 /* agile-wrist: the least-distance form's M = G W, every row (optimal/condensing.py) */
-{_PRELUDE}
-{_dense_sparsities_c(name, {"a": (nq, nu), "h": (nu, nu)})}
-static const int {name}_perm[{nq}] = {_ints(perm)};
-static const int {name}_count[{nu}] = {_ints(count)};
+{C_PRELUDE}
+{dense_sparsities_c(name, {"a": (nq, nu), "h": (nu, nu)})}
+static const int {name}_perm[{nq}] = {c_ints(perm)};
+static const int {name}_count[{nu}] = {c_ints(count)};
 {_form_c(name, nu, nq, nq)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
@@ -702,11 +619,11 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{_external_api(name, ["a", "h"], ["a"], nq * nu + 4 * nq)}
+{external_api(name, ["a", "h"], ["a"], nq * nu + 4 * nq)}
 """
 
 
-class SelectKernel(_Kernel):
+class SelectKernel(CKernel):
     """(G, W, G d, lba, uba, lam0) -> (M_s, lba_s, uba_s, lam0_s, rows, fits): the QP on the
     rows that can bind, in `capacity` slots: the rows the unconstrained step d breaks and
     those with a nonzero multiplier in lam0 (the working set DAQP starts from), their rows of
@@ -732,7 +649,7 @@ class SelectKernel(_Kernel):
         name, nu, nq, cap = self.name, self.nu, self.nq, self.capacity
         extent = np.asarray(self.extent)
         perm = np.argsort(-extent, kind="stable")  # the rows by extent, longest first
-        sp_c = _dense_sparsities_c(
+        sp_c = dense_sparsities_c(
             name,
             {
                 "a": (nq, nu),
@@ -745,10 +662,10 @@ class SelectKernel(_Kernel):
         )
         return f"""
 /* agile-wrist: the rows of the QP that can bind (optimal/condensing.py) */
-{_PRELUDE}
+{C_PRELUDE}
 {sp_c}
-static const int {name}_perm[{nq}] = {_ints(perm)};
-static const int {name}_extent[{nq}] = {_ints(extent)};
+static const int {name}_perm[{nq}] = {c_ints(perm)};
+static const int {name}_extent[{nq}] = {c_ints(extent)};
 {_form_c(name, nu, nq, cap)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
@@ -787,11 +704,11 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{_external_api(name, self._inputs, self._outputs, cap * nu + 4 * cap)}
+{external_api(name, self._inputs, self._outputs, cap * nu + 4 * cap)}
 """
 
 
-class SpreadKernel(_Kernel):
+class SpreadKernel(CKernel):
     """(rows, x) -> y (`nq`): y[rows[s]] = x[s] for the `capacity` slots of SelectKernel,
     unused slots (rows[s] < 0) skipped, the other entries of y zero."""
 
@@ -804,8 +721,8 @@ class SpreadKernel(_Kernel):
         name, nq, cap = self.name, self.nq, self.capacity
         return f"""
 /* agile-wrist: a QP's multipliers on its slots back to the rows (optimal/condensing.py) */
-{_PRELUDE}
-{_dense_sparsities_c(name, {"k": (cap, 1), "q": (nq, 1)})}
+{C_PRELUDE}
+{dense_sparsities_c(name, {"k": (cap, 1), "q": (nq, 1)})}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
   casadi_int i, r;
@@ -820,17 +737,8 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{_external_api(name, ["k", "k"], ["q"], 0)}
+{external_api(name, ["k", "k"], ["q"], 0)}
 """
-
-
-def _dense_sparsities_c(name: str, shapes: dict[str, tuple[int, int]]) -> str:
-    """C of the compressed sparsity arrays `name`_sp_<key> of dense matrices (rows, cols):
-    CasADi's short form {rows, cols, 1}, which _external_api's sparsity functions return."""
-    return "\n".join(
-        f"static const casadi_int {name}_sp_{k}[3] = {{{r}, {c}, 1}};"
-        for k, (r, c) in shapes.items()
-    )
 
 
 def _dense_times_c(name: str, rows: int, cols: int) -> str:
@@ -849,7 +757,7 @@ static void {name}_times(const casadi_real* restrict a, const casadi_real* restr
 """
 
 
-class TimesKernel(_Kernel):
+class TimesKernel(CKernel):
     """(A, x) -> A x for a dense A of `rows` x `cols`, column by column of A (axpys over
     contiguous memory, which the compiler vectorises). CasADi's generated product runs along
     A's rows with a stride of a column and stores the sum at every step: G d at the bench's
@@ -864,8 +772,8 @@ class TimesKernel(_Kernel):
         name, rows, cols = self.name, self.rows, self.cols
         return f"""
 /* agile-wrist: a dense matrix times a vector (optimal/condensing.py) */
-{_PRELUDE}
-{_dense_sparsities_c(name, {"a": (rows, cols), "x": (cols, 1), "y": (rows, 1)})}
+{C_PRELUDE}
+{dense_sparsities_c(name, {"a": (rows, cols), "x": (cols, 1), "y": (rows, 1)})}
 
 {_dense_times_c(name, rows, cols)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
@@ -881,5 +789,5 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{_external_api(name, ["a", "x"], ["y"], 0)}
+{external_api(name, ["a", "x"], ["y"], 0)}
 """

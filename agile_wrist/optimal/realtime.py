@@ -43,7 +43,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..model import C_FLAGS, CompilerUnavailable, build, generate_c, native_flags
+from ..model import (
+    C_FLAGS,
+    CompilerUnavailable,
+    build,
+    generate_c,
+    kernel_sources,
+    native_flags,
+)
 from .condensing import (
     ChainKernel,
     CondensingKernel,
@@ -53,7 +60,6 @@ from .condensing import (
     SpreadKernel,
     StepKernel,
     TimesKernel,
-    sources_for,
 )
 
 STEP_TOL = 1e-6  # converged below this step (scaled accelerations)
@@ -665,7 +671,7 @@ def replan_c(f: ca.Function) -> tuple[str, str]:
         if old not in code:
             raise RuntimeError(f"generated QP code changed: cannot find {old.strip()!r}")
         code = code.replace(old, new)
-    return code + sources_for(code), header
+    return code + kernel_sources(code), header
 
 
 def compile_replan(f: ca.Function, qpsol: str = "daqp", native: bool = True) -> ca.Function:

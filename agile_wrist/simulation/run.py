@@ -29,13 +29,26 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from ..config import Config, ControllerConfig, SimulateConfig
 from ..errors import ConfigError
-from ..model import Model, MotorLaw, angle_difference, build, generate_c, with_compiler
+from ..model import (
+    C_FLAGS,
+    C_PRELUDE,
+    CKernel,
+    Model,
+    MotorLaw,
+    angle_difference,
+    build,
+    dense_sparsities_c,
+    external_api,
+    generate_c,
+    with_compiler,
+)
 from .plant import Plant, feedforward_function, motor_side_inertia
 
 log = logging.getLogger(__name__)
@@ -210,6 +223,64 @@ def run_periods(
     return out, s
 
 
+class _ReferencesKernel(CKernel):
+    """(starts, t, alpha, dalpha, u) -> R: a PiecewiseQuadratic of n intervals (knots t,
+    alpha and dalpha 3 x (n + 1), u 3 x n) at the three RK4 stages (0, step / 2, step after
+    each of the `steps` starts), column 3 i + j stage j of step i, rows alpha, dalpha, u:
+    PiecewiseQuadratic.at_times's operations in its order (the time clipped to the knots,
+    the last knot at or before it, at most n - 1, tau = ((time - t_k) / h) h)."""
+
+    flags = (*C_FLAGS, "-ffp-contract=off")  # a fused multiply-add would change the bits
+
+    def __init__(self, steps: int, n: int, step: float):
+        self.steps, self.n, self.step = int(steps), int(n), float(step)
+        step_c = self.step.hex().replace(".", "_").replace("-", "m").replace("+", "p")
+        self.name = f"references_{self.steps}_{self.n}_{step_c}"  # a C identifier
+
+    @cached_property
+    def source(self) -> str:
+        name, steps, n = self.name, self.steps, self.n
+        shapes = {
+            "s": (steps, 1),
+            "t": (n + 1, 1),
+            "a": (3, n + 1),
+            "u": (3, n),
+            "r": (9, 3 * steps),
+        }
+        return f"""
+/* agile-wrist: a plan at the RK4 stages of the controller's prediction (simulation/run.py) */
+{C_PRELUDE}
+{dense_sparsities_c(name, shapes)}
+static const casadi_real {name}_offset[3] = {{0.0, {self.step / 2!r}, {self.step!r}}};
+
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  const casadi_real *starts = arg[0], *t = arg[1], *al = arg[2], *dal = arg[3], *u = arg[4];
+  casadi_real *o, time, h, tau;
+  casadi_int i, j, k, a;
+  (void) iw; (void) w; (void) mem;
+  if (!res[0]) return 0;
+  for (i = 0; i < {steps}; ++i)
+    for (j = 0; j < 3; ++j) {{
+      time = starts[i] + {name}_offset[j];
+      time = fmin(fmax(time, t[0]), t[{n}]);
+      for (k = 0; k < {n - 1} && t[k + 1] <= time; ++k) {{}}
+      h = t[k + 1] - t[k];
+      tau = ((time - t[k]) / h) * h;
+      o = res[0] + 9 * (3 * i + j);
+      for (a = 0; a < 3; ++a) {{
+        o[a] = al[a + 3 * k] + dal[a + 3 * k] * tau + 0.5 * u[a + 3 * k] * (tau * tau);
+        o[3 + a] = dal[a + 3 * k] + u[a + 3 * k] * tau;
+        o[6 + a] = u[a + 3 * k];
+      }}
+    }}
+  return 0;
+}}
+
+{external_api(name, ["s", "t", "a", "a", "u"], ["r"], 0)}
+"""
+
+
 class ClosedLoop:
     """The compiled controller-and-plant period (see the module docstring), and the loop
     state it starts from: the controller of `sim` and its feed-forward on the nominal model
@@ -277,42 +348,14 @@ class ClosedLoop:
         """The start of each RK4 step of n_periods periods from t0 (references())."""
         return t0 + np.arange(n_periods * self.sim.substeps) * self.sim.step
 
-    def references_function(self, n_periods: int, n_intervals: int) -> ca.Function:
-        """references() as one Function, compiled where a compiler works, for a
-        PiecewiseQuadratic of n_intervals: (stage_starts(t0, n_periods), t (n + 1), alpha,
-        dalpha (3 x (n + 1)), ddalpha (3 x n)) -> R. The interval of each stage is picked by
-        comparisons of the same times (one factor 1, the others 0), then the same operations
-        as PiecewiseQuadratic.at: the same bits, without numpy's dozen calls (161 us of a
-        re-plan's prediction between the plant's periods, 3x their cost on their own)."""
-        sim, n = self.sim, n_intervals
-        starts, knots = ca.SX.sym("starts", n_periods * sim.substeps), ca.SX.sym("t", n + 1)
-        alpha, dalpha = ca.SX.sym("alpha", 3, n + 1), ca.SX.sym("dalpha", 3, n + 1)
-        u = ca.SX.sym("u", 3, n)
-        columns = []
-        for i in range(starts.shape[0]):
-            for offset in (0.0, sim.step / 2, sim.step):
-                time = ca.fmin(ca.fmax(starts[i] + offset, knots[0]), knots[n])
-                pick = [  # k: the last knot at or before the time, at most n - 1
-                    (knots[k] <= time) * (time < knots[k + 1]) if k < n - 1 else knots[k] <= time
-                    for k in range(n)
-                ]
-
-                def sel(values, pick=pick):
-                    return sum(p * v for p, v in zip(pick, values, strict=True))
-
-                t_k = sel([knots[k] for k in range(n)])
-                # theta times the interval's length, as `at` computes it: the two lengths are
-                # separate nodes, or CasADi would simplify (x / h) * h to x (not the same bits)
-                h, h_again = (sel([knots[k + 1] - knots[k] for k in range(n)]) for _ in "ab")
-                tau = ((time - t_k) / h) * h_again
-                a_k, v_k, u_k = (sel([x[:, k] for k in range(n)]) for x in (alpha, dalpha, u))
-                columns.append(
-                    ca.vertcat(a_k + v_k * tau + 0.5 * u_k * tau**2, v_k + u_k * tau, u_k)
-                )
-        f = ca.Function(
-            f"references_{n_periods}_{n}", [starts, knots, alpha, dalpha, u], [ca.horzcat(*columns)]
-        )
-        return compiled(f)
+    def references_function(self, n_periods: int, n_intervals: int) -> ca.Function | None:
+        """references() as one compiled call for a PiecewiseQuadratic of n_intervals:
+        (stage_starts(t0, n_periods), t (n + 1), alpha, dalpha (3 x (n + 1)), ddalpha (3 x n))
+        -> R, the same bits (the same operations as at_times, in C without contraction), in
+        2 us where numpy's dozen calls took 161 us of a re-plan's prediction between the
+        plant's periods; None without a C compiler (references() is then the way)."""
+        kernel = _ReferencesKernel(n_periods * self.sim.substeps, n_intervals, self.sim.step)
+        return with_compiler(lambda: kernel.function, lambda: None, what="the plan sampling")[0]
 
     def run(self, s, refs, n_periods):
         """(samples by OUTPUTS name, the state after) of n_periods periods from state s."""

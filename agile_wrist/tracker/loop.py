@@ -124,10 +124,12 @@ class _Predictor:
         # the plans the tracker computes (horizon intervals) at the stages in one compiled
         # call, not numpy's: the same bits; in the loop 161 -> 36 us of the prediction
         self.n = config.tracking.horizon
-        self.refs = BufferedCall(self.loop.references_function(per, self.n))
+        sampling = self.loop.references_function(per, self.n)
+        self.refs = None if sampling is None else BufferedCall(sampling)
 
     def __call__(self, s: np.ndarray, plan, t: float) -> np.ndarray:
-        if isinstance(plan, PiecewiseQuadratic) and plan.n_intervals == self.n:
+        fits = isinstance(plan, PiecewiseQuadratic) and plan.n_intervals == self.n
+        if fits and self.refs is not None:
             starts = self.loop.stage_starts(t, self.per)
             refs = self.refs(starts, plan.t, plan.alpha.T, plan.dalpha.T, plan.u.T)[0]
         else:  # the hold before a first plan, say

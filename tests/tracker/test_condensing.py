@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from agile_wrist.model import kernel_sources
 from agile_wrist.optimal.condensing import (
     ChainKernel,
     CondensingKernel,
@@ -16,7 +17,6 @@ from agile_wrist.optimal.condensing import (
     SpreadKernel,
     StepKernel,
     TimesKernel,
-    sources_for,
 )
 
 
@@ -51,8 +51,8 @@ def test_the_kernel_is_the_dense_condensing(n, h):
         g_rows = got[2]
         for row, e in zip(g_rows, kernel.g_extent, strict=True):
             assert not row[e:].any() and (e == 0 or row[e - 1] != 0 or not row.any())
-    assert kernel.name in sources_for(f"int {kernel.name}(const casadi_real** arg")
-    assert sources_for("int other(const casadi_real** arg") == ""
+    assert kernel.name in kernel_sources(f"int {kernel.name}(const casadi_real** arg")
+    assert kernel_sources("int other(const casadi_real** arg") == ""
 
 
 def test_s_is_the_double_integrator_step_by_step():
