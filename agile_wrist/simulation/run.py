@@ -47,6 +47,7 @@ from ..model import (
     dense_sparsities_c,
     external_api,
     generate_c,
+    kernel_sources,
     with_compiler,
 )
 from .plant import Plant, feedforward_function, motor_side_inertia
@@ -304,11 +305,10 @@ class ClosedLoop:
         self.quantum = encoder_quantum(sim, self.plant_params)
         self.plant = Plant(self.plant_model, self.plant_params, sim.coulomb_speed)
         self.ff = feedforward_function(nominal, nominal_law, sim.coulomb_speed)
-        self.period = compiled(
-            period_function(
-                self.plant, self.ff, sim, self.kp, self.kd, self.quantum, sim.controller.feedforward
-            )
+        self.period_graph = period_function(
+            self.plant, self.ff, sim, self.kp, self.kd, self.quantum, sim.controller.feedforward
         )
+        self.period = compiled(self.period_graph)
         self.width = 3 * sim.substeps
         self.maps: dict = {}
 
@@ -356,6 +356,35 @@ class ClosedLoop:
         plant's periods; None without a C compiler (references() is then the way)."""
         kernel = _ReferencesKernel(n_periods * self.sim.substeps, n_intervals, self.sim.step)
         return with_compiler(lambda: kernel.function, lambda: None, what="the plan sampling")[0]
+
+    def prediction_function(self, n_periods: int, n_intervals: int) -> ca.Function | None:
+        """The loop run from state s for n_periods periods from t0 on a PiecewiseQuadratic of
+        n_intervals, as one compiled call: (s, t0, t (n + 1), alpha, dalpha (3 x (n + 1)),
+        ddalpha (3 x n)) -> the plant's (alpha, dalpha) after them. The plan sampled at the
+        stages as references_function does, the periods as run() does: the same bits, with
+        no Python between them (a controller's prediction of its state one re-plan ahead,
+        tracker). None without a C compiler."""
+        sim, n = self.sim, n_intervals
+        steps = n_periods * sim.substeps
+        sampling = self.references_function(n_periods, n)
+        if sampling is None:
+            return None
+        name = f"prediction_{n_periods}_{n}"
+
+        def c():
+            s, t0, knots = ca.MX.sym("s", 12), ca.MX.sym("t0"), ca.MX.sym("t", n + 1)
+            alpha, dalpha = ca.MX.sym("alpha", 3, n + 1), ca.MX.sym("dalpha", 3, n + 1)
+            u = ca.MX.sym("u", 3, n)
+            starts = t0 + ca.DM(np.arange(steps) * sim.step)  # stage_starts' numbers
+            refs = sampling(starts, knots, alpha, dalpha, u)
+            states, _ = self.period_graph.mapaccum("periods", n_periods)(s, refs)
+            f = ca.Function(name, [s, t0, knots, alpha, dalpha, u], [states[:6, -1]])
+            code, _ = generate_c([f], f"{name}_sim", batch=False)
+            code += kernel_sources(code)
+            flags = (*PERIOD_FLAGS, "-ffp-contract=off")  # the kernel's bits
+            return ca.external(name, str(build(code, f"{name}_sim", flags)))
+
+        return with_compiler(c, lambda: None, what="the prediction")[0]
 
     def run(self, s, refs, n_periods):
         """(samples by OUTPUTS name, the state after) of n_periods periods from state s."""

@@ -121,19 +121,21 @@ class _Predictor:
         # into preallocated arrays: a CasADi call from Python converts its arguments and
         # results, 49 us of the 168 us a prediction took at one period (9.5 us this way)
         self.interval = BufferedCall(self.loop.period.mapaccum("prediction", per))
-        # the plans the tracker computes (horizon intervals) at the stages in one compiled
-        # call, not numpy's: the same bits; in the loop 161 -> 36 us of the prediction
+        # a plan the tracker computes (horizon intervals): sampled at the stages and run
+        # through the periods in one compiled call (ClosedLoop.prediction_function), the
+        # same bits as numpy's sampling and the mapped periods; in the loop the sampling
+        # alone went 161 -> 36 us (compiled SX) -> 31 us (a C kernel, Python's calls
+        # around it) -> none
         self.n = config.tracking.horizon
-        sampling = self.loop.references_function(per, self.n)
-        self.refs = None if sampling is None else BufferedCall(sampling)
+        whole = self.loop.prediction_function(per, self.n)
+        self.whole = None if whole is None else BufferedCall(whole)
 
     def __call__(self, s: np.ndarray, plan, t: float) -> np.ndarray:
         fits = isinstance(plan, PiecewiseQuadratic) and plan.n_intervals == self.n
-        if fits and self.refs is not None:
-            starts = self.loop.stage_starts(t, self.per)
-            refs = self.refs(starts, plan.t, plan.alpha.T, plan.dalpha.T, plan.u.T)[0]
-        else:  # the hold before a first plan, say
-            refs = self.loop.references(plan, t, self.per)
+        if fits and self.whole is not None:
+            with np.errstate(all="ignore"):
+                return self.whole(s, t, plan.t, plan.alpha.T, plan.dalpha.T, plan.u.T)[0]
+        refs = self.loop.references(plan, t, self.per)  # the hold before a first plan, say
         with np.errstate(all="ignore"):
             states, _ = self.interval(s, refs)
         return np.reshape(states, (-1, self.per))[:6, -1]

@@ -175,16 +175,20 @@ def test_interval_latency_starts_each_plan_from_the_state_one_interval_ahead():
 
 
 def test_the_compiled_references_are_the_plans_at_the_stages_bit_for_bit(example):
-    """The controller's prediction reads the plan in force at every RK4 stage from one
-    compiled call (ClosedLoop.references_function), not numpy's at_times: the same bits on
-    random plans of the horizon, from their start, inside, at knots and past their end, and
-    the same predicted state as through numpy (a plan of another type takes that path)."""
+    """The controller's prediction reads the plan in force at every RK4 stage from a C
+    kernel (ClosedLoop.references_function), not numpy's at_times: the same bits on random
+    plans of the horizon, from their start, inside, at knots and past their end; and the
+    whole prediction in one compiled call (the sampling and the periods) gives the same
+    predicted state, to the bit, as numpy's sampling and the mapped periods (a plan of
+    another type takes that path)."""
     from agile_wrist.motion import PiecewiseQuadratic
     from agile_wrist.tracker.loop import _checked_counts, _Predictor
 
     per, _ = _checked_counts(example)
     predict = _Predictor(example, np.zeros(3), per)
     loop, n, h = predict.loop, example.tracking.horizon, example.tracking.interval
+    sampling = loop.references_function(per, n)
+    assert predict.whole is not None  # the compiled path, which the numpy one checks
     rng = np.random.default_rng(11)
 
     class Other:  # any plan with at_times: the numpy path
@@ -196,8 +200,8 @@ def test_the_compiled_references_are_the_plans_at_the_stages_bit_for_bit(example
         t = start + h * np.arange(n + 1)
         plan = PiecewiseQuadratic(t, *(rng.normal(size=(m, 3)) for m in (n + 1, n + 1, n)))
         for t0 in (start, t[rng.integers(1, n + 1)], start + rng.uniform(0, 1.2 * n * h)):
-            got = predict.refs(loop.stage_starts(t0, per), t, plan.alpha.T, plan.dalpha.T, plan.u.T)
-            assert np.array_equal(got[0], loop.references(plan, t0, per))
+            got = sampling(loop.stage_starts(t0, per), t, plan.alpha.T, plan.dalpha.T, plan.u.T)
+            assert np.array_equal(np.asarray(got, float), loop.references(plan, t0, per))
         s = np.r_[rng.normal(scale=0.1, size=6), np.zeros(6)]
         assert np.array_equal(predict(s, plan, t0), predict(s, Other(plan), t0))
 
