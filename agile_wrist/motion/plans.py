@@ -60,10 +60,12 @@ class PiecewiseQuadratic:
         return self.at(k, theta)
 
     def accelerations_at(self, times) -> np.ndarray:
-        """ddalpha at arbitrary times, (n, 3): at_times' last output, alone."""
-        times = np.asarray(times, float)
-        k = np.searchsorted(self.t, np.clip(times, self.t[0], self.t[-1]), side="right") - 1
-        return self.u[np.clip(k, 0, self.n_intervals - 1)]
+        """ddalpha at arbitrary times, (n, 3): at_times' last output, alone. The same
+        intervals without clipping the times first (a time before the first knot or past the
+        last lands in the first or the last interval either way), and np.minimum and
+        np.maximum for np.clip, which costs 5 us a call (the tracker's guess, every re-plan)."""
+        k = np.searchsorted(self.t, np.asarray(times, float), side="right") - 1
+        return self.u[np.minimum(np.maximum(k, 0), self.n_intervals - 1)]
 
 
 class GeodesicPath:
