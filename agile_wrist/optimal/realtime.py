@@ -428,7 +428,7 @@ def _in_d(pc: _Pieces, route: ca.Function, nu: int, nq: int) -> ca.Function:
 
 
 def _formed(pc: _Pieces, nu: int, nq: int) -> ca.Function:
-    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam): the QP on every row in z
+    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam, G d): the QP on every row in z
     (_qp_routes; with marked rows, on the other rows first where the unconstrained step keeps
     the marked ones, else on the marked rows first)."""
     inputs = [*_qp_inputs(nu, nq), ca.MX.sym("back", nu, nu), ca.MX.sym("g_free", nq)]
@@ -439,11 +439,11 @@ def _formed(pc: _Pieces, nu: int, nq: int) -> ca.Function:
         out = ca.Function.conditional("tracking_qp_formed_which", routes, last)(index, *inputs[:8])
     else:
         out = last(*inputs[:8])
-    return ca.Function("tracking_qp_formed", inputs, out)
+    return ca.Function("tracking_qp_formed", inputs, [*out, pc.times(inputs[2], out[0])])
 
 
 def _selected(pc: _Pieces, nu: int, nq: int, formed: ca.Function) -> ca.Function:
-    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam): DAQP on the rows that can bind
+    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam, G d): DAQP on the rows that can bind
     (SelectKernel: those the unconstrained step breaks and those lam0 starts active, in
     SELECTED_ROWS slots), kept where its step keeps every other row (a QP on fewer rows has
     the larger feasible set: its minimiser that is feasible for all is the minimiser of all),
@@ -463,21 +463,24 @@ def _selected(pc: _Pieces, nu: int, nq: int, formed: ca.Function) -> ca.Function
         ca.logic_and(fits, ca.sum1(ca.fabs(d)) + ca.sum1(ca.fabs(lam)) < np.inf),
         ca.dot(outside, 1 - chosen) <= 0,  # the other rows: within their bounds
     )
-    extra = [ca.MX.sym("d", nu), ca.MX.sym("lam", nq)]
+    extra = [ca.MX.sym("d", nu), ca.MX.sym("lam", nq), ca.MX.sym("g_d", nq)]
     keep = ca.Function("tracking_qp_selected_kept", inputs + extra, extra)
     every = ca.Function(
         "tracking_qp_selected_all", inputs + extra, formed(*inputs[:6], extra[1], back, g_free)
     )
     pick = ca.Function.if_else("tracking_qp_selected_which", keep, every)
-    return ca.Function("tracking_qp_selected_route", inputs, pick(kept, *inputs, d, lam))
+    return ca.Function("tracking_qp_selected_route", inputs, pick(kept, *inputs, d, lam, g_d))
 
 
 def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
-    """(step, multipliers) of the QP min 1/2 d' hess d + grad' d s.t. lba <= gc d <= uba.
+    """(step d, multipliers, gc d) of the QP min 1/2 d' hess d + grad' d s.t. lba <= gc d <=
+    uba.
     Its unconstrained minimiser `free` where that keeps every linearised limit, as it does in
     most re-plans once the target is acquired: then it is the QP's solution, exactly, with
     zero multipliers. Else a DAQP route, one Switch choosing, the others skipped. lam0: the
-    multipliers DAQP starts from.
+    multipliers DAQP starts from. gc d is the one each branch has (g_free for the
+    unconstrained step: gc times a dense vector in CasADi's code was 8 % of a re-plan that
+    binds no limit).
 
     free_step: (free, g_free = G free, needs_qp, W) from StepKernel, where (hess, grad) are
     the QP's least-distance form in z (I, U^-1 g) and d = W z: then DAQP on the rows that
@@ -494,7 +497,7 @@ def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
         route = formed if pc.select is None else _selected(pc, nu, nq, formed)
         extra = [ca.MX.sym("back", nu, nu), ca.MX.sym("g_free", nq)]
         unconstrained = ca.Function(
-            "tracking_qp_free", [*inputs, *extra], [inputs[5], ca.DM.zeros(nq)]
+            "tracking_qp_free", [*inputs, *extra], [inputs[5], ca.DM.zeros(nq), extra[1]]
         )
         pick = ca.Function.if_else("tracking_qp_step", route, unconstrained)
         return pick(needs_qp, hess, grad, ca.densify(gc), lba, uba, free, lam0, back, g_free)
@@ -511,15 +514,7 @@ def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
         index = ca.if_else(needs_qp, ca.if_else(first_kept, 1, 2), 0)
     pick = ca.Function.conditional("tracking_qp_step", [unconstrained, *routes], last)
     d, lam = pick(index, ca.densify(hess), grad, ca.densify(gc), lba, uba, free, lam0)
-    return d, lam
-
-
-def _times_or(pc: _Pieces, nu: int, nq: int) -> ca.Function:
-    """(flag, A, x, y) -> A x where flag, else y; A x skipped (Switch) where not."""
-    a, x, y = ca.MX.sym("a", nq, nu), ca.MX.sym("x", nu), ca.MX.sym("y", nq)
-    given = ca.Function("tracking_given", [a, x, y], [y])
-    times = ca.Function("tracking_times", [a, x, y], [pc.times(a, x)])
-    return ca.Function.if_else("tracking_times_or", times, given)
+    return d, lam, ca.mtimes(gc, d)
 
 
 def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
@@ -537,14 +532,10 @@ def _iteration(pc: _Pieces, nu: int, regularisation: float) -> ca.Function:
     if pc.step is not None:  # the same in C, the QP in its least-distance form
         free, g_free, needs_qp, back, grad_z = pc.step(hess, grad, gc, regularisation, lba, uba)
         free_step = (free, g_free, needs_qp, back)
-        d, lam = _qp_step(pc, ca.DM.eye(nu), grad_z, lba, uba, gc, lam_in, free_step)
-        # G d: the kernel's where the step is the unconstrained one (G times a dense vector
-        # in CasADi's code was 8 % of a re-plan that binds no limit), else formed
-        g_d = _times_or(pc, nu, gc.shape[0])(needs_qp, gc, d, g_free)
+        d, lam, g_d = _qp_step(pc, ca.DM.eye(nu), grad_z, lba, uba, gc, lam_in, free_step)
     else:  # relative to the mean curvature, so that DAQP's Cholesky factor exists at any scale
         hess = hess + regularisation * ca.fmax(1.0, ca.trace(hess) / nu) * ca.DM.eye(nu)
-        d, lam = _qp_step(pc, hess, grad, lba, uba, gc, lam_in)
-        g_d = ca.mtimes(gc, d)
+        d, lam, g_d = _qp_step(pc, hess, grad, lba, uba, gc, lam_in)
     viol = pc.violation(c)
     lin_viol = pc.violation(g_d + c)  # of the linearised constraints
     step_ok = ca.logic_and(

@@ -301,7 +301,8 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
         root = rng.normal(size=(nu, nu))
         hv = root @ root.T + 0.1 * np.eye(nu)
         gv, cv, av = rng.normal(size=nu), 0.1 * rng.normal(size=nq), rng.normal(size=(nq, nu))
-        d, lam = (np.asarray(x, float).ravel() for x in step(hv, gv, cv, av))
+        d, lam, g_d = (np.asarray(x, float).ravel() for x in step(hv, gv, cv, av))
+        assert np.array_equal(g_d, np.asarray(ca.mtimes(ca.DM(av), ca.DM(d)), float).ravel())
         ref = qp(h=hv, g=gv, a=av, lba=lbq - cv, uba=ubq - cv)
         x_ref, lam_ref = (np.asarray(ref[k], float).ravel() for k in ("x", "lam_a"))
         assert np.abs(d - x_ref).max() <= 1e-9 * max(1.0, np.abs(x_ref).max())
@@ -318,6 +319,88 @@ def test_the_qp_step_is_the_qp_solution_with_or_without_active_limits(
         others_bound |= bool(np.abs(lam_ref[~first]).max() > 0)
     # where the other rows bind, DAQP on all rows answered (the reduced QP's answer has none)
     assert others_bound == (other_bound < 1.0)
+
+
+def test_the_kernels_qp_step_on_the_rows_that_can_bind_is_the_qp_solution(monkeypatch):
+    """The compiled re-plan's QP step (StepKernel's unconstrained minimiser and least-distance
+    form; where that breaks a limit, DAQP on the rows that can bind, SelectKernel's, in
+    SELECTED_ROWS slots, kept where its step keeps every other row; else on every row) equals
+    DAQP's solution of the QP on all rows, on random convex QPs: each of the three ways taken
+    (the selected rows answer, they do not, more rows than slots), as decided by numpy."""
+    import casadi as ca
+
+    from agile_wrist.optimal import realtime
+    from agile_wrist.optimal.condensing import FormKernel, SelectKernel, SpreadKernel, StepKernel
+
+    rng = np.random.default_rng(17)
+    nu, nq, slots = 12, 30, 6
+    monkeypatch.setattr(realtime, "SELECTED_ROWS", slots)
+    lbq, ubq = -0.3 * np.ones(nq), 0.3 * np.ones(nq)
+    lbq[::4], ubq[1::5] = -np.inf, np.inf
+    qp = realtime._dense_qp("q", "daqp", nu, nq)
+    pieces = _pieces(lbq, ubq, qp)
+    pieces.form = FormKernel(nu, nq).function
+    pieces.select = SelectKernel(nu, nq, slots).function
+    pieces.spread = SpreadKernel(nq, slots).function
+    pieces.qp_selected = realtime._dense_qp("qs", "daqp", nu, slots)
+    step_kernel = StepKernel(nu, nq).function
+    h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
+    c, a, lam0 = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu), ca.MX.sym("lam0", nq)
+    lba, uba = ca.DM(lbq) - c, ca.DM(ubq) - c
+    free, g_free, needs_qp, back, g_z = step_kernel(h, g, a, 1e-10, lba, uba)
+    out = realtime._qp_step(
+        pieces, ca.DM.eye(nu), g_z, lba, uba, a, lam0, (free, g_free, needs_qp, back)
+    )
+    step = ca.Function("kernel_step", [h, g, c, a, lam0], list(out))
+
+    def way(hv, gv, cv, av, lam_guess):
+        """The step against DAQP on every row, and the way numpy expects it taken."""
+        d, lam, g_d = (np.asarray(x, float).ravel() for x in step(hv, gv, cv, av, lam_guess))
+        lo, hi = lbq - cv, ubq - cv
+        ref = qp(h=hv, g=gv, a=av, lba=lo, uba=hi)
+        x_ref, lam_ref = (np.asarray(ref[k], float).ravel() for k in ("x", "lam_a"))
+        assert np.abs(d - x_ref).max() <= 1e-8 * max(1.0, np.abs(x_ref).max())
+        assert np.abs(lam - lam_ref).max() <= 1e-8 * max(1.0, np.abs(lam_ref).max())
+        assert np.abs(g_d - av @ d).max() <= 1e-12 * max(1.0, np.abs(av @ d).max())
+        hr = hv + 1e-10 * max(1.0, np.trace(hv) / nu) * np.eye(nu)
+        gf = av @ np.linalg.solve(hr, -gv)
+        broken = (gf < lo) | (gf > hi)
+        chosen = np.flatnonzero(broken | (lam_guess != 0))
+        if not broken.any():
+            return "free"
+        if chosen.size > slots:
+            return "too many"
+        part = realtime._dense_qp("part", "daqp", nu, chosen.size)
+        sol = part(h=hv, g=gv, a=av[chosen], lba=lo[chosen], uba=hi[chosen])
+        g_part = av @ np.asarray(sol["x"], float).ravel()
+        others = np.setdiff1d(np.arange(nq), chosen)
+        kept = np.all((g_part[others] >= lo[others]) & (g_part[others] <= hi[others]))
+        return "selected" if kept else "every row"
+
+    ways = set()
+    for trial, broken in enumerate((1, 2, 3, 4, 9) * 4):  # rows the free step breaks
+        root = rng.normal(size=(nu, nu))
+        hv = root @ root.T + 0.1 * np.eye(nu)
+        gv, av = rng.normal(size=nu), rng.normal(size=(nq, nu))
+        unit = av @ np.linalg.solve(hv + 1e-10 * np.trace(hv) / nu * np.eye(nu), -gv)
+        with np.errstate(divide="ignore"):
+            ratio = np.sort(np.where(unit > 0, unit / ubq, unit / lbq))[::-1]
+        # g scaled so that `broken` rows break: the next one halfway to its bound, or (odd
+        # trials) just inside it
+        gv *= 0.999 / ratio[broken] if trial % 2 else 2 / (ratio[broken - 1] + ratio[broken])
+        lam_guess = np.where(rng.random(nq) < 0.1, 1.0, 0.0)
+        ways.add(way(hv, gv, np.zeros(nq), av, lam_guess))
+    # holding the broken row pushes another out: the free step d0 = (2, 2.4, 0 ...) breaks
+    # row 2 (d_1 in [0.4, 1]) and keeps row 3 (-d_1 + 1.2 d_2 in [0.4, 1]: 0.88), which
+    # d = (1, 2.4, 0 ...), the QP's answer on row 2 alone, breaks (1.88)
+    av = 1e-3 * rng.normal(size=(nq, nu))
+    av[2, :2], av[3, :2] = [1.0, 0.0], [-1.0, 1.2]
+    cv = np.zeros(nq)
+    cv[[2, 3]] = -0.7
+    gv = np.zeros(nu)
+    gv[:2] = [-2.0, -2.4]
+    ways.add(way(np.eye(nu), gv, cv, av, np.zeros(nq)))
+    assert {"selected", "every row", "too many"} <= ways, ways
 
 
 def test_a_warm_started_qp_in_c_is_the_cold_one():
@@ -337,7 +420,7 @@ def test_a_warm_started_qp_in_c_is_the_cold_one():
     pieces = _pieces(lbq, ubq, qp)
     h, g = ca.MX.sym("h", nu, nu), ca.MX.sym("g", nu)
     c, a, lam0 = ca.MX.sym("c", nq), ca.MX.sym("a", nq, nu), ca.MX.sym("lam0", nq)
-    d, lam = _qp_step(pieces, h, g, ca.DM(lbq) - c, ca.DM(ubq) - c, a, lam0=lam0)
+    d, lam, _ = _qp_step(pieces, h, g, ca.DM(lbq) - c, ca.DM(ubq) - c, a, lam0=lam0)
     step = compile_replan(ca.Function("warm_step", [h, g, c, a, lam0], [d, lam]))
     for trial in range(6):
         root = rng.normal(size=(nu, nu))
