@@ -10,12 +10,14 @@ c_a = U h^2 and c_v = U h / V, U and V the transcription's scales). CasADi's gen
 products spent 46 % of a re-plan here (1.7 million instructions an iteration at horizon 20,
 measured with callgrind); the loops below use S's structure: a row of Gw times S touches
 only the intervals before its node, and S' times a vector (or Hw, row by row) is suffix sums
-over the nodes, per axis. StepKernel then regularises H, solves for the QP's unconstrained
-minimiser by a dense Cholesky factorisation and, where that breaks a limit, writes the QP in
+over the nodes, per axis. ChainKernel chains the model's node Jacobians into Jw and Gw on
+their fixed patterns. StepKernel then regularises H, solves for the QP's unconstrained
+minimiser by a dense Cholesky factorisation and, where that breaks a limit, gives the QP in
 the least-distance form DAQP solves, so that DAQP does not factor H and form H^-1/2 G'
-itself. Each kernel is a CasADi external (`function`) whose C (`source`) goes into the
-re-plan's generated code (kernel_sources), so the compiled tracker and `codegen --tracker` run
-the same loops.
+itself: its rows G U^-T formed for the rows that can bind (SelectKernel, SpreadKernel back)
+or for all (FormKernel). Each kernel is a CasADi external (`function`, model.kernels) whose C
+(`source`) goes into the re-plan's generated code (kernel_sources), so the compiled tracker
+and `codegen --tracker` run the same loops.
 """
 
 from __future__ import annotations

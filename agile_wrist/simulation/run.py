@@ -40,6 +40,7 @@ from ..model import (
     C_FLAGS,
     C_PRELUDE,
     CKernel,
+    CompilerUnavailable,
     Model,
     MotorLaw,
     angle_difference,
@@ -351,11 +352,15 @@ class ClosedLoop:
     def references_function(self, n_periods: int, n_intervals: int) -> ca.Function | None:
         """references() as one compiled call for a PiecewiseQuadratic of n_intervals:
         (stage_starts(t0, n_periods), t (n + 1), alpha, dalpha (3 x (n + 1)), ddalpha (3 x n))
-        -> R, the same bits (the same operations as at_times, in C without contraction), in
-        2 us where numpy's dozen calls took 161 us of a re-plan's prediction between the
-        plant's periods; None without a C compiler (references() is then the way)."""
+        -> R, the same bits (the same operations as at_times, in C without contraction), where
+        numpy's dozen calls took 161 us of a re-plan's prediction between the plant's periods
+        (31 us in the loop this way, Python's calls around it included); None without a C
+        compiler (references() is then the way, as for any other plan)."""
         kernel = _ReferencesKernel(n_periods * self.sim.substeps, n_intervals, self.sim.step)
-        return with_compiler(lambda: kernel.function, lambda: None, what="the plan sampling")[0]
+        try:
+            return kernel.function
+        except CompilerUnavailable:
+            return None
 
     def prediction_function(self, n_periods: int, n_intervals: int) -> ca.Function | None:
         """The loop run from state s for n_periods periods from t0 on a PiecewiseQuadratic of
@@ -365,26 +370,24 @@ class ClosedLoop:
         no Python between them (a controller's prediction of its state one re-plan ahead,
         tracker). None without a C compiler."""
         sim, n = self.sim, n_intervals
-        steps = n_periods * sim.substeps
         sampling = self.references_function(n_periods, n)
         if sampling is None:
             return None
         name = f"prediction_{n_periods}_{n}"
-
-        def c():
-            s, t0, knots = ca.MX.sym("s", 12), ca.MX.sym("t0"), ca.MX.sym("t", n + 1)
-            alpha, dalpha = ca.MX.sym("alpha", 3, n + 1), ca.MX.sym("dalpha", 3, n + 1)
-            u = ca.MX.sym("u", 3, n)
-            starts = t0 + ca.DM(np.arange(steps) * sim.step)  # stage_starts' numbers
-            refs = sampling(starts, knots, alpha, dalpha, u)
-            states, _ = self.period_graph.mapaccum("periods", n_periods)(s, refs)
-            f = ca.Function(name, [s, t0, knots, alpha, dalpha, u], [states[:6, -1]])
-            code, _ = generate_c([f], f"{name}_sim", batch=False)
-            code += kernel_sources(code)
-            flags = (*PERIOD_FLAGS, "-ffp-contract=off")  # the kernel's bits
+        s, t0, knots = ca.MX.sym("s", 12), ca.MX.sym("t0"), ca.MX.sym("t", n + 1)
+        alpha, dalpha = ca.MX.sym("alpha", 3, n + 1), ca.MX.sym("dalpha", 3, n + 1)
+        u = ca.MX.sym("u", 3, n)
+        starts = t0 + ca.DM(np.arange(n_periods * sim.substeps) * sim.step)  # stage_starts'
+        refs = sampling(starts, knots, alpha, dalpha, u)
+        states, _ = self.period_graph.mapaccum("periods", n_periods)(s, refs)
+        f = ca.Function(name, [s, t0, knots, alpha, dalpha, u], [states[:6, -1]])
+        code, _ = generate_c([f], f"{name}_sim", batch=False)
+        code += kernel_sources(code)
+        flags = (*PERIOD_FLAGS, "-ffp-contract=off")  # the kernel's bits
+        try:
             return ca.external(name, str(build(code, f"{name}_sim", flags)))
-
-        return with_compiler(c, lambda: None, what="the prediction")[0]
+        except CompilerUnavailable:
+            return None
 
     def run(self, s, refs, n_periods):
         """(samples by OUTPUTS name, the state after) of n_periods periods from state s."""
