@@ -19,6 +19,7 @@ from .inertia import Body, RobotBodies, combine, robot_bodies
 from .kernels import (
     C_PRELUDE,
     CKernel,
+    arrays_c,
     c_ints,
     dense_sparsities_c,
     external_api,
@@ -51,6 +52,7 @@ __all__ = [
     "BufferedCall",
     "C_PRELUDE",
     "CKernel",
+    "arrays_c",
     "c_ints",
     "dense_sparsities_c",
     "external_api",

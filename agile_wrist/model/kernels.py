@@ -52,6 +52,23 @@ def sparsity_array(sp: ca.Sparsity) -> list[int]:
     return [sp.size1(), sp.size2(), *sp.colind(), *sp.row()]
 
 
+def arrays_c(name: str, tables: dict[str, list[int]], sparsities: dict[str, list[int]]) -> str:
+    """C of a kernel's constant arrays: its integer tables `name`_<key> and its sparsity
+    arrays `name`_sp_<key> (sparsity_array's form), which external_api's functions return."""
+    return "\n".join(
+        [
+            *(
+                f"static const int {name}_{key}[{max(len(v), 1)}] = {c_ints(v)};"
+                for key, v in tables.items()
+            ),
+            *(
+                f"static const casadi_int {name}_sp_{key}[{len(v)}] = {c_ints(v)};"
+                for key, v in sparsities.items()
+            ),
+        ]
+    )
+
+
 def dense_sparsities_c(name: str, shapes: dict[str, tuple[int, int]]) -> str:
     """C of the compressed sparsity arrays `name`_sp_<key> of dense matrices (rows, cols):
     CasADi's short form {rows, cols, 1}, which external_api's sparsity functions return."""

@@ -32,6 +32,7 @@ import numpy as np
 from ..model import (
     C_PRELUDE,
     CKernel,
+    arrays_c,
     c_ints,
     dense_sparsities_c,
     external_api,
@@ -140,10 +141,6 @@ class CondensingKernel(CKernel):
     def _declarations(self) -> str:
         """The C arrays: the tables (_tables) and the inputs' and outputs' sparsities."""
         name, (_, _, nu) = self.name, self.layout.sizes
-        tables = "\n".join(
-            f"static const int {name}_{key}[{max(len(v), 1)}] = {c_ints(v)};"
-            for key, v in self._tables.items()
-        )
         sp_arrays = {
             "jw": sparsity_array(self.jw_sp),
             "r": [self.jw_sp.size1(), 1, 1],
@@ -152,14 +149,7 @@ class CondensingKernel(CKernel):
             "g": [nu, 1, 1],
             "gu": [self.gw_sp.size1(), nu, 1],
         }
-        return (
-            tables
-            + "\n"
-            + "\n".join(
-                f"static const casadi_int {name}_sp_{key}[{len(v)}] = {c_ints(v)};"
-                for key, v in sp_arrays.items()
-            )
-        )
+        return arrays_c(name, self._tables, sp_arrays)
 
     def _s_products(self) -> str:
         """The C of the two products with S the kernel is made of: a row of S added into an
@@ -357,22 +347,10 @@ class ChainKernel(CKernel):
                 ("o", self.sparsity),
             )
         }
-        declarations = "\n".join(
-            [
-                *(
-                    f"static const int {name}_{key}[{max(len(v), 1)}] = {c_ints(v)};"
-                    for key, v in t.items()
-                ),
-                *(
-                    f"static const casadi_int {name}_sp_{key}[{len(v)}] = {c_ints(v)};"
-                    for key, v in sp_arrays.items()
-                ),
-            ]
-        )
         return f"""
 /* agile-wrist: the linearisation's chain rule, D + A B on fixed patterns (optimal/condensing.py) */
 {C_PRELUDE}
-{declarations}
+{arrays_c(name, t, sp_arrays)}
 
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
