@@ -14,6 +14,9 @@ class CompileMode(Enum):
     AUTO = "auto"  # compile where a C compiler works, else the CasADi virtual machine
     ON = "true"  # compile, and fail without a compiler
     OFF = "false"  # always the CasADi virtual machine
+    # as auto, and the free path's NLP derivatives built at -O1 (model.compiled: about 7 s a
+    # robot instead of 2 s; its solves 1.4x faster)
+    OPTIMIZED = "optimized"
 
 
 BACKOFF_NLP = 2e-3
@@ -79,8 +82,8 @@ def read_solver(sec: Section | None) -> SolverConfig:
         why="the geodesic minimum time solves on nodes x reachability_factor intervals",
     )
     compile_ = sec.raw("compile", d.compile.value)
-    if compile_ not in ("auto", True, False):
-        raise sec.error("compile", "auto, true or false", compile_)
+    if compile_ not in ("auto", True, False, "optimized"):
+        raise sec.error("compile", "auto, true, false or optimized", compile_)
     verbose = sec.raw("verbose", d.verbose)
     if not isinstance(verbose, bool):
         raise sec.error("verbose", "true or false", verbose)

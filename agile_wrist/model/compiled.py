@@ -24,6 +24,7 @@ import hashlib
 import logging
 import os
 import platform
+import re
 import shutil
 import subprocess
 import tempfile
@@ -56,7 +57,7 @@ def with_compiler(build, fallback, mode: CompileMode = CompileMode.AUTO, what: s
     try:
         return build(), None
     except CompilerUnavailable as exc:
-        if mode is CompileMode.ON:
+        if mode is CompileMode.ON:  # OPTIMIZED falls back as AUTO does
             raise
         if what not in _WARNED:
             _WARNED.add(what)
@@ -101,12 +102,13 @@ CASADI_SYMBOL_EXPORT int {name}_batch(casadi_int n, {params}) {{
 
 
 def generate_c(
-    functions: list[ca.Function], basename: str, *, batch: bool = True
+    functions: list[ca.Function], basename: str, *, batch: bool = True, options=None
 ) -> tuple[str, str]:
     """(C source, header) of `functions` in one file named `basename`.c, CasADi's calling
-    convention, with `<name>_batch` helpers for the first function when `batch`."""
+    convention, with `<name>_batch` helpers for the first function when `batch`; `options`:
+    more of CasADi's CodeGenerator options."""
     with tempfile.TemporaryDirectory() as tmp:
-        cg = ca.CodeGenerator(f"{basename}.c", {"with_header": True})
+        cg = ca.CodeGenerator(f"{basename}.c", {"with_header": True, **(options or {})})
         for f in functions:
             cg.add(f)
         cg.generate(tmp + os.sep)
@@ -192,20 +194,71 @@ def build(code: str, basename: str, flags=FLAGS, link: tuple[str, ...] = ()) -> 
     return lib
 
 
-DERIVATIVE_FLAGS = ("-O0", "-fPIC", "-shared")  # measured: -O1 builds 10x longer, runs 15 % faster
+DERIVATIVE_FLAGS = ("-O0", "-fPIC", "-shared")
+# solver.compile: optimized. GCC at -O1 on CasADi's straight-line derivative code spends most
+# of 18 s in register allocation on one function of 38,000 statements (the Hessian's piece of
+# the paper's robot, where -O0 builds in 2 s); with its work values in CasADi's work array
+# (avoid_stack) and the function cut into pieces of PIECE_STATEMENTS statements that GCC may
+# not inline back, the same -O1 code builds in about 7 s and runs 3.3x faster than -O0's
+# (measured on the paper's robot: the Hessian's piece at 51 states 2.2 -> 0.66 ms). No
+# contraction into fused multiply-adds, as -O0 has none.
+OPTIMIZED_DERIVATIVE_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
+PIECE_STATEMENTS = 250
+_BODY = re.compile(
+    r"^static int (casadi_f\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
+    r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n(.*?)\n  return 0;\n\}$",
+    re.M | re.S,
+)
 
 
-def with_derivatives(f: ca.Function) -> ca.Function:
+def split_functions(code: str, statements: int = PIECE_STATEMENTS) -> str:
+    """CasADi's generated C with every function body longer than `statements` statements run
+    as a sequence of noinline functions of at most that many: the same statements in the same
+    order. Only bodies of plain statements (one per line, no declarations or blocks: what
+    CasADi writes for an SX Function with avoid_stack) are cut; any other is left whole."""
+
+    def cut(match: re.Match) -> str:
+        name, body = match.group(1), match.group(2).split("\n")
+        plain = all(
+            line.startswith("  ")
+            and line.endswith(";")
+            and not set("{}") & set(line)
+            and not line.lstrip().startswith(("casadi_real ", "casadi_int ", "const "))
+            for line in body
+        )
+        if not plain or len(body) <= statements:
+            return match.group(0)
+        pieces = [body[k : k + statements] for k in range(0, len(body), statements)]
+        signature = "(const casadi_real** arg, casadi_real** res, casadi_real* w)"
+        out = [
+            f"static __attribute__((noinline)) void {name}_piece{p}{signature} {{\n"
+            + "\n".join(piece)
+            + "\n}"
+            for p, piece in enumerate(pieces)
+        ]
+        calls = "\n".join(f"  {name}_piece{p}(arg, res, w);" for p in range(len(pieces)))
+        head = match.group(0)[: match.group(0).index("\n")]
+        return "\n".join(out) + f"\n{head}\n{calls}\n  return 0;\n}}"
+
+    return _BODY.sub(cut, code)
+
+
+def with_derivatives(f: ca.Function, optimized: bool = False) -> ca.Function:
     """`f` compiled with its Jacobian (jac_<name>, for the constraint Jacobian), its reverse
     derivative (adj1_<name>) and that one's Jacobian (jac_adj1_<name>), which CasADi calls
     for the Hessian of the Lagrangian: 39k instructions per point for the inverse dynamics,
     against 71k for the Jacobian of the Jacobian (measured: Hessian 4.6 ms against 12 ms per
-    Ipopt iteration at 50 nodes)."""
+    Ipopt iteration at 50 nodes). At -O0 (a build of about 2 s; measured: -O1 builds 10x
+    longer), or with `optimized` at -O1 in short pieces (OPTIMIZED_DERIVATIVE_FLAGS)."""
     adj = f.reverse(1)
-    code, _ = generate_c(
-        [f, f.jacobian(), adj, adj.jacobian()], f"{f.name()}_derivatives", batch=False
-    )
-    lib = build(code, f"{f.name()}_derivatives", DERIVATIVE_FLAGS)
+    functions = [f, f.jacobian(), adj, adj.jacobian()]
+    name = f"{f.name()}_derivatives"
+    if optimized:
+        code, _ = generate_c(functions, name, batch=False, options={"avoid_stack": True})
+        lib = build(split_functions(code), name, OPTIMIZED_DERIVATIVE_FLAGS)
+    else:
+        code, _ = generate_c(functions, name, batch=False)
+        lib = build(code, name, DERIVATIVE_FLAGS)
     return ca.external(f.name(), str(lib))
 
 

@@ -229,12 +229,13 @@ def _finish(config: Config, refined: Refined, tally: Tally, notes) -> Optimizati
 
 def nlp_functions(problem: Problem, say):
     """The model Function the free-path NLP calls (Model.node_function): compiled with its
-    derivatives unless solver.compile is false (or, for auto, no C compiler works). Returns
-    (Function, compile time [s], notes)."""
+    derivatives unless solver.compile is false (or, for auto and optimized, no C compiler
+    works); at -O1 for optimized. Returns (Function, compile time [s], notes)."""
     model, solver, axis = problem.model, problem.solver, problem.task.camera_axis
+    optimized = solver.compile is CompileMode.OPTIMIZED
     start = time.perf_counter()
     functions, failed = with_compiler(
-        lambda: model.node_function(axis, compiled=True),
+        lambda: model.node_function(axis, compiled=True, optimized=optimized),
         lambda: model.node_function(axis),
         solver.compile,
         "NLP derivatives",

@@ -48,9 +48,9 @@ def on_the_vm_if_new_robots(config, values: dict):
     """A case that varies the robot solves on the CasADi VM where solver.compile is auto.
     Each such case is a new robot, and its C code is compiled before its first solve:
     measured on the sweep example's optimize (cold cache, this 2-core VM), 3.0 s to compile
-    and 0.2 s to solve, against 1.0 s on the VM. With solver.compile: true in the base the
-    cases compile anyway; a sweep that varies only limits, motors or the task shares one
-    robot, compiled once per worker."""
+    and 0.2 s to solve, against 1.0 s on the VM. With solver.compile: true or optimized in
+    the base the cases compile anyway; a sweep that varies only limits, motors or the task
+    shares one robot, compiled once per worker."""
     if config.solver.compile is not CompileMode.AUTO:
         return config
     if not any(key.startswith("robot.") for key in values):
@@ -72,6 +72,11 @@ def solving_note(spec: SweepSpec, base: dict) -> str | None:
             "since compiling a new robot's C costs more than its solve; give solver.compile: "
             "true in the base to compile each robot first (slower the first time, faster when "
             "the sweep is run again)"
+        )
+    if mode == "optimized" and robots:
+        return (
+            "the cases vary the robot: each compiles its robot's C before its first solve, "
+            "optimised (solver.compile: optimized, about 7 s a robot)"
         )
     if mode in ("auto", "true") and robots:
         return "the cases vary the robot: each compiles its robot's C before its first solve"

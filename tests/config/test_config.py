@@ -171,6 +171,10 @@ TASK_OK = "robot: {}\ntask:\n  objective: min_time\n  goal: {euler_deg: [1, 2, 3
         (TASK_OK + "solver: {backoff: high}\n", ["solver.backoff", "auto or a number", "high"]),
         (TASK_OK + "solver: {backoff: 0.5}\n", ["solver.backoff", "<= 0.1"]),
         (TASK_OK + "solver: {reachability_factor: 0}\n", ["solver.reachability_factor", ">= 1"]),
+        (
+            TASK_OK + "solver: {compile: fast}\n",
+            ["solver.compile", "auto, true, false or optimized", "fast"],
+        ),
         (TASK_OK + "limits: {stall_torque: [1, 1, 1]}\n", ["limits.no_load_speed", "both"]),
         (TASK_OK + "limits: {min_conditioning: 1.5}\n", ["limits.min_conditioning", "< 1"]),
         (TASK_OK + "limits: {speed: [1, 1]}\n", ["limits.speed", "3 numbers"]),
@@ -216,6 +220,16 @@ def test_backoff_auto_tightens_ipopt_more_than_the_exact_solve(tmp_path):
     assert auto.backoff_for(exact=False) == 2e-3 and auto.backoff_for(exact=True) == 1e-4
     given = load_config(write(tmp_path, TASK_OK + "solver: {backoff: 0.01}\n"), require_task=True)
     assert given.solver.backoff_for(exact=True) == given.solver.backoff_for(exact=False) == 0.01
+
+
+def test_solver_compile_takes_every_mode(tmp_path):
+    from agile_wrist.config import CompileMode
+
+    for mode in ("auto", "true", "false", "optimized"):
+        cfg = load_config(
+            write(tmp_path, TASK_OK + f"solver: {{compile: {mode}}}\n"), require_task=True
+        )
+        assert cfg.solver.compile is CompileMode(mode)
 
 
 def test_a_leg_that_names_a_model_starts_from_that_model(tmp_path):

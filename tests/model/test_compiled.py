@@ -156,6 +156,62 @@ def test_compiled_derivatives_equal_the_vm(paper_model, rng, assert_close, state
             assert_close(b, a, 1e-13, "compiled derivative")
 
 
+def test_split_functions_cuts_long_plain_bodies_into_the_same_statements():
+    """The splitter behind solver.compile: optimized, on CasADi's own avoid_stack C: a body
+    longer than the piece size becomes noinline pieces holding its statements in order, a
+    short one and one that is not plain statements are left as they are, and the cut code
+    computes what the uncut code does (built and called)."""
+    import re
+
+    from agile_wrist.model.compiled import generate_c, split_functions
+
+    x = ca.SX.sym("x", 3)
+    y = x
+    for k in range(40):  # 40 dependent steps: some hundred statements
+        y = ca.sin(y + k) * ca.vertcat(y[1], y[2], y[0]) + 0.1 * y
+    f = ca.Function("chain", [x], [y, ca.sum1(y)])
+    code, _ = generate_c([f], "chain", batch=False, options={"avoid_stack": True})
+    body = re.search(r"static int casadi_f0\(.*?\{\n(.*?)\n  return 0;", code, re.S).group(1)
+    statements = body.split("\n")
+    assert len(statements) > 100
+    cut = split_functions(code, 50)
+    pieces = re.findall(r"noinline\)\) void casadi_f0_piece\d+\(.*?\{\n(.*?)\n\}", cut, re.S)
+    assert len(pieces) == -(-len(statements) // 50)
+    assert [line for piece in pieces for line in piece.split("\n")] == statements
+    assert split_functions(code, len(statements)) == code  # short enough: whole
+    declared = code.replace(statements[0], "  casadi_real q;\n" + statements[0], 1)
+    assert split_functions(declared, 50) == declared  # not plain statements: whole
+    if CC is None:
+        return
+    from agile_wrist.model.compiled import OPTIMIZED_DERIVATIVE_FLAGS, build
+
+    lib = build(cut, "chain_cut", OPTIMIZED_DERIVATIVE_FLAGS)
+    g = ca.external("chain", str(lib))
+    for x0 in ([0.1, 0.2, 0.3], [-1.0, 2.0, 0.5]):
+        for a, b in zip(f(x0), g(x0), strict=True):
+            assert np.array_equal(np.asarray(a), np.asarray(b))
+
+
+@pytest.mark.slow
+@needs_cc
+def test_optimized_derivatives_equal_the_default_build(paper_model, rng, states):
+    """solver.compile: optimized builds the node Function and its three derivatives at -O1
+    in pieces: each equal to the -O0 build's to round-off, on states over the workspace and
+    random adjoint seeds."""
+    plain = paper_model.node_function(compiled=True)
+    fast = paper_model.node_function(compiled=True, optimized=True)
+    assert fast is not plain
+    alpha, dalpha, _ = states(paper_model, rng, 6)
+    for fun in (lambda g: g, lambda g: g.jacobian(), lambda g: g.reverse(1).jacobian()):
+        a, b = fun(plain), fun(fast)
+        args = [rng.normal(size=a.size_in(i)) for i in range(a.n_in())]
+        for i in range(len(alpha)):
+            args[0], args[1] = alpha[i], dalpha[i]
+            for ra, rb in zip(a(*args), b(*args), strict=True):
+                ra, rb = np.asarray(ra), np.asarray(rb)
+                assert np.abs(rb - ra).max() <= 1e-14 * max(1.0, np.abs(ra).max())
+
+
 @pytest.mark.slow
 @needs_cc
 def test_optimize_same_with_and_without_compilation():
@@ -164,7 +220,7 @@ def test_optimize_same_with_and_without_compilation():
     from agile_wrist.optimal import optimize
 
     results = []
-    for compile_ in (False, True):
+    for compile_ in (False, True, "optimized"):
         cfg = parse_config(
             {
                 "robot": {},
@@ -175,9 +231,10 @@ def test_optimize_same_with_and_without_compilation():
             require_task=True,
         )
         results.append(optimize(Model(cfg.robot), cfg, progress=lambda m: None))
-    assert results[0].ok and results[1].ok
-    assert results[1].duration == pytest.approx(results[0].duration, rel=1e-8)
-    assert results[0].iterations == results[1].iterations
+    assert all(r.ok for r in results)
+    for other in results[1:]:
+        assert other.duration == pytest.approx(results[0].duration, rel=1e-8)
+        assert other.iterations == results[0].iterations
 
 
 @needs_cc

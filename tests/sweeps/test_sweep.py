@@ -246,6 +246,29 @@ def test_cases_over_robots_solve_on_the_vm_unless_compilation_is_asked_for():
         config, solver=dataclasses.replace(config.solver, compile=CompileMode.ON)
     )
     assert on_the_vm_if_new_robots(asked, {"robot.beta_deg": 80}) is asked
+    optimized = dataclasses.replace(
+        config, solver=dataclasses.replace(config.solver, compile=CompileMode.OPTIMIZED)
+    )
+    assert on_the_vm_if_new_robots(optimized, {"robot.beta_deg": 80}) is optimized
+
+
+def test_an_optimize_sweep_says_what_its_cases_compile():
+    """Said before a sweep starts: the VM for new robots under auto, a build per robot under
+    true, the longer optimised one under optimized, nothing where the robot does not vary."""
+    from pathlib import Path
+
+    from agile_wrist.config import RunKind, SweepSpec
+    from agile_wrist.usecases.sweep import solving_note
+
+    def note(mode, vary):
+        spec = SweepSpec(Path("sweep.yaml"), Path("base.yaml"), RunKind.OPTIMIZE, vary)
+        return solving_note(spec, {"solver": {"compile": mode}})
+
+    robots = {"robot.beta_deg": [80, 90]}
+    assert "CasADi VM" in note("auto", robots)
+    assert "compiles its robot's C" in note(True, robots)
+    assert "optimized, about 7 s a robot" in note("optimized", robots)
+    assert note("optimized", {"limits.torque": [[0.4] * 3]}) is None
 
 
 def test_the_command_line_says_what_it_compiles_and_keeps_dask_quiet(tmp_path):
