@@ -8,6 +8,7 @@ torques) per sample, by each evaluation path the package offers; the median of s
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.util
 import platform
 import statistics
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 import agile_wrist
+from agile_wrist.config import CompileMode
 from agile_wrist.model.compiled import CompilerUnavailable
 from agile_wrist.motion import cosine_law
 
@@ -389,6 +391,7 @@ def bench_tracking(args) -> None:
             f"| {misses:>6d} | {rms:>13.3g} | {note}",
             flush=True,
         )
+        return float(np.percentile(times, 95)), rms
 
     print(
         f"| {'tracker (horizon 20)':<44} | {'p50 [ms]':>8} | {'p95 [ms]':>8} "
@@ -419,6 +422,7 @@ def bench_tracking(args) -> None:
         ("agile-wrist, 10 ms, 3 iter, one busy process", {}, True),
         ("agile-wrist, same, busy, threads 2", {"threads": 2}, True),
     ]
+    ours = {}  # label: (p95 [s], RMS error [deg])
     for label, kwargs, busy in runs:
         load = _busy() if busy else None
         try:
@@ -428,7 +432,7 @@ def bench_tracking(args) -> None:
                 load.kill()
         j = result.to_json()
         times = result.replan_solve_time[1:]
-        row(
+        ours[label] = row(
             label,
             times,
             j["deadline_misses"],
@@ -447,7 +451,18 @@ def bench_tracking(args) -> None:
         ),
     ):
         times, t, err = _do_mpc_tracking(_tracking_config(), ipopt)
-        row(label, times, int((times > 0.01).sum()), t, err, "latency none")
+        peer = row(label, times, int((times > 0.01).sum()), t, err, "latency none")
+    # the issue's comparison: do-mpc's fastest setting (the last row) against ours at 10 ms,
+    # at p95, each with its error after acquisition (the same run)
+    for label in (
+        "agile-wrist, 10 ms, 3 iter, latency interval",
+        "agile-wrist, 10 ms, 1 iter, latency interval",
+    ):
+        p95, rms = ours[label]
+        print(
+            f"do-mpc's fastest p95 / {label.removeprefix('agile-wrist, ')}: "
+            f"{peer[0] / p95:.0f}x, at {rms:.3g} deg against its {peer[1]:.3g} deg"
+        )
 
 
 def _do_mpc_tracking(config, ipopt: dict):
@@ -690,15 +705,49 @@ def _free_path_against_plain_opti(model, args, nodes: int = 50) -> None:
         },
         require_task=True,
     )
-    optimize(model, cfg, progress=lambda m: None)  # its compiled pieces built and cached
-    runs = [optimize(model, cfg, progress=lambda m: None) for _ in range(args.free_repeats)]
-    ours = statistics.median(r.solve_time_s for r in runs)
+    timed = {}  # solver.compile: (median solve time [s], last run)
+    for mode in ("auto", "optimized"):
+        cfg_mode = dataclasses.replace(
+            cfg, solver=dataclasses.replace(cfg.solver, compile=CompileMode(mode))
+        )
+        optimize(model, cfg_mode, progress=lambda m: None)  # its compiled pieces built, cached
+        runs = [
+            optimize(model, cfg_mode, progress=lambda m: None) for _ in range(args.free_repeats)
+        ]
+        timed[mode] = (statistics.median(r.solve_time_s for r in runs), runs[-1])
     wall, iterations, plain = stagewise_min_time(model, "ipopt", nodes, 1e-8, plain=True)
-    print(
-        f"free-path minimum time, {nodes} nodes: optimize {ours:.3f} s "
-        f"({runs[-1].duration:.6f} s), plain Opti transcription {wall:.3f} s "
-        f"({iterations} iterations, {plain:.6f} s): {ours / wall:.3f}x"
-    )
+    for mode, (ours, run) in timed.items():
+        print(
+            f"free-path minimum time, {nodes} nodes, compile {mode}: optimize {ours:.3f} s "
+            f"({run.duration:.6f} s), plain Opti transcription {wall:.3f} s "
+            f"({iterations} iterations, {plain:.6f} s): {ours / wall:.3f}x"
+        )
+    print("the NLP derivatives' build on an empty cache: " + _derivative_builds(model))
+
+
+def _derivative_builds(model) -> str:
+    """Wall time of the node Function's derivative library built both ways into an empty
+    cache folder (what a new robot costs once)."""
+    import os
+    import tempfile
+
+    from agile_wrist.model.compiled import with_derivatives
+
+    f, cells = model.node_function(), []
+    saved = os.environ.get("AGILE_WRIST_CACHE")
+    try:
+        for optimized, label in ((False, "auto (-O0)"), (True, "optimized (-O1)")):
+            with tempfile.TemporaryDirectory() as tmp:
+                os.environ["AGILE_WRIST_CACHE"] = tmp
+                started = time.perf_counter()
+                with_derivatives(f, optimized)
+                cells.append(f"{label} {time.perf_counter() - started:.1f} s")
+    finally:
+        if saved is None:
+            os.environ.pop("AGILE_WRIST_CACHE", None)
+        else:
+            os.environ["AGILE_WRIST_CACHE"] = saved
+    return ", ".join(cells)
 
 
 def stagewise_min_time(model, solver_name, nodes, tol, plain=False):
