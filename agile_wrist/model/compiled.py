@@ -170,9 +170,10 @@ def _host_cpu() -> str:
     return "\n".join(sorted({ln for ln in lines if ln.startswith(keys)})) or str(platform.uname())
 
 
-def build(code: str, basename: str, flags=FLAGS, link: tuple[str, ...] = ()) -> Path:
+def build(code: str, basename: str, flags=FLAGS, link: tuple[str, ...] = (), before=None) -> Path:
     """The shared library of `code`, compiled once into the cache and reused after; `link`:
-    libraries and options after the source (static libraries of solvers the code calls)."""
+    libraries and options after the source (static libraries of solvers the code calls);
+    `before()` is called just before a compile (not on a cache hit)."""
     cc = compiler()
     host = [_host_cpu()] if "-march=native" in flags else []
     key = hashlib.sha256("\0".join([code, cc, *flags, *link, *host]).encode()).hexdigest()[:20]
@@ -181,6 +182,8 @@ def build(code: str, basename: str, flags=FLAGS, link: tuple[str, ...] = ()) -> 
     lib = folder / f"{basename}-{key}.so"
     if lib.exists():
         return lib
+    if before is not None:
+        before()
     # atomic: concurrent builders race harmlessly, and a failed build leaves nothing
     with tempfile.TemporaryDirectory(dir=folder) as tmp, atomic_file(lib, executable=True) as out:
         src = Path(tmp, f"{basename}.c")
@@ -243,22 +246,23 @@ def split_functions(code: str, statements: int = PIECE_STATEMENTS) -> str:
     return _BODY.sub(cut, code)
 
 
-def with_derivatives(f: ca.Function, optimized: bool = False) -> ca.Function:
+def with_derivatives(f: ca.Function, optimized: bool = False, before=None) -> ca.Function:
     """`f` compiled with its Jacobian (jac_<name>, for the constraint Jacobian), its reverse
     derivative (adj1_<name>) and that one's Jacobian (jac_adj1_<name>), which CasADi calls
     for the Hessian of the Lagrangian: 39k instructions per point for the inverse dynamics,
     against 71k for the Jacobian of the Jacobian (measured: Hessian 4.6 ms against 12 ms per
     Ipopt iteration at 50 nodes). At -O0 (a build of about 2 s; measured: -O1 builds 10x
-    longer), or with `optimized` at -O1 in short pieces (OPTIMIZED_DERIVATIVE_FLAGS)."""
+    longer), or with `optimized` at -O1 in short pieces (OPTIMIZED_DERIVATIVE_FLAGS);
+    `before()` is called before a compile (build)."""
     adj = f.reverse(1)
     functions = [f, f.jacobian(), adj, adj.jacobian()]
     name = f"{f.name()}_derivatives"
     if optimized:
         code, _ = generate_c(functions, name, batch=False, options={"avoid_stack": True})
-        lib = build(split_functions(code), name, OPTIMIZED_DERIVATIVE_FLAGS)
+        lib = build(split_functions(code), name, OPTIMIZED_DERIVATIVE_FLAGS, before=before)
     else:
         code, _ = generate_c(functions, name, batch=False)
-        lib = build(code, name, DERIVATIVE_FLAGS)
+        lib = build(code, name, DERIVATIVE_FLAGS, before=before)
     return ca.external(f.name(), str(lib))
 
 

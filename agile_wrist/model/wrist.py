@@ -350,7 +350,11 @@ class Model:
         return cache[key]
 
     def node_function(
-        self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False, optimized: bool = False
+        self,
+        camera_axis=(0.0, 0.0, 1.0),
+        compiled: bool = False,
+        optimized: bool = False,
+        before=None,
     ) -> ca.Function:
         """ "node": (alpha, dalpha) -> (M9[9], h[3], w10[3], margin, reach[3], camera[3],
         serial[3]): what a transcription needs at one state. tau = M ddalpha + h for any
@@ -358,7 +362,8 @@ class Model:
         so the torques at both ends of two intervals meeting at a node, each with its own
         ddalpha, come from one evaluation; the other outputs as in state_function. With
         `compiled`, C with its first and second derivatives (built once, cached on disk), at
-        -O1 with `optimized` (compiled.with_derivatives)."""
+        -O1 with `optimized` (compiled.with_derivatives; `before()` is called before a
+        compile)."""
         optimized = bool(compiled and optimized)
         key = ("node", compiled, optimized) + tuple(float(x) for x in camera_axis)
         cache = self.__dict__.setdefault("_compiled_cache", {})
@@ -372,7 +377,7 @@ class Model:
             if compiled:
                 from .compiled import with_derivatives
 
-                f = with_derivatives(f, optimized)
+                f = with_derivatives(f, optimized, before)
             cache[key] = f
         return cache[key]
 

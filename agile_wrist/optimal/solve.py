@@ -233,9 +233,14 @@ def nlp_functions(problem: Problem, say):
     works); at -O1 for optimized. Returns (Function, compile time [s], notes)."""
     model, solver, axis = problem.model, problem.solver, problem.task.camera_axis
     optimized = solver.compile is CompileMode.OPTIMIZED
+
+    def before():  # the -O1 build takes 8 s on the paper's robot: said before it starts
+        if optimized:
+            say("compiling the model's derivatives at -O1 (solver.compile: optimized), about 8 s")
+
     start = time.perf_counter()
     functions, failed = with_compiler(
-        lambda: model.node_function(axis, compiled=True, optimized=optimized),
+        lambda: model.node_function(axis, compiled=True, optimized=optimized, before=before),
         lambda: model.node_function(axis),
         solver.compile,
         "NLP derivatives",

@@ -160,7 +160,8 @@ def test_split_functions_cuts_long_plain_bodies_into_the_same_statements():
     """The splitter behind solver.compile: optimized, on CasADi's own avoid_stack C: a body
     longer than the piece size becomes noinline pieces holding its statements in order, a
     short one and one that is not plain statements are left as they are, and the cut code
-    computes what the uncut code does (built and called)."""
+    computes what the uncut code does (built and called; `before` runs ahead of the compile
+    only)."""
     import re
 
     from agile_wrist.model.compiled import generate_c, split_functions
@@ -185,7 +186,10 @@ def test_split_functions_cuts_long_plain_bodies_into_the_same_statements():
         return
     from agile_wrist.model.compiled import OPTIMIZED_DERIVATIVE_FLAGS, build
 
-    lib = build(cut, "chain_cut", OPTIMIZED_DERIVATIVE_FLAGS)
+    compiles = []
+    lib = build(cut, "chain_cut", OPTIMIZED_DERIVATIVE_FLAGS, before=lambda: compiles.append(1))
+    again = build(cut, "chain_cut", OPTIMIZED_DERIVATIVE_FLAGS, before=lambda: compiles.append(2))
+    assert again == lib and compiles == [1]  # said before a compile, not on a cache hit
     g = ca.external("chain", str(lib))
     for x0 in ([0.1, 0.2, 0.3], [-1.0, 2.0, 0.5]):
         for a, b in zip(f(x0), g(x0), strict=True):
