@@ -313,8 +313,8 @@ class TrackingNlp:
             status = str(stats.get("return_status", ""))
             iterations, f = int(stats.get("iter_count", -1)), float(sol["f"])
             lam = _active(self._lam_g[self._n_dynamics :])
-        elapsed = time.perf_counter() - start
         alpha, dalpha, ddalpha = self.unpack(w)
-        t = t0 + self.h * np.arange(self.n + 1)
+        plan = PiecewiseQuadratic(t0 + self.h * np.arange(self.n + 1), alpha, dalpha, ddalpha)
+        elapsed = time.perf_counter() - start  # to the plan, its states included
         outcome = NlpOutcome(success, status, iterations, elapsed, 0.0, float(f))
-        return TrackingSolution(PiecewiseQuadratic(t, alpha, dalpha, ddalpha), w, outcome, lam)
+        return TrackingSolution(plan, w, outcome, lam)
