@@ -202,7 +202,7 @@ DERIVATIVE_FLAGS = ("-O0", "-fPIC", "-shared")
 # of 18 s in register allocation on one function of 38,000 statements (the Hessian's piece of
 # the paper's robot, where -O0 builds in 2 s); with its work values in CasADi's work array
 # (avoid_stack) and the function cut into pieces of PIECE_STATEMENTS statements that GCC may
-# not inline back, the same -O1 code builds in about 7 s and runs 3.3x faster than -O0's
+# not inline back, the same -O1 code builds in about 8 s and runs 3.3x faster than -O0's
 # (measured on the paper's robot: the Hessian's piece at 51 states 2.2 -> 0.66 ms). No
 # contraction into fused multiply-adds, as -O0 has none.
 OPTIMIZED_DERIVATIVE_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
@@ -251,8 +251,8 @@ def with_derivatives(f: ca.Function, optimized: bool = False, before=None) -> ca
     derivative (adj1_<name>) and that one's Jacobian (jac_adj1_<name>), which CasADi calls
     for the Hessian of the Lagrangian: 39k instructions per point for the inverse dynamics,
     against 71k for the Jacobian of the Jacobian (measured: Hessian 4.6 ms against 12 ms per
-    Ipopt iteration at 50 nodes). At -O0 (a build of about 2 s; measured: -O1 builds 10x
-    longer), or with `optimized` at -O1 in short pieces (OPTIMIZED_DERIVATIVE_FLAGS);
+    Ipopt iteration at 50 nodes). At -O0 (a build of about 2 s; whole at -O1, 18 s), or
+    with `optimized` at -O1 in short pieces (OPTIMIZED_DERIVATIVE_FLAGS: about 8 s);
     `before()` is called before a compile (build)."""
     adj = f.reverse(1)
     functions = [f, f.jacobian(), adj, adj.jacobian()]

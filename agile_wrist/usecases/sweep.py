@@ -76,7 +76,7 @@ def solving_note(spec: SweepSpec, base: dict) -> str | None:
     if mode == "optimized" and robots:
         return (
             "the cases vary the robot: each compiles its robot's C before its first solve, "
-            "optimised (solver.compile: optimized, about 7 s a robot)"
+            "optimised (solver.compile: optimized, about 8 s a robot)"
         )
     if mode in ("auto", "true") and robots:
         return "the cases vary the robot: each compiles its robot's C before its first solve"

@@ -267,7 +267,7 @@ def test_an_optimize_sweep_says_what_its_cases_compile():
     robots = {"robot.beta_deg": [80, 90]}
     assert "CasADi VM" in note("auto", robots)
     assert "compiles its robot's C" in note(True, robots)
-    assert "optimized, about 7 s a robot" in note("optimized", robots)
+    assert "optimized, about 8 s a robot" in note("optimized", robots)
     assert note("optimized", {"limits.torque": [[0.4] * 3]}) is None
 
 
