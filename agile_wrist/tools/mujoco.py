@@ -52,7 +52,9 @@ def _on_the_triangle(j: np.ndarray) -> np.ndarray:
     """The tensor, its two smaller principal moments lifted by round-off where a flat body
     (an arc, a plate: I1 + I2 = I3 exactly) falls below MuJoCo's strict I1 + I2 >= I3."""
     eig, vec = np.linalg.eigh(0.5 * (j + j.T))
-    floor = 1e-13 * eig[2]  # a rod's zero moment too: MuJoCo wants every one positive
+    # a rod's zero moment too: MuJoCo wants every one positive, above its mjMINVAL (1e-15:
+    # measured, a fullinertia of 1e-15 I is refused and 1e-14 I loads)
+    floor = max(1e-13 * eig[2], MIN_MOMENT)
     short = eig[2] - eig[0] - eig[1]
     if short <= -floor and eig[0] > floor:
         return j
@@ -62,13 +64,15 @@ def _on_the_triangle(j: np.ndarray) -> np.ndarray:
 
 
 # MuJoCo refuses a moving body without mass or with a singular inertia; a body the config
-# makes massless (mass: 0) is exported with this mass [kg] and inertia [kg m^2], a billionth
-# of the wrist's bodies, and the export says so
+# makes massless (mass: 0, or below this mass: a config's 2e-276 kg was refused) is exported
+# with this mass [kg] and inertia [kg m^2], a billionth of the wrist's bodies, and the export
+# says so
 MASSLESS = (1e-9, 1e-15)
+MIN_MOMENT = 1e-14  # [kg m^2] the smallest principal moment of a fullinertia written
 
 
 def _inertial(body: Body) -> str:
-    if body.mass <= 0 or not np.any(body.inertia):
+    if body.mass < MASSLESS[0] or not np.any(body.inertia):
         mass, inertia = MASSLESS
         return (
             f'<inertial pos="{_vec(body.com)}" mass="{_num(mass)}" '

@@ -197,3 +197,26 @@ def test_a_massless_body_exports_a_model_mujoco_loads(tmp_path, capsys):
     m = mujoco.MjModel.from_xml_path(str(out))
     distal = [m.body(f"distal_{x}").id for x in "ABC"]
     assert np.allclose(m.body_mass[distal], 1e-9) and m.nu == 3
+
+
+def test_a_negligible_body_exports_a_model_mujoco_loads(tmp_path, capsys):
+    """A mass the config reader takes but MuJoCo cannot hold (2e-276 kg: below its smallest
+    mass, and an inertia that underflows; found by the hostile export test) is written as a
+    massless body, and a principal moment below MuJoCo's smallest (a payload of 1e-16 kg m^2
+    about one axis) is raised to MIN_MOMENT: MuJoCo loads both, and keeps the other masses."""
+    from agile_wrist.tools.mujoco import MIN_MOMENT
+
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "robot:\n  distal: {mass: 1.9628047644058167e-276}\n"
+        "  payload: {mass: 0.05, com: [0, 0, 0.03],\n"
+        "            inertia: [[2.0e-5, 0, 0], [0, 2.0e-5, 0], [0, 0, 1.0e-16]]}\n"
+    )
+    out = tmp_path / "r.xml"
+    assert main(["export", str(path), "--out", str(out)]) == 0
+    assert "3 massless bodies written with 1e-09 kg" in capsys.readouterr().out
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert np.allclose(m.body_mass[[m.body(f"distal_{x}").id for x in "ABC"]], 1e-9)
+    payload = m.body("payload").id
+    assert m.body_mass[payload] == pytest.approx(0.05)
+    assert min(m.body_inertia[payload]) == pytest.approx(MIN_MOMENT, rel=1e-6)
