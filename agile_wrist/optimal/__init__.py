@@ -10,7 +10,7 @@ Imports `config`, `model`, `motion` and `errors`.
 """
 
 from .limits import backed_off
-from .realtime import qp_build_flags, replan_c
+from .realtime import ARENA_FLAGS, ARENA_LINK, qp_build_flags, replan_c, wraps_malloc
 from .result import OptimizationResult, SolveStatus
 from .solve import optimize
 from .targets import TargetPath, Waypoint, resolve_targets
@@ -18,6 +18,8 @@ from .tracking import pointing_guess, tracking_metrics
 from .tracking_nlp import Method, TrackingNlp
 
 __all__ = [
+    "ARENA_FLAGS",
+    "ARENA_LINK",
     "Method",
     "OptimizationResult",
     "SolveStatus",
@@ -31,4 +33,5 @@ __all__ = [
     "replan_c",
     "resolve_targets",
     "tracking_metrics",
+    "wraps_malloc",
 ]

@@ -37,6 +37,7 @@ failure, with the iterate before it.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -614,27 +615,109 @@ def replan_function(
     )
 
 
+# DAQP's setup allocates its workspace in every QP and frees it after (its api.c calls malloc
+# and free, the only allocations in a re-plan). Linked with GNU ld's --wrap, those calls are
+# served from one arena per thread, opened before DAQP's setup and closed after its frees: the
+# arena grows (from the system allocator) only after a QP that needed more than any before, so
+# once each QP of a horizon has run, a re-plan allocates nothing. agile_wrist_system_allocations()
+# counts the system allocations made for QPs (-1: built without the arena). It relies on DAQP
+# freeing, within the QP, all it allocated there: true of these QPs, which have no binary
+# variables (DAQP's branch and bound keeps its tree between calls).
+ARENA_FLAGS = ("-DAGILE_WRIST_DAQP_ARENA",)
+ARENA_LINK = ("-Wl,--wrap=malloc", "-Wl,--wrap=free")
+DAQP_ARENA_C = r"""
+/* agile-wrist: DAQP's workspace from an arena (optimal/realtime.py, ARENA_FLAGS) */
+#include <stddef.h>
+#ifdef AGILE_WRIST_DAQP_ARENA
+void* __real_malloc(size_t n);
+void __real_free(void* p);
+static _Thread_local unsigned char* aw_arena;
+static _Thread_local size_t aw_capacity, aw_used, aw_demand, aw_peak;
+static _Thread_local int aw_open;
+static _Thread_local long aw_system;
+static void agile_wrist_arena_open(void) {
+  if (aw_peak > aw_capacity) { /* the QPs so far needed more: grow it, once for that size */
+    unsigned char* grown = (unsigned char*) __real_malloc(aw_peak);
+    ++aw_system;
+    if (grown) {
+      __real_free(aw_arena);
+      aw_arena = grown;
+      aw_capacity = aw_peak;
+    }
+  }
+  aw_used = aw_demand = 0;
+  aw_open = 1;
+}
+static void agile_wrist_arena_close(void) { aw_open = 0; }
+void* __wrap_malloc(size_t n) {
+  size_t size = (n + 63) & ~(size_t) 63;
+  void* p;
+  if (!aw_open) return __real_malloc(n);
+  aw_demand += size;
+  if (aw_demand > aw_peak) aw_peak = aw_demand;
+  if (aw_used + size <= aw_capacity) {
+    p = aw_arena + aw_used;
+    aw_used += size;
+    return p;
+  }
+  ++aw_system;
+  return __real_malloc(n);
+}
+void __wrap_free(void* p) {
+  unsigned char* q = (unsigned char*) p;
+  if (q && !(aw_arena && q >= aw_arena && q < aw_arena + aw_capacity)) __real_free(p);
+}
+CASADI_SYMBOL_EXPORT long agile_wrist_system_allocations(void) { return aw_system; }
+#else
+static void agile_wrist_arena_open(void) {}
+static void agile_wrist_arena_close(void) {}
+CASADI_SYMBOL_EXPORT long agile_wrist_system_allocations(void) { return -1; }
+#endif
+"""
+
+
+def wraps_malloc() -> bool:
+    """Whether the linker takes --wrap (GNU ld and lld on Linux): the DAQP arena."""
+    return sys.platform.startswith("linux")
+
+
 def qp_build_flags(qpsol: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(compiler flags, link arguments) of generated code that calls `qpsol`: the headers and
-    the static library CasADi's wheel ships, so the library needs nothing at run time."""
+    the static library CasADi's wheel ships, so the library needs nothing at run time (the
+    static library first among the link arguments), and the DAQP arena where the linker
+    wraps malloc."""
     root = Path(ca.__file__).parent
     if qpsol != "daqp":
         raise ValueError(f"no C build recipe for the QP solver {qpsol!r} (daqp has one)")
     static = root / "libdaqpstat.a"
     if not (root / "include" / "daqp" / "api.h").exists() or not static.exists():
         raise CompilerUnavailable(f"CasADi's DAQP headers or static library are missing in {root}")
-    return (*C_FLAGS, f"-I{root / 'include'}"), (str(static),)
+    arena = wraps_malloc()
+    flags = (*C_FLAGS, f"-I{root / 'include'}", *(ARENA_FLAGS if arena else ()))
+    return flags, (str(static), *(ARENA_LINK if arena else ()))
 
 
 # CasADi's generated DAQP call ends the whole function with an error where a QP fails (in
 # code generation, error_on_fail is not honoured), and a failed setup leaves the success flag
 # of the call before. The re-plan handles a failed QP itself (a NaN step ends the iterations
 # with status FAILED), so the generated code is patched to say so. It is also patched to warm
-# start DAQP from the multipliers given (lam_a0). Each pattern must be found.
+# start DAQP from the multipliers given (lam_a0), and to open and close the DAQP arena around
+# each QP's setup and frees (DAQP_ARENA_C). Each pattern must be found.
 _QP_PATCHES = (
+    ("struct casadi_daqp_prob {\n", DAQP_ARENA_C + "struct casadi_daqp_prob {\n"),
+    (  # DAQP's setup allocates from the arena, and its frees at the end of the QP close it
+        "  flag = setup_daqp(&d->daqp,&d->work,&(d->res.setup_time));\n",
+        "  agile_wrist_arena_open();\n"
+        "  flag = setup_daqp(&d->daqp,&d->work,&(d->res.setup_time));\n",
+    ),
+    (
+        "  free_daqp_ldp(&d->work);\n",
+        "  free_daqp_ldp(&d->work);\n  agile_wrist_arena_close();\n",
+    ),
     (
         "  if (flag<0) return 1;\n",
-        "  if (flag<0) { d_qp->success = 0; return 1; } /* agile-wrist: a failed setup */\n",
+        "  if (flag<0) { /* agile-wrist: a failed setup */\n"
+        "    agile_wrist_arena_close();\n    d_qp->success = 0;\n    return 1;\n  }\n",
     ),
     (  # warm start: the rows with a nonzero lam_a0 (at a finite bound) start in DAQP's working
         # set (sense bits 1 active, 2 at the lower bound); CasADi resets them every call

@@ -11,7 +11,14 @@ import numpy as np
 from ..config import Config, Objective
 from ..errors import ConfigError, MotionError
 from ..model import Model, euler_from_matrix, generate_c
-from ..optimal import qp_build_flags, replan_c, resolve_targets
+from ..optimal import (
+    ARENA_FLAGS,
+    ARENA_LINK,
+    qp_build_flags,
+    replan_c,
+    resolve_targets,
+    wraps_malloc,
+)
 from ..tracker import Planner
 from .base import CommandResult
 
@@ -98,7 +105,7 @@ def _tracker(config: Config, model: Model) -> CodegenResult:
         f"{REPLAN}.h": header,
         "tracking_inputs.h": _inputs_header(f, tr, inputs),
         "tracker_driver.c": resources.files(__package__).joinpath("tracker_driver.c").read_text(),
-        "Makefile": _makefile(include, link[0]),
+        "Makefile": _makefile(include, link[0], wraps_malloc()),
         "expected_plan.txt": "".join(f"{x:.17g}\n" for x in inputs.plan),
     }
     return CodegenResult(
@@ -138,14 +145,18 @@ def _inputs_header(f, tr, inputs: ReplanInputs) -> str:
     )
 
 
-def _makefile(include: str, static: str) -> str:
+def _makefile(include: str, static: str, arena: bool) -> str:
+    flags = " ".join((*ARENA_FLAGS, *ARENA_LINK)) if arena else ""
     return (
         "# agile-wrist: the re-plan and its driver. CASADI_INCLUDE and DAQP_LIB point into the\n"
         "# casadi Python package that generated this code (its DAQP headers and static library).\n"
         "# The Python tracker builds with CFLAGS='-O3 -march=native -ffp-contract=off' (for the\n"
         "# CPU it runs on, the same numbers); the default below builds for any CPU of the target.\n"
-        f"CASADI_INCLUDE ?= {include}\nDAQP_LIB ?= {static}\nCC ?= cc\nCFLAGS ?= -O3\n\n"
+        "# ARENA: DAQP's workspace from a preallocated arena instead of malloc in each QP (the\n"
+        "# linker's --wrap, GNU ld or lld); empty, DAQP allocates in each QP.\n"
+        f"CASADI_INCLUDE ?= {include}\nDAQP_LIB ?= {static}\nCC ?= cc\nCFLAGS ?= -O3\n"
+        f"ARENA ?= {flags}\n\n"
         "tracker_driver: tracker_driver.c tracking_replan.c tracking_replan.h tracking_inputs.h\n"
-        "\t$(CC) $(CFLAGS) -I$(CASADI_INCLUDE) -I. tracker_driver.c tracking_replan.c "
+        "\t$(CC) $(CFLAGS) $(ARENA) -I$(CASADI_INCLUDE) -I. tracker_driver.c tracking_replan.c "
         "$(DAQP_LIB) -lm -o $@\n"
     )

@@ -7,8 +7,11 @@
  *   ./a.out --plan        the plan, one scaled acceleration per line (%.17g)
  *
  * The work arrays are sized here, at compile time, from the sizes the generator wrote into
- * tracking_inputs.h; nothing is allocated in the loop.
+ * tracking_inputs.h; nothing is allocated in the loop. Built with the Makefile's ARENA, DAQP's
+ * workspace comes from an arena sized in the first call, and the timings line is followed by
+ * the system allocations the timed calls made.
  */
+long agile_wrist_system_allocations(void); /* tracking_replan.c */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
@@ -54,6 +57,7 @@ static int replan(int mem) {
 int main(int argc, char** argv) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   int mem, k, runs = 1000, print_plan = argc > 1 && strcmp(argv[1], "--plan") == 0;
+  long allocations;
   double* times;
   tracking_replan_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   if (sz_arg > TRACKING_SZ_ARG || sz_res > TRACKING_SZ_RES || sz_iw > TRACKING_SZ_IW ||
@@ -74,6 +78,10 @@ int main(int argc, char** argv) {
   }
   times = (double*)malloc(sizeof(double) * (size_t)runs); /* outside the timed calls */
   if (!times) return 1;
+  /* one call first, as a controller runs its code before it goes live: DAQP's arena is
+     sized there (built with ARENA) */
+  if (replan(mem)) return 1;
+  allocations = agile_wrist_system_allocations();
   for (k = 0; k < runs; ++k) {
     double start = now_us();
     if (replan(mem)) return 1;
@@ -84,6 +92,12 @@ int main(int argc, char** argv) {
          "%.1f us over %d runs\n",
          TRACKING_HORIZON, TRACKING_MAX_ITERATIONS, iterations_out, times[runs / 2],
          times[(int)(0.95 * (runs - 1))], times[runs - 1], runs);
+  if (allocations >= 0)
+    printf("system allocations in the timed calls: %ld\n",
+           agile_wrist_system_allocations() - allocations);
+  else
+    printf("system allocations in the timed calls: not counted (built without ARENA: DAQP "
+           "allocates in each QP)\n");
   tracking_replan_release(mem);
   tracking_replan_decref();
   free(times);

@@ -7,6 +7,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 
+import casadi as ca
 import numpy as np
 import pytest
 import yaml
@@ -104,6 +105,52 @@ def test_the_native_build_of_the_replan_gives_the_portable_numbers(example):
     assert np.array_equal(np.ravel(b[0]), inputs.plan)  # the tracker runs the native build
 
 
+def test_the_replan_allocates_nothing_once_its_qps_have_run(example):
+    """DAQP's setup mallocs its workspace in every QP; the re-plan's library serves those
+    calls from its arena (the linker's --wrap, on Linux): the first calls size it, and after
+    them repeated re-plans, binding a limit or not (1 and 3 iterations), make no system
+    allocation. The same plan as the library built without the arena, bit for bit."""
+    import ctypes
+
+    from agile_wrist.model import build, native_flags
+    from agile_wrist.optimal.realtime import (
+        ARENA_FLAGS,
+        ARENA_LINK,
+        qp_build_flags,
+        replan_c,
+        wraps_malloc,
+    )
+
+    if not wraps_malloc():
+        pytest.skip("the linker here does not wrap malloc: DAQP allocates in each QP")
+    nlp = _rti(example, True)
+    inputs = codegen.first_replan_inputs(example, Planner(example, Model(example.robot)))
+    code, _ = replan_c(nlp.replan_graph)
+    flags, link = qp_build_flags("daqp")
+    flags = (*flags, *native_flags())
+    assert set(ARENA_FLAGS) <= set(flags) and set(ARENA_LINK) <= set(link)
+    counted = ctypes.CDLL(str(build(code, nlp.replan_graph.name(), flags, link)))
+    counted.agile_wrist_system_allocations.restype = ctypes.c_long
+    plain_flags = tuple(x for x in flags if x not in ARENA_FLAGS)
+    plain_lib = build(
+        code, "tracking_replan_plain", plain_flags, tuple(x for x in link if x not in ARENA_LINK)
+    )
+    plain = ca.external(nlp.replan_graph.name(), str(plain_lib))
+    args = [(inputs.guess, inputs.p, limit, inputs.lam0) for limit in (1.0, 3.0)]
+    for a in args:  # the first calls size the arena
+        nlp._replan(*a)
+    before = counted.agile_wrist_system_allocations()
+    assert before > 0  # DAQP did allocate, from the system, while the arena grew
+    for _ in range(5):
+        for a in args:
+            out = nlp._replan(*a)
+            assert np.array_equal(np.ravel(out[0]), np.ravel(np.asarray(plain(*a)[0])))
+    assert counted.agile_wrist_system_allocations() == before
+    uncounted = ctypes.CDLL(str(plain_lib)).agile_wrist_system_allocations
+    uncounted.restype = ctypes.c_long
+    assert uncounted() == -1  # built without the arena: DAQP allocates, and nothing counts
+
+
 @pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
 def test_codegen_tracker_builds_with_the_system_compiler_and_matches_the_tracker(tmp_path):
     """`codegen --tracker` writes C that the system's cc builds into a driver with no
@@ -133,6 +180,10 @@ def test_codegen_tracker_builds_with_the_system_compiler_and_matches_the_tracker
         ["./tracker_driver", "20"], cwd=out, capture_output=True, text=True, check=True
     ).stdout
     assert "p50" in timing and "p95" in timing and "over 20 runs" in timing
+    from agile_wrist.optimal.realtime import wraps_malloc
+
+    if wraps_malloc():  # DAQP's workspace from the arena: nothing allocated in the loop
+        assert "system allocations in the timed calls: 0" in timing
 
 
 def test_codegen_tracker_needs_a_tracking_task(tmp_path, capsys):
