@@ -3,6 +3,8 @@
  * the multipliers DAQP starts from, taken from the Python tracker) a number of times and prints the plan and its timings.
  *
  *   cc -O3 -I<casadi>/include tracker_driver.c tracking_replan.c <casadi>/libdaqpstat.a -lm
+ *      (or `make`, which adds the Makefile's ARENA:
+ *       -DAGILE_WRIST_DAQP_ARENA -Wl,--wrap=malloc -Wl,--wrap=free)
  *   ./a.out [runs]        timings: p50, p95 and max in microseconds
  *   ./a.out --plan        the plan, one scaled acceleration per line (%.17g)
  *
