@@ -14,8 +14,8 @@ class CompileMode(Enum):
     AUTO = "auto"  # compile where a C compiler works, else the CasADi virtual machine
     ON = "true"  # compile, and fail without a compiler
     OFF = "false"  # always the CasADi virtual machine
-    # as auto, and the free path's NLP derivatives built at -O1 (model.compiled: about 8 s a
-    # robot instead of 2 s; its solves 1.5x faster)
+    # as auto, and the derivatives Ipopt calls built at -O1 (model.compiled: about 8 s a robot
+    # instead of 2 s; the free path's solves 1.5x faster)
     OPTIMIZED = "optimized"
 
 

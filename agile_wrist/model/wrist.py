@@ -398,23 +398,28 @@ class Model:
             raise cache[key]
         return cache[key]
 
-    def pointing_function(self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False):
+    def pointing_function(
+        self, camera_axis=(0.0, 0.0, 1.0), compiled: bool = False, optimized: bool = False
+    ):
         """ "pointing": (alpha, dalpha) -> (camera[3], omega[3]): the camera axis (platform
         frame `camera_axis`) in base coordinates and the platform angular velocity (base), what
-        a tracking objective reads; with `compiled`, C with its first and second derivatives."""
-        key = ("pointing", compiled) + tuple(float(x) for x in camera_axis)
+        a tracking objective reads; with `compiled`, C with its first and second derivatives,
+        at -O1 with `optimized` (compiled.with_derivatives)."""
+        optimized = bool(compiled and optimized)
+        axis = tuple(float(x) for x in camera_axis)
+        key = ("pointing", compiled, optimized) + axis
         cache = self.__dict__.setdefault("_compiled_cache", {})
         if key not in cache:
             g = self._graph
             f = self._function(
                 "pointing",
                 ("alpha", "dalpha"),
-                [("camera", g.a.T @ ca.DM(key[2:])), ("omega", g.omega_p)],
+                [("camera", g.a.T @ ca.DM(axis)), ("omega", g.omega_p)],
             )
             if compiled:
                 from .compiled import with_derivatives
 
-                f = with_derivatives(f)
+                f = with_derivatives(f, optimized)
             cache[key] = f
         return cache[key]
 

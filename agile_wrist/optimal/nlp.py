@@ -12,6 +12,9 @@ import numpy as np
 # A fixed-duration objective (an integral of about 1e-3 J or N^2 m^2 s) is scaled to this at
 # the guess: unscaled, Ipopt's first barrier terms outweigh it and the solve wanders.
 FIXED_DURATION_SCALE = 100.0
+# said before the model's derivatives are built for solver.compile: optimized (8 s on the
+# paper's robot, once per robot)
+OPTIMIZED_BUILD = "compiling the model's derivatives at -O1 (solver.compile: optimized), about 8 s"
 
 
 @dataclass(frozen=True)

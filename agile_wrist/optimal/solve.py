@@ -22,6 +22,7 @@ from .free_path import FreeStart, plan_phase_durations, solve_free
 from .geodesic import by_reachability, path_problem, solve_geodesic, solve_geodesic_min_time
 from .guess import free_guess
 from .limits import backed_off
+from .nlp import OPTIMIZED_BUILD
 from .problem import Problem
 from .recheck import (
     Check,
@@ -236,7 +237,7 @@ def nlp_functions(problem: Problem, say):
 
     def before():  # the -O1 build takes 8 s on the paper's robot: said before it starts
         if optimized:
-            say("compiling the model's derivatives at -O1 (solver.compile: optimized), about 8 s")
+            say(OPTIMIZED_BUILD)
 
     start = time.perf_counter()
     functions, failed = with_compiler(

@@ -10,14 +10,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..config import Config
+from ..config import CompileMode, Config
 from ..model import Model, angle_between, euler_from_matrix
 from .limits import backed_off
+from .nlp import OPTIMIZED_BUILD
 from .recheck import evaluate_plan, violated_points
 from .refine import refine
 from .result import OptimizationResult, SolveStatus
 from .targets import TargetPath, holding_problem, resolve_targets
-from .tracking import pointing_guess, tracking_metrics
+from .tracking import model_functions, pointing_guess, tracking_metrics
 from .tracking_nlp import Method, TrackingNlp
 
 log = logging.getLogger(__name__)
@@ -46,10 +47,20 @@ def optimize_tracking(
     say(f"min_tracking: {n} nodes over {task.duration:g} s, target {task.target.law.value}")
     method = Method(
         compiled=solver.compile.value != "false",
+        optimized=solver.compile is CompileMode.OPTIMIZED,
         max_iter=solver.max_iter,
         tol=solver.tol,
         verbose=solver.verbose,
     )
+    if method.optimized:  # built here, where the 8 s build can be said before it starts
+        model_functions(
+            model,
+            task.camera_axis,
+            condensed=False,
+            compiled=True,
+            optimized=True,
+            before=lambda: say(OPTIMIZED_BUILD),
+        )
 
     def solve(extra, warm):
         nlp = TrackingNlp(model, nlp_task, nlp_limits, n, h, method=method, extra=extra)

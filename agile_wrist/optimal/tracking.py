@@ -35,16 +35,19 @@ from .targets import TargetPath
 V_SCALE, U_SCALE = 1.0, 100.0  # [rad/s], [rad/s^2]: variable scaling of the transcription
 
 
-def model_functions(model: Model, camera_axis, condensed: bool, compiled: bool):
+def model_functions(
+    model: Model, camera_axis, condensed: bool, compiled: bool, optimized: bool = False, before=None
+):
     """(node, pointing) Functions: plain graphs for the condensed re-plan (compiled as a
     whole, optimal.realtime); for Ipopt, the model's compiled pieces with their derivatives
-    (where a C compiler is found)."""
+    (where a C compiler is found; at -O1 with `optimized`, solver.compile: optimized;
+    `before()` is called before the node Function's compile)."""
     if condensed:
         return model.node_function(camera_axis), model.pointing_function(camera_axis)
     funs, _ = with_compiler(
         lambda: (
-            model.node_function(camera_axis, compiled=True),
-            model.pointing_function(camera_axis, compiled=True),
+            model.node_function(camera_axis, compiled=True, optimized=optimized, before=before),
+            model.pointing_function(camera_axis, compiled=True, optimized=optimized),
         ),
         lambda: (model.node_function(camera_axis), model.pointing_function(camera_axis)),
         CompileMode.AUTO if compiled else CompileMode.OFF,

@@ -73,10 +73,12 @@ class Method:
     """How a TrackingNlp is solved. "ipopt": to `tol`, in at most `max_iter` iterations, warm
     started. "rti": the real-time Gauss-Newton iteration (optimal.realtime), at most
     `max_iter` iterations per call; `options` of realtime.replan_function (qpsol,
-    max_catch_up). Where `compiled`, the model (and the re-plan) as C."""
+    max_catch_up). Where `compiled`, the model (and the re-plan) as C; with `optimized`, the
+    model's pieces Ipopt calls built at -O1 (solver.compile: optimized)."""
 
     name: str = "ipopt"
     compiled: bool = True
+    optimized: bool = False
     max_iter: int = 1000
     tol: float = 1e-8
     verbose: bool = False
@@ -102,7 +104,7 @@ class TrackingNlp:
         self.condensed = method.name == "rti"
         start = time.perf_counter()
         node_fun, point_fun = model_functions(
-            model, task.camera_axis, self.condensed, method.compiled
+            model, task.camera_axis, self.condensed, method.compiled, method.optimized
         )
         tr = transcribe(node_fun, point_fun, task, limits, n, h, extra, lift=self.condensed)
         self._sizes = (3 * (n + 1), 3 * (n + 1), 3 * n)

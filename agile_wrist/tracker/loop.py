@@ -46,7 +46,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..config import Config, Latency, Preview
+from ..config import CompileMode, Config, Latency, Preview
 from ..errors import ConfigError, MotionError
 from ..model import BufferedCall, Model, MotorLaw, angle_between, euler_from_matrix
 from ..motion import PiecewiseQuadratic
@@ -186,7 +186,8 @@ class Planner:
         self.nodes = h * np.arange(n + 1)
         self.h = h  # the node spacing
         self.interval = tr.interval  # the re-planning period
-        first = Method(compiled=compiled, tol=config.solver.tol)
+        optimized = config.solver.compile is CompileMode.OPTIMIZED
+        first = Method(compiled=compiled, optimized=optimized, tol=config.solver.tol)
         self.first = TrackingNlp(model, nlp_task, limits, n, h, method=first)
         rti = Method(
             "rti",

@@ -124,6 +124,26 @@ def test_offline_tracks_a_reachable_target_and_writes_what_it_says(tmp_path):
 
 
 @pytest.mark.slow
+def test_offline_tracking_under_compile_optimized_is_the_same_optimum():
+    """solver.compile: optimized builds the tracking transcription's model pieces at -O1 too
+    (the free path's are tested in test_compiled): the same optimum and iterations as the -O0
+    build, and the build is said before it starts."""
+    import dataclasses
+
+    from agile_wrist.config import CompileMode
+
+    cfg = config(duration=1.0, nodes=30)
+    said, results = [], []
+    for mode in (CompileMode.ON, CompileMode.OPTIMIZED):
+        run = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, compile=mode))
+        results.append(optimize(Model(run.robot), run, progress=said.append))
+    assert all(r.ok for r in results)
+    assert results[1].objective_value == pytest.approx(results[0].objective_value, rel=1e-8)
+    assert results[1].iterations == results[0].iterations
+    assert any("at -O1 (solver.compile: optimized)" in m for m in said)
+
+
+@pytest.mark.slow
 def test_a_target_too_fast_names_the_binding_limit_and_exits_1_on_the_bound(tmp_path, capsys):
     fast = {**CONSTANT_RATE, "rate_deg": 120}
     slow_motors = {**LIMITS, "speed": [0.2, 0.2, 0.2]}  # the roll is free: |omega| across c
