@@ -6,6 +6,8 @@ Imports `config` and `errors` only.
 from ..config import LEG_NAMES
 from .compiled import FLAGS as C_FLAGS
 from .compiled import (
+    NATIVE_FLAGS,
+    WIDE_VECTORS,
     BufferedCall,
     CompiledFunction,
     CompilerUnavailable,
@@ -60,6 +62,8 @@ __all__ = [
     "sparsity_array",
     "C_FLAGS",
     "build",
+    "NATIVE_FLAGS",
+    "WIDE_VECTORS",
     "native_flags",
     "leg_constants",
     "platform_rotation",

@@ -142,20 +142,32 @@ def compiler() -> str:
 # faster), without fused multiply-adds: GCC and Clang then keep the portable build's rounding
 # (checked bit for bit on the re-plan), as they reorder no sum without -ffast-math
 NATIVE_FLAGS = ("-march=native", "-ffp-contract=off")
+# and 256-bit vectors where the compiler takes the option (x86): GCC tunes an AMD EPYC that
+# a virtual machine reports as the first Zen (family 23, model 1) for 128-bit vectors, and
+# the re-plan's loops (the Cholesky update, the triangular solves) ran 8-10 % faster with
+# 256 (the C driver, p50, eight alternated runs); the same bits, as no sum is reordered
+WIDE_VECTORS = ("-mprefer-vector-width=256",)
+
+
+def _takes(cc: str, flags: tuple[str, ...]) -> bool:
+    """Whether the C compiler `cc` compiles a probe with `flags`."""
+    with tempfile.TemporaryDirectory() as tmp:
+        src = Path(tmp, "probe.c")
+        src.write_text("int main(void) { return 0; }\n")
+        cmd = [cc, *flags, "-c", str(src), "-o", str(Path(tmp, "probe.o"))]
+        return subprocess.run(cmd, capture_output=True).returncode == 0
 
 
 @functools.cache
 def native_flags() -> tuple[str, ...]:
-    """NATIVE_FLAGS where the C compiler takes them, else () (then the portable build)."""
+    """NATIVE_FLAGS, with WIDE_VECTORS where the C compiler takes those too; () where it does
+    not take NATIVE_FLAGS (then the portable build)."""
     cc = compiler()
-    with tempfile.TemporaryDirectory() as tmp:
-        src = Path(tmp, "probe.c")
-        src.write_text("int main(void) { return 0; }\n")
-        cmd = [cc, *NATIVE_FLAGS, "-c", str(src), "-o", str(Path(tmp, "probe.o"))]
-        ok = subprocess.run(cmd, capture_output=True).returncode == 0
-    if not ok:
+    if not _takes(cc, NATIVE_FLAGS):
         log.info("%s does not take %s: the portable build", cc, " ".join(NATIVE_FLAGS))
-    return NATIVE_FLAGS if ok else ()
+        return ()
+    wide = (*NATIVE_FLAGS, *WIDE_VECTORS)
+    return wide if _takes(cc, wide) else NATIVE_FLAGS
 
 
 @functools.cache

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..config import Config, Objective
 from ..errors import ConfigError, MotionError
-from ..model import Model, euler_from_matrix, generate_c
+from ..model import C_FLAGS, NATIVE_FLAGS, WIDE_VECTORS, Model, euler_from_matrix, generate_c
 from ..optimal import (
     ARENA_FLAGS,
     ARENA_LINK,
@@ -145,13 +145,18 @@ def _inputs_header(f, tr, inputs: ReplanInputs) -> str:
     )
 
 
+# what the Python tracker's re-plan is built with, where the compiler takes it (optimal.realtime)
+TRACKER_CFLAGS = " ".join((C_FLAGS[0], *NATIVE_FLAGS, *WIDE_VECTORS))
+
+
 def _makefile(include: str, static: str, arena: bool) -> str:
     flags = " ".join((*ARENA_FLAGS, *ARENA_LINK)) if arena else ""
     return (
         "# agile-wrist: the re-plan and its driver. CASADI_INCLUDE and DAQP_LIB point into the\n"
         "# casadi Python package that generated this code (its DAQP headers and static library).\n"
-        "# The Python tracker builds with CFLAGS='-O3 -march=native -ffp-contract=off' (for the\n"
-        "# CPU it runs on, the same numbers); the default below builds for any CPU of the target.\n"
+        f"# The Python tracker builds with CFLAGS='{TRACKER_CFLAGS}' (for\n"
+        "# the CPU it runs on, the same numbers; the last flag on x86); the default below builds\n"
+        "# for any CPU of the target.\n"
         "# ARENA: DAQP's workspace from a preallocated arena instead of malloc in each QP (the\n"
         "# linker's --wrap, GNU ld or lld); empty, DAQP allocates in each QP.\n"
         f"CASADI_INCLUDE ?= {include}\nDAQP_LIB ?= {static}\nCC ?= cc\nCFLAGS ?= -O3\n"

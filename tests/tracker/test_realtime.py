@@ -88,12 +88,17 @@ def test_the_native_build_of_the_replan_gives_the_portable_numbers(example):
     """The tracker builds its re-plan for the machine's CPU (native_flags, the default) and
     `codegen --tracker`'s Makefile for any: the same plan, bit for bit, on the example's first
     re-plan (it binds a torque limit, so DAQP and the least-distance form run), as no fused
-    multiply-add is allowed."""
-    from agile_wrist.model import native_flags
+    multiply-add is allowed. On x86-64 the native build prefers 256-bit vectors (WIDE_VECTORS),
+    which change no sum's order either."""
+    import platform
+
+    from agile_wrist.model import WIDE_VECTORS, native_flags
     from agile_wrist.optimal.realtime import compile_replan
 
     if not native_flags():
         pytest.skip("the C compiler takes no native flags")
+    if platform.machine() in ("x86_64", "AMD64"):
+        assert native_flags()[-len(WIDE_VECTORS) :] == WIDE_VECTORS
     nlp = _rti(example, True)
     inputs = codegen.first_replan_inputs(example, Planner(example, Model(example.robot)))
     portable = compile_replan(nlp.replan_graph, native=False)
