@@ -156,6 +156,42 @@ def test_the_replan_allocates_nothing_once_its_qps_have_run(example):
     assert uncounted() == -1  # built without the arena: DAQP allocates, and nothing counts
 
 
+def test_the_replans_inline_fmax_is_libms_fmax_bit_for_bit(example):
+    """The re-plan's casadi_fmax, patched inline (replan_c), gives what the C library's fmax
+    gives on every pair of edge values, bit for bit: infinities, subnormals, NaN either side
+    (then the other; both NaN: a NaN), and at equal zeros the second, as glibc's does (C
+    leaves that sign open: elsewhere only it may differ). Built as the tracker builds it."""
+    import ctypes
+    import platform
+
+    from agile_wrist.model import build, native_flags
+    from agile_wrist.optimal.realtime import _FMAX_PATCH, qp_build_flags, replan_c
+
+    code, _ = replan_c(_rti(example, True).replan_graph)
+    assert _FMAX_PATCH[1] in code and _FMAX_PATCH[0] not in code
+    source = (
+        "#include <math.h>\ntypedef double casadi_real;\n"
+        + _FMAX_PATCH[1]
+        + "double libm_fmax(double x, double y) { return fmax(x, y); }\n"
+    )
+    flags = (*qp_build_flags("daqp")[0], *native_flags())
+    lib = ctypes.CDLL(str(build(source, "fmax_check", flags)))
+    for f in (lib.casadi_fmax, lib.libm_fmax):
+        f.restype, f.argtypes = ctypes.c_double, [ctypes.c_double, ctypes.c_double]
+    edges = [0.0, -0.0, 1.0, -1.0, 1e-300, -5e-324, np.inf, -np.inf, np.nan, -np.nan, 2.5]
+    for x in edges:
+        for y in edges:
+            ours, theirs = lib.casadi_fmax(x, y), lib.libm_fmax(x, y)
+            if x == 0 and y == 0:
+                assert np.signbit(ours) == np.signbit(y), (x, y)
+                if platform.libc_ver()[0] != "glibc":
+                    continue
+            if np.isnan(theirs):
+                assert np.isnan(ours), (x, y)
+            else:
+                assert np.float64(ours).tobytes() == np.float64(theirs).tobytes(), (x, y)
+
+
 @pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
 def test_codegen_tracker_builds_with_the_system_compiler_and_matches_the_tracker(tmp_path):
     """`codegen --tracker` writes C that the system's cc builds into a driver with no
