@@ -15,9 +15,10 @@ their fixed patterns. StepKernel then regularises H, solves for the QP's unconst
 minimiser by a dense Cholesky factorisation and, where that breaks a limit, gives the QP in
 the least-distance form DAQP solves, so that DAQP does not factor H and form H^-1/2 G'
 itself: its rows G U^-T formed for the rows that can bind (SelectKernel, SpreadKernel back)
-or for all (FormKernel). Each kernel is a CasADi external (`function`, model.kernels) whose C
-(`source`) goes into the re-plan's generated code (kernel_sources), so the compiled tracker
-and `codegen --tracker` run the same loops.
+or for all (FormKernel), and its solution taken back to the step (BackKernel). Each kernel
+is a CasADi external (`function`, model.kernels) whose C (`source`) goes into the re-plan's
+generated code (kernel_sources), so the compiled tracker and `codegen --tracker` run the
+same loops.
 """
 
 from __future__ import annotations
@@ -378,7 +379,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
 
 
 class StepKernel(CKernel):
-    """(H, g, G, reg, lba, uba) -> (d, G d, qp, W, gz) for the dense QP of `nu` variables and
+    """(H, g, G, reg, lba, uba) -> (d, G d, qp, U', gz) for the dense QP of `nu` variables and
     `nq` limits, min 1/2 d' (H + mu I) d + g' d s.t. lba <= G d <= uba, mu = reg max(1,
     trace(H) / nu) (so that the factor exists at any scale):
 
@@ -386,12 +387,15 @@ class StepKernel(CKernel):
       right-looking, so that its updates run over contiguous memory), and d = -(H + mu I)^-1
       g, the unconstrained minimiser, with G d; all NaN and qp = 0 where a pivot is not
       positive;
-    - qp = 1 where d breaks a limit (or G d is NaN). Only then W = U^-T, so that the QP in
-      z = U' d is DAQP's least-distance problem: min 1/2 z'z + gz' z s.t. lba <= M z <= uba,
-      with gz = U^-1 g and M = G W, d = W z, the multipliers the QP's. Given H = I, DAQP
-      neither factors H nor forms M (its set-up was 40 % of a re-plan that binds a limit).
-      M's rows are formed where the QP needs them: those that can bind (SelectKernel), all
-      of them where those are not enough (FormKernel). Where qp = 0, W is left as it is.
+    - qp = 1 where d breaks a limit (or G d is NaN). Only then the factor is given (as a
+      CasADi matrix U', lower triangular: U row major), so that the QP in z = U' d is
+      DAQP's least-distance problem: min 1/2 z'z + gz' z s.t. lba <= M z <= uba, with gz =
+      U^-1 g and M = G U^-T, d = U^-T z (BackKernel), the multipliers the QP's. Given H = I,
+      DAQP neither factors H nor forms M (its set-up was 40 % of a re-plan that binds a
+      limit). M's rows are formed where the QP needs them, by triangular solves on U: those
+      that can bind (SelectKernel), all of them where those are not enough (FormKernel).
+      U^-T itself is never formed (it was half of this kernel's time). Where qp = 0, U' is
+      left as it is.
 
     `extent`: see FormKernel."""
 
@@ -401,7 +405,7 @@ class StepKernel(CKernel):
         key = hashlib.sha256(repr(self.extent).encode()).hexdigest()[:8]
         self.name = f"tracking_qp_step_{nu}_{nq}_{key}"
 
-    # the sparsity array of each input (h, g, a, reg, lba, uba) and output (d, G d, qp, W, gz)
+    # the sparsity array of each input (h, g, a, reg, lba, uba) and output (d, G d, qp, U', gz)
     _inputs, _outputs = ["h", "g", "a", "s", "q", "q"], ["g", "q", "s", "h", "g"]
 
     @cached_property
@@ -447,7 +451,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   casadi_real *d = res[0], *ad = res[1], *qp = res[2], *wi = res[3], *gz = res[4];
   casadi_real *u = w, *y = w + {nu * nu}, *col = y + {nu}, *gd = col + {nu}, *rd = gd + {nq};
   casadi_real mu = 0, s;
-  casadi_int i, j, k, need = 0;
+  casadi_int i, k, need = 0;
   (void) iw; (void) mem;
   for (i = 0; i < {nu}; ++i) mu += h[i + {nu} * i];
   mu = arg[3][0] * fmax(1.0, mu / {nu});
@@ -471,11 +475,9 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   for (i = 0; i < {nq}; ++i) need |= !(gd[i] >= lo[i] && gd[i] <= hi[i]); /* NaN: false */
   if (ad) for (i = 0; i < {nq}; ++i) ad[i] = gd[i];
   if (qp) qp[0] = need;
-  if (need && wi)
-    for (j = 0; j < {nu}; ++j) {{ /* W = U^-T, column by column: U' w_j = e_j */
-      for (i = 0; i < {nu}; ++i) wi[i + {nu} * j] = i == j;
-      {name}_lower_solve(u, rd, wi + {nu} * j, j);
-    }}
+  if (need && wi) /* U row major, its strict lower part zero (never written by the factor) */
+    for (i = 0; i < {nu}; ++i)
+      for (k = 0; k < {nu}; ++k) wi[i * {nu} + k] = k >= i ? u[i * {nu} + k] : 0;
   return 0;
 }}
 
@@ -517,59 +519,48 @@ static void {name}_lower_solve(const casadi_real* restrict u, const casadi_real*
 
 
 def _form_c(name: str, nu: int, nq: int, cap: int) -> str:
-    """C of `name`_form: rows of M = G W (G nq x nu, column-major; W lower triangular) for n
-    rows of G sorted by extent, longest first (rows[i]; cnt[l]: how many of them reach column
-    l), row i of them written to out[dest[i] + ld j]. gp (cap x nu) and acc (4 cap): work,
-    cap >= n. Each column of M is then a sum of leading segments of gp's columns, contiguous
-    (the compiler vectorises them), four columns of M at a time (one load of gp's column for
-    four sums): each entry summed in the order of l, the terms before a column's diagonal
-    (W's zeros) exact zeros, so that a row's entries are the same bits whichever rows are
-    formed with it."""
+    """C of `name`_form: rows of M = G U^-T (G nq x nu, column-major; U upper triangular, row
+    major: StepKernel's factor) for n rows of G sorted by extent, longest first (rows[i];
+    cnt[l]: how many of them reach column l), row i of them written to out[dest[i] + ld j].
+    mp (cap x nu) and acc (cap): work, cap >= n. Each row m of M solves U m' = g' from its
+    last column: m_k = (g_k - sum_(l > k) U[k, l] m_l) / U[k, k], for all n rows at once,
+    column by column of M, each term an axpy over the rows that reach column l (contiguous:
+    the compiler vectorises them); m is zero after a row's extent, as g is. Each entry is
+    summed in the order of l over its own row alone, so that a row's entries are the same
+    bits whichever rows are formed with it."""
     return f"""
-static void {name}_form(const casadi_real* restrict a, const casadi_real* restrict wi,
+static void {name}_form(const casadi_real* restrict a, const casadi_real* restrict u,
                         const int* rows, casadi_int n, const int* cnt, const int* dest,
-                        casadi_int ld, casadi_real* restrict out, casadi_real* restrict gp,
+                        casadi_int ld, casadi_real* restrict out, casadi_real* restrict mp,
                         casadi_real* restrict acc) {{
-  casadi_int i, l, c, m, k, j0;
-  casadi_real w0, w1, w2, w3;
-  casadi_real *restrict a0 = acc, *restrict a1 = acc + {cap}, *restrict a2 = acc + {2 * cap};
-  casadi_real *restrict a3 = acc + {3 * cap};
-  const casadi_real* restrict gl;
-  for (l = 0; l < {nu}; ++l)
-    for (i = 0; i < cnt[l]; ++i) gp[i + {cap} * l] = a[rows[i] + {nq} * l];
-  for (j0 = 0; j0 < {nu}; j0 += 4) {{
-    m = cnt[j0]; /* the rows that reach column j0, the most of the four */
-    for (i = 0; i < m; ++i) a0[i] = a1[i] = a2[i] = a3[i] = 0;
-    for (l = j0; l < {nu}; ++l) {{ /* a_c += W[l, j0 + c] G[:, l] over the rows that reach l */
-      k = cnt[l];
-      gl = gp + {cap} * l;
-      w0 = wi[l + {nu} * j0];
-      w1 = j0 + 1 < {nu} ? wi[l + {nu} * (j0 + 1)] : 0;
-      w2 = j0 + 2 < {nu} ? wi[l + {nu} * (j0 + 2)] : 0;
-      w3 = j0 + 3 < {nu} ? wi[l + {nu} * (j0 + 3)] : 0;
-      for (i = 0; i < k; ++i) {{
-        a0[i] += w0 * gl[i];
-        a1[i] += w1 * gl[i];
-        a2[i] += w2 * gl[i];
-        a3[i] += w3 * gl[i];
-      }}
+  casadi_int i, k, l, m, c;
+  casadi_real ukl, rk;
+  const casadi_real* restrict ml;
+  for (k = {nu - 1}; k >= 0; --k) {{
+    m = cnt[k]; /* the rows that reach column k */
+    for (i = 0; i < m; ++i) acc[i] = a[rows[i] + {nq} * k];
+    for (l = k + 1; l < {nu}; ++l) {{ /* acc -= U[k, l] M[:, l] over the rows that reach l */
+      c = cnt[l];
+      ukl = u[k * {nu} + l];
+      ml = mp + {cap} * l;
+      for (i = 0; i < c; ++i) acc[i] -= ukl * ml[i];
     }}
-    for (c = 0; c < 4 && j0 + c < {nu}; ++c) {{
-      for (i = 0; i < m; ++i) out[dest[i] + ld * (j0 + c)] = acc[i + {cap} * c];
-      for (; i < n; ++i) out[dest[i] + ld * (j0 + c)] = 0;
-    }}
+    rk = 1 / u[k * {nu} + k];
+    for (i = 0; i < m; ++i) mp[i + {cap} * k] = acc[i] * rk;
+    for (i = 0; i < m; ++i) out[dest[i] + ld * k] = mp[i + {cap} * k];
+    for (; i < n; ++i) out[dest[i] + ld * k] = 0;
   }}
 }}
 """
 
 
 class FormKernel(CKernel):
-    """(G, W) -> M = G W, the least-distance form's constraint matrix (StepKernel) for all
-    `nq` rows of G.
+    """(G, U') -> M = G U^-T, the least-distance form's constraint matrix (StepKernel's
+    factor U) for all `nq` rows of G.
 
     `extent[r]`: the number of leading columns of G's row r that can be nonzero (a limit at a
-    node depends on the accelerations before it): with W lower triangular, row r of M is zero
-    after them too and costs extent[r]^2 / 2, not nu^2 / 2."""
+    node depends on the accelerations before it): with U^-T lower triangular, row r of M is
+    zero after them too and costs extent[r]^2 / 2, not nu^2 / 2."""
 
     def __init__(self, nu: int, nq: int, extent=None):
         self.nu, self.nq = nu, nq
@@ -584,7 +575,7 @@ class FormKernel(CKernel):
         perm = np.argsort(-extent, kind="stable")  # the rows by extent, longest first
         count = [int((extent > col).sum()) for col in range(nu)]
         return f"""
-/* agile-wrist: the least-distance form's M = G W, every row (optimal/condensing.py) */
+/* agile-wrist: the least-distance form's M = G U^-T, every row (optimal/condensing.py) */
 {C_PRELUDE}
 {dense_sparsities_c(name, {"a": (nq, nu), "h": (nu, nu)})}
 static const int {name}_perm[{nq}] = {c_ints(perm)};
@@ -599,15 +590,15 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{external_api(name, ["a", "h"], ["a"], nq * nu + 4 * nq)}
+{external_api(name, ["a", "h"], ["a"], nq * nu + nq)}
 """
 
 
 class SelectKernel(CKernel):
-    """(G, W, G d, lba, uba, lam0) -> (M_s, lba_s, uba_s, lam0_s, rows, fits): the QP on the
+    """(G, U', G d, lba, uba, lam0) -> (M_s, lba_s, uba_s, lam0_s, rows, fits): the QP on the
     rows that can bind, in `capacity` slots: the rows the unconstrained step d breaks and
     those with a nonzero multiplier in lam0 (the working set DAQP starts from), their rows of
-    M = G W (the same bits as FormKernel's), bounds and multipliers, in slots by extent
+    M = G U^-T (the same bits as FormKernel's), bounds and multipliers, in slots by extent
     (longest first); rows[s] the row in slot s. An unused slot holds a unit row with infinite
     bounds (never active) and rows[s] = -1. Where more rows than slots are selected, fits = 0
     and every slot is unused. A QP on fewer rows has the larger feasible set: its minimiser is
@@ -649,7 +640,7 @@ static const int {name}_extent[{nq}] = {c_ints(extent)};
 {_form_c(name, nu, nq, cap)}
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
-  const casadi_real *a = arg[0], *wi = arg[1], *gd = arg[2], *lo = arg[3], *hi = arg[4];
+  const casadi_real *a = arg[0], *u = arg[1], *gd = arg[2], *lo = arg[3], *hi = arg[4];
   const casadi_real *lam0 = arg[5];
   casadi_real *ms = res[0], *los = res[1], *his = res[2], *lams = res[3], *rows = res[4];
   int sel[{cap}], cnt[{nu}], dest[{cap}];
@@ -670,7 +661,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   }}
   for (s = 0; s < n; ++s) dest[s] = (int) s;
   if (ms) {{
-    if (n) {name}_form(a, wi, sel, n, cnt, dest, {cap}, ms, w, w + {cap * nu});
+    if (n) {name}_form(a, u, sel, n, cnt, dest, {cap}, ms, w, w + {cap * nu});
     for (s = n; s < {cap}; ++s)
       for (j = 0; j < {nu}; ++j) ms[s + {cap} * j] = j == s % {nu};
   }}
@@ -684,7 +675,7 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   return 0;
 }}
 
-{external_api(name, self._inputs, self._outputs, cap * nu + 4 * cap)}
+{external_api(name, self._inputs, self._outputs, cap * nu + cap)}
 """
 
 
@@ -718,6 +709,44 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
 }}
 
 {external_api(name, ["k", "k"], ["q"], 0)}
+"""
+
+
+class BackKernel(CKernel):
+    """(U', z) -> d = U^-T z: the least-distance QP's solution back to the step (StepKernel's
+    factor U, upper triangular, row major), by one triangular solve U' d = z in place of
+    the product with U^-T, which is never formed. A structural zero z gives zeros."""
+
+    def __init__(self, nu: int):
+        self.nu = nu
+        self.name = f"tracking_qp_back_{nu}"
+
+    @cached_property
+    def source(self) -> str:
+        name, nu = self.name, self.nu
+        return f"""
+/* agile-wrist: the least-distance QP's solution back to the step (optimal/condensing.py) */
+{C_PRELUDE}
+{dense_sparsities_c(name, {"h": (nu, nu), "g": (nu, 1)})}
+
+{_lower_solve_c(name, nu)}
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  casadi_int i;
+  (void) iw; (void) mem;
+  if (!res[0]) return 0;
+  for (i = 0; i < {nu}; ++i) res[0][i] = arg[1] ? arg[1][i] : 0;
+  if (!arg[1]) return 0;
+  if (!arg[0]) {{ /* no factor: no step */
+    for (i = 0; i < {nu}; ++i) res[0][i] = NAN;
+    return 0;
+  }}
+  for (i = 0; i < {nu}; ++i) w[i] = 1 / arg[0][i * {nu} + i];
+  {name}_lower_solve(arg[0], w, res[0], 0);
+  return 0;
+}}
+
+{external_api(name, ["h", "g"], ["g"], nu)}
 """
 
 

@@ -53,6 +53,7 @@ from ..model import (
     native_flags,
 )
 from .condensing import (
+    BackKernel,
     ChainKernel,
     CondensingKernel,
     DoubleIntegrator,
@@ -262,6 +263,7 @@ class _Pieces:
         nq = pr.constraints.shape[0]
         self.step = StepKernel(pr.nu, nq, extent).function if kernels else None
         self.form = FormKernel(pr.nu, nq, extent).function if kernels else None
+        self.back = BackKernel(pr.nu).function if kernels else None
         self.select = None
         if kernels and SELECTED_ROWS < nq:
             self.select = SelectKernel(pr.nu, nq, SELECTED_ROWS, extent).function
@@ -420,16 +422,16 @@ def _qp_routes(pc: _Pieces, nu: int, nq: int) -> list[ca.Function]:
 
 def _in_d(pc: _Pieces, route: ca.Function, nu: int, nq: int) -> ca.Function:
     """route(h, g, a, lba, uba, free, lam0) -> (z, lam) of the QP in z = U' d (StepKernel) as
-    (h, g, G, ..., W) -> (W z, lam), W = U^-T, with a = M = G W formed (FormKernel): the step
-    and its multipliers, the same for both forms."""
+    (h, g, G, ..., U') -> (U^-T z, lam), with a = M = G U^-T formed (FormKernel) and U^-T z
+    solved (BackKernel): the step and its multipliers, the same for both forms."""
     inputs, back = _qp_inputs(nu, nq), ca.MX.sym("back", nu, nu)
     h, g, a, *rest = inputs
     z, lam = route(h, g, pc.form(a, back), *rest)
-    return ca.Function(route.name() + "_in_d", [*inputs, back], [pc.times(back, z), lam])
+    return ca.Function(route.name() + "_in_d", [*inputs, back], [pc.back(back, z), lam])
 
 
 def _formed(pc: _Pieces, nu: int, nq: int) -> ca.Function:
-    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam, G d): the QP on every row in z
+    """(h, g, G, lba, uba, free, lam0, U', G free) -> (d, lam, G d): the QP on every row in z
     (_qp_routes; with marked rows, on the other rows first where the unconstrained step keeps
     the marked ones, else on the marked rows first)."""
     inputs = [*_qp_inputs(nu, nq), ca.MX.sym("back", nu, nu), ca.MX.sym("g_free", nq)]
@@ -444,7 +446,7 @@ def _formed(pc: _Pieces, nu: int, nq: int) -> ca.Function:
 
 
 def _selected(pc: _Pieces, nu: int, nq: int, formed: ca.Function) -> ca.Function:
-    """(h, g, G, lba, uba, free, lam0, W, G free) -> (d, lam, G d): DAQP on the rows that can bind
+    """(h, g, G, lba, uba, free, lam0, U', G free) -> (d, lam, G d): DAQP on the rows that can bind
     (SelectKernel: those the unconstrained step breaks and those lam0 starts active, in
     SELECTED_ROWS slots), kept where its step keeps every other row (a QP on fewer rows has
     the larger feasible set: its minimiser that is feasible for all is the minimiser of all),
@@ -456,7 +458,7 @@ def _selected(pc: _Pieces, nu: int, nq: int, formed: ca.Function) -> ca.Function
     slots = SELECTED_ROWS
     m_s, lo_s, hi_s, lam0_s, rows, fits = pc.select(a, back, g_free, lo, hi, lam0)
     z, lam_s = _warm_or_cold(pc.qp_selected, nu, slots)(h, g, m_s, lo_s, hi_s, lam0_s)
-    d, lam = pc.times(back, z), pc.spread(rows, lam_s)
+    d, lam = pc.back(back, z), pc.spread(rows, lam_s)
     chosen = pc.spread(rows, ca.DM.ones(slots))
     g_d = pc.times(a, d)
     outside = ca.fmax(lo - g_d, 0) + ca.fmax(g_d - hi, 0)  # 0 at an infinite bound
@@ -483,8 +485,8 @@ def _qp_step(pc: _Pieces, hess, grad, lba, uba, gc, lam0=None, free_step=None):
     unconstrained step: gc times a dense vector in CasADi's code was 8 % of a re-plan that
     binds no limit).
 
-    free_step: (free, g_free = G free, needs_qp, W) from StepKernel, where (hess, grad) are
-    the QP's least-distance form in z (I, U^-1 g) and d = W z: then DAQP on the rows that
+    free_step: (free, g_free = G free, needs_qp, U') from StepKernel, where (hess, grad) are
+    the QP's least-distance form in z (I, U^-1 g) and d = U^-T z: then DAQP on the rows that
     can bind first (_selected), else on every row (_formed). Without it, an LDL' solve of
     hess, then DAQP on H (_qp_routes: with marked rows, on the other rows first where the
     unconstrained step keeps the marked ones), which forms hess^-1/2 G' on every call (0.59

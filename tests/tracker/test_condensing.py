@@ -9,6 +9,7 @@ import pytest
 
 from agile_wrist.model import kernel_sources
 from agile_wrist.optimal.condensing import (
+    BackKernel,
     ChainKernel,
     CondensingKernel,
     DoubleIntegrator,
@@ -99,15 +100,16 @@ def _step_case(rng, nu, nq, extent, scale):
 
 @pytest.mark.parametrize("scale", [1.0, 1e6])
 def test_the_step_kernel_gives_the_free_step_and_the_least_distance_form(scale):
-    """StepKernel: d = -(H + mu I)^-1 g, G d; qp = 1 exactly where d breaks a bound; then
-    W = U^-T with H + mu I = U U', U upper (W lower, W W' = (H + mu I)^-1, W' (H + mu I) W =
-    I) and gz = W' g, and FormKernel's M = G W, so that the QP in z = W^-1 d has H = I. To
-    1e-10 of their size, at two scales of H, random extents and bounds, some infinite."""
+    """StepKernel: d = -(H + mu I)^-1 g, G d; qp = 1 exactly where d breaks a bound; then the
+    factor H + mu I = U U', U upper (given as U'), and gz = U^-1 g; FormKernel's M = G U^-T
+    and BackKernel's d = U^-T z, so that the QP in z = U' d has H = I. To 1e-10 of their
+    size, at two scales of H, random extents and bounds, some infinite."""
     rng = np.random.default_rng(3)
     nu, nq, reg = 12, 30, 1e-10
     extent = rng.integers(0, nu + 1, size=nq)
     kernel = StepKernel(nu, nq, extent)
     form = FormKernel(nu, nq, extent).function
+    back = BackKernel(nu).function
     for trial in range(6):
         h, g, a = _step_case(rng, nu, nq, extent, scale)
         d_ref, gd_ref, u_ref = kernel.reference(h, g, a, reg)
@@ -115,7 +117,7 @@ def test_the_step_kernel_gives_the_free_step_and_the_least_distance_form(scale):
         width += 1e-3 * np.abs(gd_ref).max()
         lo, hi = -width, width
         lo[::5], hi[1::7] = -np.inf, np.inf
-        d, gd, qp, w, gz = (np.asarray(x, float) for x in kernel.function(h, g, a, reg, lo, hi))
+        d, gd, qp, ut, gz = (np.asarray(x, float) for x in kernel.function(h, g, a, reg, lo, hi))
         d, gd, gz = d.ravel(), gd.ravel(), gz.ravel()
         assert np.abs(d - d_ref).max() <= 1e-10 * np.abs(d_ref).max()
         assert np.abs(gd - gd_ref).max() <= 1e-10 * np.abs(gd_ref).max()
@@ -123,14 +125,22 @@ def test_the_step_kernel_gives_the_free_step_and_the_least_distance_form(scale):
         assert qp.item() == float(broken) and broken == (trial % 2 == 0)
         if not broken:
             continue
-        hr = u_ref @ u_ref.T
-        assert not np.triu(w, 1).any()
-        assert np.abs(w - np.linalg.inv(u_ref).T).max() <= 1e-10 * np.abs(w).max()
-        assert np.abs(w.T @ hr @ w - np.eye(nu)).max() <= 1e-10
-        m = np.asarray(form(a, w), float)
+        hr, w = u_ref @ u_ref.T, np.linalg.inv(u_ref).T  # W = U^-T: W' (H + mu I) W = I
+        assert not np.triu(ut, 1).any()
+        assert np.abs(ut.T - u_ref).max() <= 1e-10 * np.abs(u_ref).max()
+        assert np.abs(ut.T @ ut - hr).max() <= 1e-10 * np.abs(hr).max()  # U U'
+        m = np.asarray(form(a, ut), float)
         assert np.abs(m - a @ w).max() <= 1e-10 * np.abs(m).max()
+        assert np.abs(m.T[np.arange(nu)[:, None] >= extent[None, :]]).max(initial=0) == 0
         assert np.abs(gz - w.T @ g).max() <= 1e-10 * np.abs(gz).max()
-        assert np.abs(w @ (-gz) - d_ref).max() <= 1e-10 * np.abs(d_ref).max()  # z free = -gz
+        d_back = np.asarray(back(ut, -gz), float).ravel()  # the free step in z is -gz
+        assert np.abs(d_back - d_ref).max() <= 1e-10 * np.abs(d_ref).max()
+        z = rng.normal(size=nu)
+        d_z = np.asarray(back(ut, z), float).ravel()
+        assert np.abs(d_z - w @ z).max() <= 1e-10 * np.abs(w @ z).max()
+    us = ca.MX.sym("u", nu, nu)  # a structural zero z (CasADi passes no pointer): d = 0
+    zero = ca.Function("z", [us], [back(us, ca.DM.zeros(nu))])
+    assert np.array_equal(np.asarray(zero(2 * np.eye(nu)), float).ravel(), np.zeros(nu))
 
 
 def test_the_step_kernel_marks_a_matrix_without_a_factor():
@@ -169,7 +179,7 @@ def test_the_times_kernel_is_the_product_summed_column_by_column(rows, cols):
 
 def test_the_selected_rows_are_the_broken_and_the_warm_ones_with_their_rows_of_m():
     """SelectKernel: the rows the unconstrained step breaks (a NaN breaks) and those with a
-    nonzero lam0, in slots by extent (longest first), with FormKernel's rows of M = G W to
+    nonzero lam0, in slots by extent (longest first), with FormKernel's rows of M = G U^-T to
     the bit, their bounds and multipliers; unused slots a unit row with infinite bounds and
     row -1; more rows than slots: fits = 0 and every slot unused. SpreadKernel puts the
     slots back on their rows."""
@@ -177,8 +187,9 @@ def test_the_selected_rows_are_the_broken_and_the_warm_ones_with_their_rows_of_m
     nu, nq, cap = 12, 30, 6
     extent = rng.integers(0, nu + 1, size=nq)
     h, g, a = _step_case(rng, nu, nq, extent, 1.0)
-    w = np.tril(rng.normal(size=(nu, nu)))
-    m = np.asarray(FormKernel(nu, nq, extent).function(a, w), float)
+    ut = np.tril(rng.normal(size=(nu, nu)), -1) + np.diag(rng.uniform(0.5, 2.0, nu))  # U'
+    m = np.asarray(FormKernel(nu, nq, extent).function(a, ut), float)
+    assert np.abs(m - a @ np.linalg.inv(ut)).max() <= 1e-10 * np.abs(m).max()
     select = SelectKernel(nu, nq, cap, extent).function
     spread = SpreadKernel(nq, cap).function
     gd, lo, hi = np.full(nq, 0.5), -np.ones(nq), np.ones(nq)
@@ -187,7 +198,7 @@ def test_the_selected_rows_are_the_broken_and_the_warm_ones_with_their_rows_of_m
     lo[5] = -np.inf
     lam0 = np.zeros(nq)
     lam0[[9, 17]] = [0.3, -0.2]  # 17 both
-    ms, los, his, lams, rows, fits = (np.asarray(x, float) for x in select(a, w, gd, lo, hi, lam0))
+    ms, los, his, lams, rows, fits = (np.asarray(x, float) for x in select(a, ut, gd, lo, hi, lam0))
     chosen = [3, 9, 17, 21]
     by_extent = [r for r in np.argsort(-extent, kind="stable") if r in chosen]
     assert fits.item() == 1.0
@@ -203,7 +214,7 @@ def test_the_selected_rows_are_the_broken_and_the_warm_ones_with_their_rows_of_m
     want[by_extent] = np.arange(1.0, len(by_extent) + 1)
     assert np.array_equal(back, want)
     gd[:8] = 5.0  # now 11 rows: more than the slots
-    ms, los, his, lams, rows, fits = (np.asarray(x, float) for x in select(a, w, gd, lo, hi, lam0))
+    ms, los, his, lams, rows, fits = (np.asarray(x, float) for x in select(a, ut, gd, lo, hi, lam0))
     assert fits.item() == 0.0 and (rows == -1).all() and np.isinf(los).all()
     with pytest.raises(ValueError, match="capacity"):
         SelectKernel(nu, nq, nq + 1)

@@ -422,7 +422,13 @@ def test_the_kernels_qp_step_on_the_rows_that_can_bind_is_the_qp_solution(monkey
     import casadi as ca
 
     from agile_wrist.optimal import realtime
-    from agile_wrist.optimal.condensing import FormKernel, SelectKernel, SpreadKernel, StepKernel
+    from agile_wrist.optimal.condensing import (
+        BackKernel,
+        FormKernel,
+        SelectKernel,
+        SpreadKernel,
+        StepKernel,
+    )
 
     rng = np.random.default_rng(17)
     nu, nq, slots = 12, 30, 6
@@ -432,6 +438,7 @@ def test_the_kernels_qp_step_on_the_rows_that_can_bind_is_the_qp_solution(monkey
     qp = realtime._dense_qp("q", "daqp", nu, nq)
     pieces = _pieces(lbq, ubq, qp)
     pieces.form = FormKernel(nu, nq).function
+    pieces.back = BackKernel(nu).function
     pieces.select = SelectKernel(nu, nq, slots).function
     pieces.spread = SpreadKernel(nq, slots).function
     pieces.qp_selected = realtime._dense_qp("qs", "daqp", nu, slots)
