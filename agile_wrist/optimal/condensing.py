@@ -8,17 +8,17 @@ with S the exact integration of piecewise-constant accelerations (per axis i, in
 node k > j: d alpha_k / d u_j = c_a (k - j - 1/2), d vel_k / d u_j = c_v, with
 c_a = U h^2 and c_v = U h / V, U and V the transcription's scales). CasADi's generic sparse
 products spent 46 % of a re-plan here (1.7 million instructions an iteration at horizon 20,
-measured with callgrind); the loops below use S's structure: a row of Gw times S touches
-only the intervals before its node, and S' times a vector (or Hw, row by row) is suffix sums
-over the nodes, per axis. ChainKernel chains the model's node Jacobians into Jw and Gw on
-their fixed patterns. StepKernel then regularises H, solves for the QP's unconstrained
-minimiser by a dense Cholesky factorisation and, where that breaks a limit, gives the QP in
-the least-distance form DAQP solves, so that DAQP does not factor H and form H^-1/2 G'
-itself: its rows G U^-T formed for the rows that can bind (SelectKernel, SpreadKernel back)
-or for all (FormKernel), and its solution taken back to the step (BackKernel). Each kernel
-is a CasADi external (`function`, model.kernels) whose C (`source`) goes into the re-plan's
-generated code (kernel_sources), so the compiled tracker and `codegen --tracker` run the
-same loops.
+measured with callgrind); the loops below use S's structure: S' times a vector (a row of
+Hw, or of Gw, all of Gw's rows at once) is suffix sums over the nodes, per axis, and a row
+of G is zero after the intervals before its node. ChainKernel chains the model's node
+Jacobians into Jw and Gw on their fixed patterns. StepKernel then regularises H, solves for
+the QP's unconstrained minimiser by a dense Cholesky factorisation and, where that breaks a
+limit, gives the QP in the least-distance form DAQP solves, so that DAQP does not factor H
+and form H^-1/2 G' itself: its rows G U^-T formed for the rows that can bind (SelectKernel,
+SpreadKernel back) or for all (FormKernel), and its solution taken back to the step
+(BackKernel). Each kernel is a CasADi external (`function`, model.kernels) whose C
+(`source`) goes into the re-plan's generated code (kernel_sources), so the compiled tracker
+and `codegen --tracker` run the same loops.
 """
 
 from __future__ import annotations
@@ -122,7 +122,6 @@ class CondensingKernel(CKernel):
                         pair_y.append(jnz[q])
                         pair_dst.append(hw_index[(jc[p], jc[q])])
         lower = [(k, hw_index[(b, a)]) for (a, b), k in hw_index.items() if a > b]
-        gr, gc, gnz = _rows_of(gw)
         jw_triplet = jw.get_triplet()
         return {
             "pair_x": pair_x,
@@ -134,9 +133,8 @@ class CondensingKernel(CKernel):
             "hw_rows": list(hw.row()),
             "jw_col": list(np.asarray(jw_triplet[1])),
             "jw_row": list(np.asarray(jw_triplet[0])),
-            "gw_row": list(gr),
-            "gw_col": list(gc),
-            "gw_nz": list(gnz),
+            "gw_colind": list(gw.colind()),
+            "gw_rows": list(gw.row()),
         }
 
     def _declarations(self) -> str:
@@ -153,30 +151,10 @@ class CondensingKernel(CKernel):
         return arrays_c(name, self._tables, sp_arrays)
 
     def _s_products(self) -> str:
-        """The C of the two products with S the kernel is made of: a row of S added into an
-        output row, and S' times a vector by suffix sums."""
+        """The C of S' times a vector by suffix sums, which H and g are made of."""
         lay, name = self.layout, self.name
         na, nv, nu = lay.sizes
         return f"""
-/* out (nrow x {nu}, column-major, leading dimension ld) row `row` += v * (row b of S) */
-static void {name}_add_s_row(casadi_real* out, casadi_int ld, casadi_int row, casadi_int b,
-                             casadi_real v) {{
-  casadi_int j, k, i;
-  casadi_real vc, coef, *o;
-  if (b < {na}) {{ /* alpha of node k, axis i: c_a (k - j - 1/2) for j < k */
-    k = b / 3; i = b % 3;
-    vc = v * {lay.c_alpha!r};
-    for (j = 0, coef = k - 0.5, o = out + row + ld * i; j < k; ++j, coef -= 1, o += 3 * ld)
-      *o += vc * coef;
-  }} else if (b < {na + nv}) {{ /* vel of node k: c_v for j < k */
-    k = (b - {na}) / 3; i = (b - {na}) % 3;
-    vc = v * {lay.c_vel!r};
-    for (j = 0, o = out + row + ld * i; j < k; ++j, o += 3 * ld) *o += vc;
-  }} else {{ /* acc: the identity */
-    out[row + ld * (b - {na + nv})] += v;
-  }}
-}}
-
 /* row q of out (ld x {nu}) = (S' y)' for y of {na + nv + nu} entries with stride sy: per axis
    the suffix sums of y_alpha, k y_alpha and y_vel over the nodes after each interval */
 static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* out,
@@ -205,7 +183,8 @@ static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* ou
         na, nv, nu = lay.sizes
         nlim = self.gw_sp.size1()
         t, nw = self._tables, na + nv + nu
-        sz_w = self.hw_sp.nnz() + nw * (nu + 4)  # Hw, Y, 2 Jw' r, the suffix sums
+        # Hw, Y, 2 Jw' r, the suffix sums of Hw's rows and of Gw's columns
+        sz_w = self.hw_sp.nnz() + nw * (nu + 4) + 3 * nlim
         return f"""
 /* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
 {C_PRELUDE}
@@ -218,8 +197,10 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   casadi_real *h = res[0], *g = res[1], *gu = res[2];
   casadi_real *hw = w, *y = w + {self.hw_sp.nnz()}, *gw2 = y + {nw * nu};
   casadi_real *sa = gw2 + {nw}, *sb = sa + {nw}, *sv = sb + {nw}, *o, cj;
+  casadi_real *ga = sv + {nw}, *gb = ga + {nlim}, *gv = gb + {nlim};
   casadi_int p, q, i, j, c, el;
   const int *col = {name}_hw_colind, *row = {name}_hw_rows;
+  const int *gcol = {name}_gw_colind, *grow = {name}_gw_rows;
   (void) iw; (void) mem;
   /* Hw = 2 Jw' Jw on its pattern: the upper triangle, then the lower copied */
   memset(hw, 0, sizeof(casadi_real) * {self.hw_sp.nnz()});
@@ -258,11 +239,30 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
       gw2[{name}_jw_col[p]] += 2 * jw[p] * r[{name}_jw_row[p]];
     {name}_st_times(gw2, 1, g, 1);
   }}
-  /* G = Gw S ({nlim} x {nu}, column-major), nonzero by nonzero of Gw */
+  /* G = Gw S ({nlim} x {nu}, column-major) column by column, as Y: per axis i, with the
+     suffix sums over the nodes k > j of Gw's alpha columns (ga), k times them (gb) and its
+     vel columns (gv), G[:, 3 j + i] = c_a (gb - (j + 1/2) ga) + c_v gv + Gw's acc column
+     3 j + i: every entry written once, down contiguous columns (zero past a row's extent,
+     where its sums are still zero) */
   if (gu) {{
-    memset(gu, 0, sizeof(casadi_real) * {nlim * nu});
-    for (p = 0; p < {self.gw_sp.nnz()}; ++p)
-      {name}_add_s_row(gu, {nlim}, {name}_gw_row[p], {name}_gw_col[p], gw[{name}_gw_nz[p]]);
+    for (i = 0; i < 3; ++i) {{
+      memset(ga, 0, sizeof(casadi_real) * {3 * nlim});
+      for (j = {lay.n - 1}; j >= 0; --j) {{
+        q = 3 * (j + 1) + i; /* alpha of node j + 1 */
+        for (el = gcol[q]; el < gcol[q + 1]; ++el) {{
+          ga[grow[el]] += gw[el];
+          gb[grow[el]] += (j + 1) * gw[el];
+        }}
+        q += {na}; /* its vel */
+        for (el = gcol[q]; el < gcol[q + 1]; ++el) gv[grow[el]] += gw[el];
+        q = 3 * j + i;
+        o = gu + {nlim} * q;
+        cj = j + 0.5;
+        for (c = 0; c < {nlim}; ++c)
+          o[c] = {lay.c_alpha!r} * (gb[c] - cj * ga[c]) + {lay.c_vel!r} * gv[c];
+        for (el = gcol[q + {na + nv}]; el < gcol[q + {na + nv + 1}]; ++el) o[grow[el]] += gw[el];
+      }}
+    }}
   }}
   return 0;
 }}
