@@ -151,7 +151,9 @@ class CondensingKernel(CKernel):
         return arrays_c(name, self._tables, sp_arrays)
 
     def _s_products(self) -> str:
-        """The C of S' times a vector by suffix sums, which H and g are made of."""
+        """The C of S' times a vector by suffix sums, which H and g are made of: one vector,
+        or four at once (four independent chains of additions, where one chain waits on each
+        addition before the next)."""
         lay, name = self.layout, self.name
         na, nv, nu = lay.sizes
         return f"""
@@ -174,6 +176,28 @@ static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* ou
     }}
   }}
 }}
+
+/* entries r < 4 of each row of out = st_times of the four vectors y + sq r (stride 1): the
+   same operations in the same order for each, interleaved */
+static void {name}_st_times4(const casadi_real* y, casadi_int sq, casadi_real* out,
+                             casadi_int ld) {{
+  casadi_int i, j, k, r;
+  casadi_real a[4], b[4], v[4], ya;
+  for (i = 0; i < 3; ++i) {{
+    for (r = 0; r < 4; ++r) a[r] = b[r] = v[r] = 0;
+    for (j = {lay.n - 1}; j >= 0; --j) {{
+      k = j + 1;
+      for (r = 0; r < 4; ++r) {{
+        ya = y[sq * r + 3 * k + i];
+        a[r] += ya;
+        b[r] += k * ya;
+        v[r] += y[sq * r + {na} + 3 * k + i];
+        out[r + ld * (3 * j + i)] = {lay.c_alpha!r} * (b[r] - (j + 0.5) * a[r])
+                                    + {lay.c_vel!r} * v[r] + y[sq * r + {na + nv} + 3 * j + i];
+      }}
+    }}
+  }}
+}}
 """
 
     @cached_property
@@ -185,6 +209,12 @@ static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* ou
         t, nw = self._tables, na + nv + nu
         # Hw, Y, 2 Jw' r, the suffix sums of Hw's rows and of Gw's columns
         sz_w = self.hw_sp.nnz() + nw * (nu + 4) + 3 * nlim
+        rest_of_h = (  # the columns after the last four (none at horizon 20)
+            f"for (q = {nu - nu % 4}; q < {nu}; ++q) {self.name}_st_times(y + {nw} * q, 1, "
+            f"h + q, {nu});"
+            if nu % 4
+            else ""
+        )
         return f"""
 /* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
 {C_PRELUDE}
@@ -230,8 +260,12 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
       for (el = col[q + {na + nv}]; el < col[q + {na + nv + 1}]; ++el) o[row[el]] += hw[el];
     }}
   }}
-  /* H = S' Y, column by column of Y (H is symmetric: its rows are S' Y's columns) */
-  if (h) for (q = 0; q < {nu}; ++q) {name}_st_times(y + {na + nv + nu} * q, 1, h + q, {nu});
+  /* H = S' Y, column by column of Y, four at a time (H is symmetric: its rows are S' Y's
+     columns) */
+  if (h) {{
+    for (q = 0; q < {nu - nu % 4}; q += 4) {name}_st_times4(y + {nw} * q, {nw}, h + q, {nu});
+    {rest_of_h}
+  }}
   /* g = S' (2 Jw' r) */
   if (g) {{
     memset(gw2, 0, sizeof(casadi_real) * {na + nv + nu});
