@@ -101,12 +101,31 @@ CASADI_SYMBOL_EXPORT int {name}_batch(casadi_int n, {params}) {{
 """
 
 
+# CasADi's casadi_fmax calls libm's fmax, which GCC and Clang do not inline without
+# -ffinite-math-only: in the tracker's re-plan 7,400 calls, 2 % of its time (perf, the C
+# driver). Inline, the values of glibc's fmax (x where x > y or y is a NaN, else y: at equal
+# zeros the second), signed zeros and NaN included (tests/tracker/test_realtime.py).
+FMAX_INLINE = (
+    "casadi_real casadi_fmax(casadi_real x, casadi_real y) {\n"
+    "/* Pre-c99 compatibility */\n"
+    "#if __STDC_VERSION__ < 199901L\n"
+    "  return x>y ? x : y;\n"
+    "#else\n"
+    "  return fmax(x, y);\n"
+    "#endif\n"
+    "}\n",
+    "casadi_real casadi_fmax(casadi_real x, casadi_real y) {\n"
+    "  return x > y || y != y ? x : y; /* agile-wrist: fmax(x, y), inline */\n"
+    "}\n",
+)
+
+
 def generate_c(
     functions: list[ca.Function], basename: str, *, batch: bool = True, options=None
 ) -> tuple[str, str]:
     """(C source, header) of `functions` in one file named `basename`.c, CasADi's calling
     convention, with `<name>_batch` helpers for the first function when `batch`; `options`:
-    more of CasADi's CodeGenerator options."""
+    more of CasADi's CodeGenerator options. CasADi's fmax is made inline (FMAX_INLINE)."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{basename}.c", {"with_header": True, **(options or {})})
         for f in functions:
@@ -114,6 +133,7 @@ def generate_c(
         cg.generate(tmp + os.sep)
         code = Path(tmp, f"{basename}.c").read_text()
         header = Path(tmp, f"{basename}.h").read_text()
+    code = code.replace(*FMAX_INLINE)  # where a graph takes a maximum (the re-plan does)
     if batch:
         f = functions[0]
         code += "\n#include <stdlib.h>\n" + _batch_source(f)

@@ -739,34 +739,13 @@ _QP_PATCHES = (
 )
 
 
-# CasADi's casadi_fmax calls libm's fmax, which GCC and Clang do not inline without
-# -ffinite-math-only: 7,400 calls a re-plan (the violations, the merit), 2 % of its time
-# (perf, the C driver). Inline, the same values as glibc's fmax (x where x > y or y is a
-# NaN, else y: at equal zeros the second), signed zeros and NaN included (tested).
-_FMAX_PATCH = (
-    "casadi_real casadi_fmax(casadi_real x, casadi_real y) {\n"
-    "/* Pre-c99 compatibility */\n"
-    "#if __STDC_VERSION__ < 199901L\n"
-    "  return x>y ? x : y;\n"
-    "#else\n"
-    "  return fmax(x, y);\n"
-    "#endif\n"
-    "}\n",
-    "casadi_real casadi_fmax(casadi_real x, casadi_real y) {\n"
-    "  return x > y || y != y ? x : y; /* agile-wrist: fmax(x, y), inline */\n"
-    "}\n",
-)
-
-
 def replan_c(f: ca.Function) -> tuple[str, str]:
-    """(C source, header) of the re-plan `f`, the QP's failures made non-fatal and fmax
-    inline, with the C of the kernels it calls."""
+    """(C source, header) of the re-plan `f`, the QP's failures made non-fatal, with the C of
+    the kernels it calls."""
     code, header = generate_c([f], f.name(), batch=False)
-    # casadi_fmax is written where the graph takes a maximum (every re-plan does)
-    fmax = (_FMAX_PATCH,) if "casadi_fmax" in code else ()
-    for old, new in (*_QP_PATCHES, *fmax):
+    for old, new in _QP_PATCHES:
         if old not in code:
-            raise RuntimeError(f"generated code changed: cannot find {old.strip()!r}")
+            raise RuntimeError(f"generated QP code changed: cannot find {old.strip()!r}")
         code = code.replace(old, new)
     return code + kernel_sources(code), header
 

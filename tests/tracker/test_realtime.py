@@ -157,21 +157,23 @@ def test_the_replan_allocates_nothing_once_its_qps_have_run(example):
 
 
 def test_the_replans_inline_fmax_is_libms_fmax_bit_for_bit(example):
-    """The re-plan's casadi_fmax, patched inline (replan_c), gives what the C library's fmax
-    gives on every pair of edge values, bit for bit: infinities, subnormals, NaN either side
-    (then the other; both NaN: a NaN), and at equal zeros the second, as glibc's does (C
-    leaves that sign open: elsewhere only it may differ). Built as the tracker builds it."""
+    """The re-plan's casadi_fmax, made inline (model.compiled.generate_c, for all generated
+    C), gives what the C library's fmax gives on every pair of edge values, bit for bit:
+    infinities, subnormals, NaN either side (then the other; both NaN: a NaN), and at equal
+    zeros the second, as glibc's does (C leaves that sign open: elsewhere only it may
+    differ). Built as the tracker builds it."""
     import ctypes
     import platform
 
     from agile_wrist.model import build, native_flags
-    from agile_wrist.optimal.realtime import _FMAX_PATCH, qp_build_flags, replan_c
+    from agile_wrist.model.compiled import FMAX_INLINE
+    from agile_wrist.optimal.realtime import qp_build_flags, replan_c
 
     code, _ = replan_c(_rti(example, True).replan_graph)
-    assert _FMAX_PATCH[1] in code and _FMAX_PATCH[0] not in code
+    assert FMAX_INLINE[1] in code and FMAX_INLINE[0] not in code
     source = (
         "#include <math.h>\ntypedef double casadi_real;\n"
-        + _FMAX_PATCH[1]
+        + FMAX_INLINE[1]
         + "double libm_fmax(double x, double y) { return fmax(x, y); }\n"
     )
     flags = (*qp_build_flags("daqp")[0], *native_flags())
