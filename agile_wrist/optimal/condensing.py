@@ -151,12 +151,42 @@ class CondensingKernel(CKernel):
         return arrays_c(name, self._tables, sp_arrays)
 
     def _s_products(self) -> str:
-        """The C of S' times a vector by suffix sums, which H and g are made of: one vector,
-        or four at once (four independent chains of additions, where one chain waits on each
-        addition before the next)."""
+        """The C of the products with S, by suffix sums over the nodes: X S for a sparse X
+        (Y = Hw S and G = Gw S), and S' times a vector (H and g), one vector or four at once
+        (four independent chains of additions, where one chain waits on each addition
+        before the next)."""
         lay, name = self.layout, self.name
         na, nv, nu = lay.sizes
         return f"""
+/* out (nrow x {nu}, column-major) = X S for X (nrow x {na + nv + nu}) in compressed columns
+   (x, col, row): per axis i, with the suffix sums over the nodes k > j of X's alpha columns
+   (sa), k times them (sb) and its vel columns (sv), out[:, 3 j + i] = c_a (sb - (j + 1/2)
+   sa) + c_v sv + X's acc column 3 j + i: every entry written once, down contiguous columns
+   (zero past a row's last node, where its sums are still zero). sa: work of 3 nrow. */
+static void {name}_times_s(const casadi_real* x, const int* col, const int* row,
+                           casadi_int nrow, casadi_real* out, casadi_real* sa) {{
+  casadi_real *sb = sa + nrow, *sv = sb + nrow, *o, cj;
+  casadi_int i, j, q, c, el;
+  for (i = 0; i < 3; ++i) {{
+    memset(sa, 0, sizeof(casadi_real) * 3 * nrow);
+    for (j = {lay.n - 1}; j >= 0; --j) {{
+      q = 3 * (j + 1) + i; /* alpha of node j + 1 */
+      for (el = col[q]; el < col[q + 1]; ++el) {{
+        sa[row[el]] += x[el];
+        sb[row[el]] += (j + 1) * x[el];
+      }}
+      q += {na}; /* its vel */
+      for (el = col[q]; el < col[q + 1]; ++el) sv[row[el]] += x[el];
+      q = 3 * j + i;
+      o = out + nrow * q;
+      cj = j + 0.5;
+      for (c = 0; c < nrow; ++c)
+        o[c] = {lay.c_alpha!r} * (sb[c] - cj * sa[c]) + {lay.c_vel!r} * sv[c];
+      for (el = col[q + {na + nv}]; el < col[q + {na + nv + 1}]; ++el) o[row[el]] += x[el];
+    }}
+  }}
+}}
+
 /* row q of out (ld x {nu}) = (S' y)' for y of {na + nv + nu} entries with stride sy: per axis
    the suffix sums of y_alpha, k y_alpha and y_vel over the nodes after each interval */
 static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* out,
@@ -207,8 +237,8 @@ static void {name}_st_times4(const casadi_real* y, casadi_int sq, casadi_real* o
         na, nv, nu = lay.sizes
         nlim = self.gw_sp.size1()
         t, nw = self._tables, na + nv + nu
-        # Hw, Y, 2 Jw' r, the suffix sums of Hw's rows and of Gw's columns
-        sz_w = self.hw_sp.nnz() + nw * (nu + 4) + 3 * nlim
+        # Hw, Y, 2 Jw' r, the suffix sums of Hw's or Gw's columns
+        sz_w = self.hw_sp.nnz() + nw * (nu + 1) + 3 * max(nw, nlim)
         rest_of_h = (  # the columns after the last four (none at horizon 20)
             f"for (q = {nu - nu % 4}; q < {nu}; ++q) {self.name}_st_times(y + {nw} * q, 1, "
             f"h + q, {nu});"
@@ -225,12 +255,8 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
                                 casadi_real* w, int mem) {{
   const casadi_real *jw = arg[0], *r = arg[1], *gw = arg[2];
   casadi_real *h = res[0], *g = res[1], *gu = res[2];
-  casadi_real *hw = w, *y = w + {self.hw_sp.nnz()}, *gw2 = y + {nw * nu};
-  casadi_real *sa = gw2 + {nw}, *sb = sa + {nw}, *sv = sb + {nw}, *o, cj;
-  casadi_real *ga = sv + {nw}, *gb = ga + {nlim}, *gv = gb + {nlim};
-  casadi_int p, q, i, j, c, el;
-  const int *col = {name}_hw_colind, *row = {name}_hw_rows;
-  const int *gcol = {name}_gw_colind, *grow = {name}_gw_rows;
+  casadi_real *hw = w, *y = w + {self.hw_sp.nnz()}, *gw2 = y + {nw * nu}, *sums = gw2 + {nw};
+  casadi_int p, q;
   (void) iw; (void) mem;
   /* Hw = 2 Jw' Jw on its pattern: the upper triangle, then the lower copied */
   memset(hw, 0, sizeof(casadi_real) * {self.hw_sp.nnz()});
@@ -238,28 +264,8 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
     hw[{name}_pair_dst[p]] += 2 * jw[{name}_pair_x[p]] * jw[{name}_pair_y[p]];
   for (p = 0; p < {len(t["mirror_dst"])}; ++p)
     hw[{name}_mirror_dst[p]] = hw[{name}_mirror_src[p]];
-  /* Y = Hw S ({nw} x {nu}, column-major) as Y' = S' Hw row by row (Hw's row b is its column
-     b): per axis i, with the suffix sums over the nodes k > j of Hw's alpha rows (sa), k
-     times them (sb) and its vel rows (sv), Y'[3 j + i] = c_a (sb - (j + 1/2) sa) + c_v sv
-     + Hw's acc row 3 j + i: contiguous rows, every entry written */
-  for (i = 0; i < 3; ++i) {{
-    memset(sa, 0, sizeof(casadi_real) * {3 * nw});
-    for (j = {lay.n - 1}; j >= 0; --j) {{
-      q = 3 * (j + 1) + i; /* alpha of node j + 1 */
-      for (el = col[q]; el < col[q + 1]; ++el) {{
-        sa[row[el]] += hw[el];
-        sb[row[el]] += (j + 1) * hw[el];
-      }}
-      q += {na}; /* its vel */
-      for (el = col[q]; el < col[q + 1]; ++el) sv[row[el]] += hw[el];
-      q = 3 * j + i;
-      o = y + {nw} * q;
-      cj = j + 0.5;
-      for (c = 0; c < {nw}; ++c)
-        o[c] = {lay.c_alpha!r} * (sb[c] - cj * sa[c]) + {lay.c_vel!r} * sv[c];
-      for (el = col[q + {na + nv}]; el < col[q + {na + nv + 1}]; ++el) o[row[el]] += hw[el];
-    }}
-  }}
+  /* Y = Hw S ({nw} x {nu}, column-major; Hw's columns are its rows) */
+  {name}_times_s(hw, {name}_hw_colind, {name}_hw_rows, {nw}, y, sums);
   /* H = S' Y, column by column of Y, four at a time (H is symmetric: its rows are S' Y's
      columns) */
   if (h) {{
@@ -273,31 +279,8 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
       gw2[{name}_jw_col[p]] += 2 * jw[p] * r[{name}_jw_row[p]];
     {name}_st_times(gw2, 1, g, 1);
   }}
-  /* G = Gw S ({nlim} x {nu}, column-major) column by column, as Y: per axis i, with the
-     suffix sums over the nodes k > j of Gw's alpha columns (ga), k times them (gb) and its
-     vel columns (gv), G[:, 3 j + i] = c_a (gb - (j + 1/2) ga) + c_v gv + Gw's acc column
-     3 j + i: every entry written once, down contiguous columns (zero past a row's extent,
-     where its sums are still zero) */
-  if (gu) {{
-    for (i = 0; i < 3; ++i) {{
-      memset(ga, 0, sizeof(casadi_real) * {3 * nlim});
-      for (j = {lay.n - 1}; j >= 0; --j) {{
-        q = 3 * (j + 1) + i; /* alpha of node j + 1 */
-        for (el = gcol[q]; el < gcol[q + 1]; ++el) {{
-          ga[grow[el]] += gw[el];
-          gb[grow[el]] += (j + 1) * gw[el];
-        }}
-        q += {na}; /* its vel */
-        for (el = gcol[q]; el < gcol[q + 1]; ++el) gv[grow[el]] += gw[el];
-        q = 3 * j + i;
-        o = gu + {nlim} * q;
-        cj = j + 0.5;
-        for (c = 0; c < {nlim}; ++c)
-          o[c] = {lay.c_alpha!r} * (gb[c] - cj * ga[c]) + {lay.c_vel!r} * gv[c];
-        for (el = gcol[q + {na + nv}]; el < gcol[q + {na + nv + 1}]; ++el) o[grow[el]] += gw[el];
-      }}
-    }}
-  }}
+  /* G = Gw S ({nlim} x {nu}, column-major) */
+  if (gu) {name}_times_s(gw, {name}_gw_colind, {name}_gw_rows, {nlim}, gu, sums);
   return 0;
 }}
 
