@@ -152,7 +152,7 @@ class CondensingKernel(CKernel):
 
     def _s_products(self) -> str:
         """The C of the products with S, by suffix sums over the nodes: X S for a sparse X
-        (Y = Hw S and G = Gw S), and S' times a vector (H and g), one vector or four at once
+        (Y = Hw S and G = Gw S), and S' times vectors (H and g), up to four at once
         (four independent chains of additions, where one chain waits on each addition
         before the next)."""
         lay, name = self.layout, self.name
@@ -187,37 +187,19 @@ static void {name}_times_s(const casadi_real* x, const int* col, const int* row,
   }}
 }}
 
-/* row q of out (ld x {nu}) = (S' y)' for y of {na + nv + nu} entries with stride sy: per axis
-   the suffix sums of y_alpha, k y_alpha and y_vel over the nodes after each interval */
-static void {name}_st_times(const casadi_real* y, casadi_int sy, casadi_real* out,
-                            casadi_int ld) {{
-  casadi_int i, j, k;
-  casadi_real a, b, v, ya;
-  for (i = 0; i < 3; ++i) {{
-    a = b = v = 0;
-    for (j = {lay.n - 1}; j >= 0; --j) {{
-      k = j + 1;
-      ya = y[sy * (3 * k + i)];
-      a += ya;
-      b += k * ya;
-      v += y[sy * ({na} + 3 * k + i)];
-      out[ld * (3 * j + i)] = {lay.c_alpha!r} * (b - (j + 0.5) * a) + {lay.c_vel!r} * v
-                              + y[sy * ({na + nv} + 3 * j + i)];
-    }}
-  }}
-}}
-
-/* entries r < 4 of each row of out = st_times of the four vectors y + sq r (stride 1): the
-   same operations in the same order for each, interleaved */
-static void {name}_st_times4(const casadi_real* y, casadi_int sq, casadi_real* out,
-                             casadi_int ld) {{
+/* entries r < count of each row q of out (ld x {nu}) = (S' y_r)' for count <= 4 vectors y_r =
+   y + sq r of {na + nv + nu} entries: per axis the suffix sums of y_alpha, k y_alpha and
+   y_vel over the nodes after each interval, the vectors' chains interleaved (each its own
+   operations in the same order: one chain alone waits on each addition before the next) */
+static void {name}_st_times(const casadi_real* y, casadi_int sq, casadi_int count,
+                            casadi_real* out, casadi_int ld) {{
   casadi_int i, j, k, r;
   casadi_real a[4], b[4], v[4], ya;
   for (i = 0; i < 3; ++i) {{
-    for (r = 0; r < 4; ++r) a[r] = b[r] = v[r] = 0;
+    for (r = 0; r < count; ++r) a[r] = b[r] = v[r] = 0;
     for (j = {lay.n - 1}; j >= 0; --j) {{
       k = j + 1;
-      for (r = 0; r < 4; ++r) {{
+      for (r = 0; r < count; ++r) {{
         ya = y[sq * r + 3 * k + i];
         a[r] += ya;
         b[r] += k * ya;
@@ -239,12 +221,6 @@ static void {name}_st_times4(const casadi_real* y, casadi_int sq, casadi_real* o
         t, nw = self._tables, na + nv + nu
         # Hw, Y, 2 Jw' r, the suffix sums of Hw's or Gw's columns
         sz_w = self.hw_sp.nnz() + nw * (nu + 1) + 3 * max(nw, nlim)
-        rest_of_h = (  # the columns after the last four (none at horizon 20)
-            f"for (q = {nu - nu % 4}; q < {nu}; ++q) {self.name}_st_times(y + {nw} * q, 1, "
-            f"h + q, {nu});"
-            if nu % 4
-            else ""
-        )
         return f"""
 /* agile-wrist: condensing on the double integrator (optimal/condensing.py) */
 {C_PRELUDE}
@@ -268,16 +244,15 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casa
   {name}_times_s(hw, {name}_hw_colind, {name}_hw_rows, {nw}, y, sums);
   /* H = S' Y, column by column of Y, four at a time (H is symmetric: its rows are S' Y's
      columns) */
-  if (h) {{
-    for (q = 0; q < {nu - nu % 4}; q += 4) {name}_st_times4(y + {nw} * q, {nw}, h + q, {nu});
-    {rest_of_h}
-  }}
+  if (h)
+    for (q = 0; q < {nu}; q += 4)
+      {name}_st_times(y + {nw} * q, {nw}, q + 4 <= {nu} ? 4 : {nu} - q, h + q, {nu});
   /* g = S' (2 Jw' r) */
   if (g) {{
     memset(gw2, 0, sizeof(casadi_real) * {na + nv + nu});
     for (p = 0; p < {self.jw_sp.nnz()}; ++p)
       gw2[{name}_jw_col[p]] += 2 * jw[p] * r[{name}_jw_row[p]];
-    {name}_st_times(gw2, 1, g, 1);
+    {name}_st_times(gw2, 0, 1, g, 1);
   }}
   /* G = Gw S ({nlim} x {nu}, column-major) */
   if (gu) {name}_times_s(gw, {name}_gw_colind, {name}_gw_rows, {nlim}, gu, sums);
